@@ -1,0 +1,84 @@
+"""Kernel speed: worlds built per second per template, and random-controller actions
+per second (state computation included), single process.
+
+Prints a table and, as its last line, one JSON object with the same figures.
+Usage: python3 benchmarks/kernel.py [--worlds N] [--operations N] [--repeats R]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+
+from scoutsim.agent import default_agent
+from scoutsim.controllers import make_controller
+from scoutsim.sim import Simulation, get_goal, run_operation
+from scoutsim.world import build_world, load_builtin_template
+
+TEMPLATES = ("EASY", "MEDIUM", "HARD")
+
+
+def best_of(repeats: int, work) -> tuple[float, int]:
+    """Fastest of `repeats` runs of `work()` -> (seconds, units); the minimum is the
+    figure least disturbed by other load on a shared machine."""
+    best = None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        units = work()
+        elapsed = time.perf_counter() - start
+        if best is None or elapsed < best[0]:
+            best = (elapsed, units)
+    return best
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--worlds", type=int, default=500, help="worlds built per template and repeat")
+    parser.add_argument("--operations", type=int, default=300, help="random operations per template and repeat")
+    parser.add_argument("--repeats", type=int, default=5, help="repeats; the fastest is reported")
+    args = parser.parse_args()
+
+    agent = default_agent()
+    figures: dict[str, dict[str, float]] = {}
+    for name in TEMPLATES:
+        template = load_builtin_template(name)
+
+        def build() -> int:
+            for seed in range(args.worlds):
+                build_world(template, seed)
+            return args.worlds
+
+        build_seconds, worlds = best_of(args.repeats, build)
+        pool = [build_world(template, seed) for seed in range(args.operations)]
+
+        def operate() -> int:
+            actions = 0
+            for index, world in enumerate(pool):
+                goal = get_goal("find-human" if index % 2 == 0 else "map-water")
+                sim = Simulation(world, agent, goal, seed=index)
+                actions += run_operation(sim, make_controller("random")).end.actions
+            return actions
+
+        operate()  # warm the per-grid mask caches, as any real batch does
+        op_seconds, actions = best_of(args.repeats, operate)
+        figures[name] = {
+            "worlds_per_s": worlds / build_seconds,
+            "ms_per_world": build_seconds / worlds * 1e3,
+            "actions_per_s": actions / op_seconds,
+            "us_per_action": op_seconds / actions * 1e6,
+            "actions_measured": actions,
+        }
+
+    print(f"scoutsim kernel benchmark (python {platform.python_version()}, single process, best of {args.repeats})")
+    print(f"{'template':<9}{'worlds/s':>11}{'ms/world':>10}{'actions/s':>12}{'us/action':>11}")
+    for name, f in figures.items():
+        print(f"{name:<9}{f['worlds_per_s']:>11.0f}{f['ms_per_world']:>10.3f}"
+              f"{f['actions_per_s']:>12.0f}{f['us_per_action']:>11.2f}")
+    print("(us/action covers a whole random operation: simulation set-up, valid actions, state, step, rewards)")
+    print(json.dumps({"benchmark": "kernel", "templates": figures}))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,388 @@
+"""The `scout` command line (Typer). Every command has --help.
+
+Errors in user input end with a one-line message on stderr and exit status 2; no
+traceback is shown for them.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any, Optional
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from scoutsim import __version__
+from scoutsim.errors import ScoutError
+
+app = typer.Typer(
+    name="scout",
+    help="SCOUt: build worlds, run exploration operations and compare controllers.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+template_app = typer.Typer(help="Inspect and validate environment templates.", no_args_is_help=True)
+world_app = typer.Typer(help="Build and draw worlds.", no_args_is_help=True)
+workspace_app = typer.Typer(help="The SQLite workspace of saved templates, worlds and operations.",
+                            no_args_is_help=True)
+app.add_typer(template_app, name="template")
+app.add_typer(world_app, name="world")
+app.add_typer(workspace_app, name="workspace")
+
+out = Console()
+err = Console(stderr=True)
+
+WORKSPACE_HELP = "Workspace database (default: $SCOUT_WORKSPACE or ~/.local/share/scoutsim/workspace.sqlite)."
+
+
+def _fail(message: str) -> None:
+    err.print(f"[bold red]error:[/] {message}", highlight=False, markup=True, soft_wrap=True)
+    raise typer.Exit(2)
+
+
+def _workspace(ctx: typer.Context):
+    from scoutsim.store.workspace import Workspace
+
+    return Workspace(ctx.obj.get("workspace") if ctx.obj else None)
+
+
+@app.callback()
+def _main(
+    ctx: typer.Context,
+    workspace: Optional[Path] = typer.Option(None, "--workspace", help=WORKSPACE_HELP, envvar="SCOUT_WORKSPACE"),
+    version: bool = typer.Option(False, "--version", help="Print the version and exit.", is_eager=True),
+) -> None:
+    if version:
+        out.print(f"scoutsim {__version__}")
+        raise typer.Exit()
+    ctx.obj = {"workspace": workspace}
+
+
+def _resolve_template(ctx: typer.Context, name: str):
+    """A built-in template, a template file, or a template saved in the workspace."""
+    from scoutsim.world.template import BUILTIN_TEMPLATES, parse_template, resolve_template
+    from scoutsim.store.workspace import NAME_PATTERN
+
+    if name.upper() in BUILTIN_TEMPLATES or Path(name).is_file():
+        return resolve_template(name)
+    if NAME_PATTERN.match(name):
+        workspace = _workspace(ctx)
+        if workspace.exists("template", name):
+            return parse_template(workspace.load("template", name))
+    raise ScoutError(
+        f"template {name!r} is not a built-in ({', '.join(BUILTIN_TEMPLATES)}), a file, or a saved template"
+    )
+
+
+def _load_world(ctx: typer.Context, file: Optional[Path], template: Optional[str], seed: Optional[int],
+                saved: Optional[str] = None):
+    from scoutsim.world import World, build_world
+
+    given = sum(x is not None for x in (file, template, saved))
+    if given != 1:
+        raise ScoutError("give exactly one of a world FILE, --template (with --seed) or --saved NAME")
+    if file is not None:
+        return World.load(file)
+    if saved is not None:
+        return World.from_dict(_workspace(ctx).load("world", saved))
+    return build_world(_resolve_template(ctx, template), seed if seed is not None else 0)
+
+
+def _write_json(path: Path, text: str) -> None:
+    from scoutsim.store.files import atomic_write_text
+
+    try:
+        atomic_write_text(path, text)
+    except OSError as exc:
+        raise ScoutError(f"cannot write {str(path)!r}: {exc.strerror}") from None
+
+
+# ---------------- template ----------------
+
+
+@template_app.command("schema")
+def template_schema(indent: int = typer.Option(2, help="JSON indentation.")) -> None:
+    """Print the JSON Schema of the template format (all registered components)."""
+    from scoutsim.world.template import template_schema as schema
+
+    typer.echo(json.dumps(schema(), indent=indent))
+
+
+@template_app.command("check")
+def template_check(file: Path = typer.Argument(..., help="Template JSON file to validate.")) -> None:
+    """Validate a template file; name every bad field, exit 2 if any."""
+    from scoutsim.world.template import load_template
+
+    template = load_template(file)
+    out.print(f"{file}: valid template {template.name!r} ({template.height}x{template.width}, "
+              f"{len(template.terrain_modifications)} modification(s), {len(template.anomalies)} anomaly(ies))",
+              highlight=False)
+
+
+@template_app.command("list")
+def template_list(ctx: typer.Context) -> None:
+    """List the built-in templates and those saved in the workspace."""
+    from scoutsim.world.template import BUILTIN_TEMPLATES, load_builtin_template
+
+    table = Table("name", "source", "size", "modifications")
+    for name in BUILTIN_TEMPLATES:
+        t = load_builtin_template(name)
+        table.add_row(name, "built-in", f"{t.height}x{t.width}", ", ".join(m.kind for m in t.terrain_modifications))
+    for entry in _workspace(ctx).list("template"):
+        s = entry["summary"]
+        table.add_row(entry["name"], "workspace", s.get("size", "?"), ", ".join(s.get("modifications", [])))
+    out.print(table)
+
+
+@template_app.command("show")
+def template_show(ctx: typer.Context, name: str = typer.Argument(..., help="Built-in, file or saved template.")) -> None:
+    """Print a template as JSON (with every default filled in)."""
+    typer.echo(json.dumps(_resolve_template(ctx, name).to_json_dict(), indent=2))
+
+
+@template_app.command("save")
+def template_save(
+    ctx: typer.Context,
+    file: Path = typer.Argument(..., help="Template JSON file."),
+    name: Optional[str] = typer.Option(None, "--name", help="Name in the workspace (default: the template's name)."),
+    force: bool = typer.Option(False, "--force", help="Replace a saved template of the same name."),
+) -> None:
+    """Validate a template file and save it in the workspace."""
+    from scoutsim.world.template import load_template
+
+    template = load_template(file)
+    key = name or template.name
+    summary = {"size": f"{template.height}x{template.width}",
+               "modifications": [m.kind for m in template.terrain_modifications]}
+    _workspace(ctx).save("template", key, template.to_json_dict(), summary, overwrite=force)
+    out.print(f"saved template {key!r}", highlight=False)
+
+
+# ---------------- world ----------------
+
+
+@world_app.command("build")
+def world_build(
+    ctx: typer.Context,
+    template: str = typer.Option(..., "--template", "-t", help="EASY, MEDIUM, HARD, a template file or a saved template."),
+    seed: int = typer.Option(0, "--seed", "-s", min=0, help="Random seed; the world is a pure function of (template, seed)."),
+    output: Optional[Path] = typer.Option(None, "--output", "-o", help="Write the world JSON here."),
+    save: Optional[str] = typer.Option(None, "--save", help="Save the world in the workspace under this name."),
+    force: bool = typer.Option(False, "--force", help="Replace a saved world of the same name."),
+) -> None:
+    """Build a world from a template and a seed."""
+    from scoutsim.world import build_world
+
+    world = build_world(_resolve_template(ctx, template), seed)
+    if output is None and save is None:
+        typer.echo(world.to_json(), nl=False)
+        return
+    if output is not None:
+        _write_json(output, world.to_json())
+        err.print(f"wrote {output}", highlight=False)
+    if save is not None:
+        summary = {"template": world.template, "seed": world.seed, "size": f"{world.height}x{world.width}"}
+        _workspace(ctx).save("world", save, world.to_dict(), summary, overwrite=force)
+        err.print(f"saved world {save!r}", highlight=False)
+
+
+@world_app.command("show")
+def world_show(
+    ctx: typer.Context,
+    file: Optional[Path] = typer.Argument(None, help="World JSON file (or use --template/--seed or --saved)."),
+    template: Optional[str] = typer.Option(None, "--template", "-t", help="Build from this template instead."),
+    seed: Optional[int] = typer.Option(None, "--seed", "-s", min=0, help="Seed for --template (default 0)."),
+    saved: Optional[str] = typer.Option(None, "--saved", help="A world saved in the workspace."),
+    layer: str = typer.Option("Elevation", "--layer", "-l", help="Element layer to draw (name or key, e.g. water_depth)."),
+    log: Optional[Path] = typer.Option(None, "--log", help="Operation log whose path to draw."),
+) -> None:
+    """Draw one layer of a world as a coloured grid, with the anomaly (and a path)."""
+    from scoutsim.render import draw_layer
+
+    if file is None and template is None and saved is None and log is not None:
+        from scoutsim.world import World
+
+        world = World.from_dict(_read_log(log)["world"])
+    else:
+        world = _load_world(ctx, file, template, seed, saved)
+    element = _layer_name(layer)
+    if element not in world.layers:
+        raise ScoutError(f"world {world.name!r} has no {element!r} layer; layers: {', '.join(world.layers)}")
+    path: list[tuple[int, int]] = []
+    if log is not None:
+        data = _read_log(log)
+        logged = data.get("world", {})
+        if logged and (logged.get("height"), logged.get("width"), logged.get("template"), logged.get("seed")) != (
+                world.height, world.width, world.template, world.seed):
+            raise ScoutError(f"log {log} was recorded in world {logged.get('template')!r} seed {logged.get('seed')}, "
+                             f"not in the world given ({world.template!r} seed {world.seed}); "
+                             "give only --log to draw its own world")
+        path = [tuple(data["start"])] + [(e["row"], e["col"]) for e in data["events"]]
+    out.print(draw_layer(world, element, path, digits=out.no_color or not out.is_terminal))
+
+
+def _layer_name(layer: str) -> str:
+    """An element type from its name, key or the name of the sensor that measures it."""
+    from scoutsim.agent.sensors import SENSORS
+    from scoutsim.world.elements import get_element
+
+    if layer.lower() in SENSORS:
+        return SENSORS[layer.lower()].element_type
+    try:
+        return get_element(layer).name
+    except KeyError as exc:
+        raise ScoutError(str(exc.args[0])) from None
+
+
+def _read_log(path: Path) -> dict[str, Any]:
+    from scoutsim.sim.operation import LOG_FORMAT
+
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ScoutError(f"cannot read log {str(path)!r}: {exc.strerror}") from None
+    except json.JSONDecodeError as exc:
+        raise ScoutError(f"malformed JSON in log {str(path)!r}: {exc}") from None
+    if not isinstance(data, dict) or data.get("format") != LOG_FORMAT:
+        raise ScoutError(f"{path} is not an operation log (expected \"format\": \"{LOG_FORMAT}\")")
+    return data
+
+
+# ---------------- run ----------------
+
+
+@app.command("run")
+def run(
+    ctx: typer.Context,
+    template: Optional[str] = typer.Option(None, "--template", "-t", help="EASY, MEDIUM, HARD, a template file or a saved template."),
+    world_file: Optional[Path] = typer.Option(None, "--world", help="Run in this world file instead of building one."),
+    saved_world: Optional[str] = typer.Option(None, "--saved-world", help="Run in a world saved in the workspace."),
+    goal: str = typer.Option("find-human", "--goal", "-g", help="find-human or map-water."),
+    controller: str = typer.Option("random", "--controller", "-c", help="Controller: random."),
+    seed: int = typer.Option(0, "--seed", "-s", min=0, help="Seed of the world (with --template) and of the operation."),
+    sensors: str = typer.Option("elevation,water,temperature,decibel", "--sensors",
+                                help="Comma-separated sensors: elevation, water, temperature, decibel."),
+    max_actions: Optional[int] = typer.Option(None, "--max-actions", min=1, help="Stop after this many actions (off by default)."),
+    variation: int = typer.Option(2, "--variation", min=1, max=2,
+                                  help="Long-term reward: 2 (goal weight 1.5, default) or 1 (no goal reward at health 0)."),
+    log: Optional[Path] = typer.Option(None, "--log", help="Write the full event log (JSON) here."),
+    save: Optional[str] = typer.Option(None, "--save", help="Save the operation log in the workspace under this name."),
+    force: bool = typer.Option(False, "--force", help="Replace a saved operation of the same name."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of a table."),
+) -> None:
+    """Run one operation and print goal completion (%), actions, remaining health and energy."""
+    from scoutsim.agent import default_agent, resolve_sensors
+    from scoutsim.controllers import make_controller
+    from scoutsim.sim import Simulation, get_goal, run_operation
+    from scoutsim.sim.rewards import variation as reward_variation
+
+    if template is None and world_file is None and saved_world is None:
+        template = "EASY"
+    world = _load_world(ctx, world_file, template, seed, saved_world)
+    agent = default_agent(resolve_sensors(sensors))
+    the_goal = get_goal(goal)
+    the_controller = make_controller(controller)
+    sim = Simulation(world, agent, the_goal, seed=seed, rewards=reward_variation(variation), max_actions=max_actions)
+    metadata = {
+        "template": world.template,
+        "world_seed": world.seed,
+        "seed": seed,
+        "goal": the_goal.name,
+        "controller": controller,
+        "sensors": [s.name for s in agent.sensors],
+        "variation": variation,
+        "start": list(sim.start),
+    }
+    result = run_operation(sim, the_controller, metadata)
+    if log is not None or save is not None:
+        body = result.to_log()
+        body["world"] = world.to_dict()
+        if log is not None:
+            _write_json(log, json.dumps(body, separators=(",", ":")) + "\n")
+        if save is not None:
+            summary = {**{k: metadata[k] for k in ("template", "seed", "goal", "controller")}, **result.summary}
+            _workspace(ctx).save("operation", save, body, summary, overwrite=force)
+    summary = {**result.summary, **{k: metadata[k] for k in ("template", "seed", "goal", "controller", "sensors")}}
+    if as_json:
+        typer.echo(json.dumps(summary))
+        return
+    table = Table(title=f"{the_goal.name} on {world.name} (seed {seed}) with {controller}", show_header=False)
+    table.add_row("goal completion", f"{summary['goal_completion']:.1f} %")
+    table.add_row("actions", str(summary["actions"]))
+    table.add_row("remaining health", f"{summary['remaining_health']:.2f}")
+    table.add_row("remaining energy", f"{summary['remaining_energy']:.2f}")
+    table.add_row("ended by", summary["end_reason"])
+    table.add_row("long-term reward", f"{summary['long_term_reward']:.4f}")
+    out.print(table)
+
+
+# ---------------- workspace ----------------
+
+
+@workspace_app.command("ls")
+def workspace_ls(
+    ctx: typer.Context,
+    kind: Optional[str] = typer.Option(None, "--kind", help="Only this kind: template, world or operation."),
+    as_json: bool = typer.Option(False, "--json", help="Print JSON instead of a table."),
+) -> None:
+    """List what the workspace holds."""
+    workspace = _workspace(ctx)
+    entries = workspace.list(kind)
+    if as_json:
+        typer.echo(json.dumps(entries))
+        return
+    table = Table("kind", "name", "summary", title=str(workspace.path))
+    for entry in entries:
+        summary = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in entry["summary"].items())
+        table.add_row(entry["kind"], entry["name"], summary)
+    out.print(table)
+    if not entries:
+        out.print("(empty)")
+
+
+@workspace_app.command("path")
+def workspace_path(ctx: typer.Context) -> None:
+    """Print where the workspace database is."""
+    typer.echo(str(_workspace(ctx).path))
+
+
+@workspace_app.command("export")
+def workspace_export(
+    ctx: typer.Context,
+    kind: str = typer.Argument(..., help="template, world or operation."),
+    name: str = typer.Argument(..., help="Saved name."),
+    output: Optional[Path] = typer.Option(None, "--output", "-o", help="Write here instead of stdout."),
+) -> None:
+    """Write a saved template, world or operation log out as JSON."""
+    text = json.dumps(_workspace(ctx).load(kind, name), separators=(",", ":")) + "\n"
+    if output is None:
+        typer.echo(text, nl=False)
+    else:
+        _write_json(output, text)
+
+
+@workspace_app.command("rm")
+def workspace_rm(
+    ctx: typer.Context,
+    kind: str = typer.Argument(..., help="template, world or operation."),
+    name: str = typer.Argument(..., help="Saved name."),
+) -> None:
+    """Delete one saved entry."""
+    _workspace(ctx).delete(kind, name)
+    out.print(f"deleted {kind} {name!r}", highlight=False)
+
+
+def main() -> None:
+    try:
+        app()
+    except ScoutError as exc:
+        err.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,94 @@
+"""Terminal drawing of a world layer: a coloured grid with anomalies and a path."""
+
+from __future__ import annotations
+
+import math
+from typing import Iterable
+
+import numpy as np
+from rich.console import Group
+from rich.table import Table
+from rich.text import Text
+
+from scoutsim.world.elements import ELEMENTS
+from scoutsim.world.world import World
+
+LOW = (235, 245, 225)
+HIGH = (20, 90, 40)
+WATER_HIGH = (20, 60, 160)
+ANOMALY = "bold white on rgb(200,30,30)"
+
+
+def _ramp(element: str) -> tuple[tuple[int, int, int], tuple[int, int, int]]:
+    return (LOW, WATER_HIGH) if element == "Water Depth" else (LOW, HIGH)
+
+
+def _colour(value: float, low: float, high: float, element: str) -> str:
+    if math.isnan(value):
+        return "rgb(90,90,90)"
+    start, end = _ramp(element)
+    share = 0.0 if high <= low else (value - low) / (high - low)
+    rgb = [round(a + (b - a) * share) for a, b in zip(start, end)]
+    return "rgb({},{},{})".format(*rgb)
+
+
+def _text_colour(value: float, low: float, high: float) -> str:
+    share = 0.0 if high <= low or math.isnan(value) else (value - low) / (high - low)
+    return "white" if share > 0.55 else "black"
+
+
+def _digit(value: float, low: float, high: float) -> str:
+    if math.isnan(value):
+        return " ?"
+    share = 0.0 if high <= low else (value - low) / (high - low)
+    return f" {min(9, int(share * 10))}"
+
+
+def draw_layer(world: World, element: str, path: Iterable[tuple[int, int]] = (),
+               values: np.ndarray | None = None, digits: bool = False) -> Group:
+    """The layer as a grid of two-character cells, darker = higher. Anomaly cells are
+    red ('H' for a Human); a path is marked '··', its first cell 'S' and last 'E'.
+    With `digits` (for output without colour) each other cell shows its value's
+    tenth of the layer's range, 0 (lowest) to 9 (highest)."""
+    layer = world.layer(element) if values is None else values
+    finite = layer[np.isfinite(layer)]
+    low = float(finite.min()) if finite.size else 0.0
+    high = float(finite.max()) if finite.size else 0.0
+    path = list(path)
+    marks: dict[tuple[int, int], str] = {cell: "··" for cell in path}
+    if path:
+        marks[path[0]] = "S "
+        marks[path[-1]] = "E " if path[-1] != path[0] else "SE"
+    anomaly_cells = {cell: a.kind[0].upper() for a in world.anomalies for cell in a.cells}
+    grid = Text()
+    for r in range(world.height):
+        for c in range(world.width):
+            value = float(layer[r, c])
+            if (r, c) in anomaly_cells:
+                label = marks.get((r, c), anomaly_cells[(r, c)] + " ")
+                grid.append(label[:2].ljust(2), style=ANOMALY)
+            else:
+                label = marks.get((r, c), _digit(value, low, high) if digits else "  ")
+                style = f"bold {_text_colour(value, low, high)} on {_colour(value, low, high, element)}"
+                grid.append(label, style=style)
+        grid.append("\n")
+    unit = ELEMENTS[element].unit if element in ELEMENTS else ""
+    legend = Table.grid(padding=(0, 2))
+    legend.add_row(Text(f"{world.name}  {world.height}x{world.width}  ({world.scale:g} ft per cell)", style="bold"))
+    legend.add_row(f"layer {element}: min {low:.2f} {unit}, max {high:.2f} {unit}")
+    ramp = Text("low ")
+    for step in range(8):
+        value = low + (high - low) * step / 7
+        ramp.append("  ", style=f"on {_colour(value, low, high, element)}")
+    ramp.append(" high")
+    legend.add_row(ramp)
+    extras = []
+    if anomaly_cells:
+        extras.append(Text.assemble(("H ", ANOMALY), " human (anomaly)"))
+    if path:
+        extras.append(Text("S start, E end, ·· path"))
+    if digits:
+        extras.append(Text("digits: 0 = lowest tenth of the range ... 9 = highest"))
+    for extra in extras:
+        legend.add_row(extra)
+    return Group(grid, legend)

@@ -1,0 +1,75 @@
+"""Rewards (thesis 3.4.2: algorithms 1 and 2, equation 4.3; SPEC "Goals, ending, rewards")."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class RewardConfig(BaseModel):
+    """Weights of the short- and long-term rewards. Defaults: the thesis's, with
+    `goal_weight` 1.5 (training variation 2)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    short_health_weight: float = Field(2.0, ge=0, description="Algorithm 1: W_health")
+    short_energy_weight: float = Field(1.0, ge=0, description="Algorithm 1: W_energy")
+    short_action_weight: float = Field(1.0, ge=0, description="Algorithm 1: W_action")
+    goal_weight: float = Field(1.5, ge=0, description="Algorithm 2: W_goal (goalRewardWeight; variation 2)")
+    long_health_weight: float = Field(2.0, ge=0, description="Algorithm 2: W_health")
+    long_energy_weight: float = Field(1.0, ge=0, description="Algorithm 2: W_energy")
+    goal_reward_requires_health: bool = Field(
+        False, description="Training variation 1: no goal reward when the operation ends with health 0")
+    discount: float = Field(0.9, gt=0, le=1, description="Equation 4.3: base of the propagation discount")
+    discount_span: float = Field(10.0, ge=0, description="Equation 4.3: exponent scale (0.9^(span·k/n))")
+    max_health: float = Field(100.0, gt=0, description="Health that counts as 1.0 in the rewards")
+    max_energy: float = Field(100.0, gt=0, description="Energy that counts as 1.0 in the rewards")
+
+
+def variation(number: int) -> RewardConfig:
+    """The thesis's training variations: 1 (goal reward only with health left), 2 (default)."""
+    if number == 1:
+        return RewardConfig(goal_reward_requires_health=True)
+    if number == 2:
+        return RewardConfig()
+    raise ValueError(f"the thesis has training variations 1 and 2, not {number!r}")
+
+
+def short_term_reward(config: RewardConfig, *, is_move: bool, visited_before: bool, scanned: int,
+                      newly_known: int, remaining_health: float, damage: float, energy_used: float) -> float:
+    """Algorithm 1. Health, damage and energy are fractions of their maxima.
+    A failed move is passed as a move into a visited cell."""
+    if remaining_health <= 0.0:
+        return 0.0
+    health_reward = (1.0 - damage) * config.short_health_weight
+    energy_reward = (1.0 - energy_used) * config.short_energy_weight
+    if is_move:
+        action_reward = 0.0 if visited_before else config.short_action_weight
+    else:
+        action_reward = (newly_known / scanned) * config.short_action_weight if scanned else 0.0
+    total_weight = config.short_health_weight + config.short_energy_weight + config.short_action_weight
+    if total_weight == 0.0:
+        return 0.0
+    return (health_reward + energy_reward + action_reward) / total_weight
+
+
+def long_term_reward(config: RewardConfig, *, goal_completion: float, remaining_health: float,
+                     remaining_energy: float) -> float:
+    """Algorithm 2, with all three inputs as fractions in [0, 1]."""
+    goal = goal_completion
+    if config.goal_reward_requires_health and remaining_health <= 0.0:
+        goal = 0.0
+    total_weight = config.goal_weight + config.long_health_weight + config.long_energy_weight
+    if total_weight == 0.0:
+        return 0.0
+    return (goal * config.goal_weight + remaining_health * config.long_health_weight
+            + remaining_energy * config.long_energy_weight) / total_weight
+
+
+def propagate(config: RewardConfig, long_term: float, actions: int) -> np.ndarray:
+    """Equation 4.3: action i of n (0-based) gets longTerm × 0.9^(10·k/n), k = n − 1 − i
+    actions before the end, so the last action gets the whole long-term reward."""
+    if actions == 0:
+        return np.zeros(0)
+    k = np.arange(actions - 1, -1, -1, dtype=float)
+    return long_term * config.discount ** (config.discount_span * k / actions)

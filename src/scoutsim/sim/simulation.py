@@ -1,0 +1,346 @@
+"""The Simulation (thesis 3.3-3.4): one agent in one world, one action at a time.
+
+It owns the true world, the agent's body and internal map, and is pure given its
+seed: the same world, agent, goal and seed give the same start cell and, with the
+same controller decisions, the same events.
+
+Fast path: the world is static, so every move's destination, energy cost, failure
+and fall damage, and every cell's durability damage, are computed once per
+simulation with numpy; a step is then table look-ups plus one small matrix product
+for the state (see GridGeometry.projection).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from scoutsim.agent.body import AgentSpec
+from scoutsim.agent.geometry import MOVES, STEP, disc_radius_cells, grid_geometry
+from scoutsim.agent.state import AgentState
+from scoutsim.errors import ScoutError
+from scoutsim.sim.events import Event, LongTermEvent
+from scoutsim.sim.goals import Goal
+from scoutsim.sim.rewards import RewardConfig, long_term_reward, propagate
+from scoutsim.world.layers import neighbours8
+from scoutsim.world.world import World
+
+START_CLEARANCE_CELLS = 3
+"""SPEC: the start cell has no anomaly within this many cells (Chebyshev)."""
+
+SeedLike = int | np.random.SeedSequence
+
+
+def _seed_sequence(seed: SeedLike) -> np.random.SeedSequence:
+    if isinstance(seed, np.random.SeedSequence):
+        return seed
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ScoutError(f"seed must be a non-negative integer, got {seed!r}")
+    return np.random.SeedSequence(int(seed))
+
+
+def operation_streams(seed: SeedLike) -> tuple[np.random.Generator, np.random.Generator]:
+    """Independent generators for the start cell and for the controller."""
+    root = _seed_sequence(seed)
+    start, controller = root.spawn(2)
+    return np.random.default_rng(start), np.random.default_rng(controller)
+
+
+class Simulation:
+    def __init__(self, world: World, agent: AgentSpec, goal: Goal, seed: SeedLike = 0,
+                 rewards: RewardConfig | None = None, max_actions: int | None = None,
+                 start: tuple[int, int] | None = None) -> None:
+        if max_actions is not None and max_actions < 1:
+            raise ScoutError("max_actions must be at least 1 (or None for no cap)")
+        for sensor in agent.sensors:
+            if sensor.element_type not in world.layers:
+                raise ScoutError(f"sensor {sensor.name!r} measures {sensor.element_type!r}, "
+                                 f"which world {world.name!r} does not have")
+        self.world = world
+        self.agent = agent
+        self.goal = goal
+        self.rewards = rewards or RewardConfig()
+        self.max_actions = max_actions
+        self.seed = seed
+        self._start_rng, self.controller_rng = operation_streams(seed)
+        self._prepare_tables()
+        goal.attach(self)
+        self._start = start if start is not None else self._draw_start()
+        self.reset()
+
+    # ---------- static tables ----------
+
+    def _prepare_tables(self) -> None:
+        world, agent = self.world, self.agent
+        height, width, scale = world.height, world.width, world.scale
+        cells = height * width
+        self.cells = cells
+        sensors = agent.sensors
+        self.sensor_names = tuple(s.name for s in sensors)
+        self.element_types = tuple(s.element_type for s in sensors)
+        self._element_row = {element: e for e, element in enumerate(self.element_types)}
+        self.geometry = grid_geometry(height, width, tuple(disc_radius_cells(s.range, scale) for s in sensors))
+        self._indicator = np.array([s.element_type in self.goal.indicators for s in sensors], dtype=bool)
+        self._hazard = np.array([s.hazard for s in sensors], dtype=bool)
+        truth = np.full((len(sensors), cells + 1), np.nan)
+        for e, element in enumerate(self.element_types):
+            truth[e, :cells] = world.layers[element].ravel()
+        self._truth = truth
+        self._scan_cost = [s.energy_expense * agent.scan_energy_factor for s in sensors]
+        self._scan_actions = tuple(f"scan:{name}" for name in self.sensor_names)
+        self._action_kind = {name: (True, q) for q, name in enumerate(MOVES)}
+        self._action_kind.update({a: (False, e) for e, a in enumerate(self._scan_actions)})
+        config = self.rewards
+        self._reward_weights = (
+            config.short_health_weight, config.short_energy_weight, config.short_action_weight,
+            (config.short_health_weight + config.short_energy_weight + config.short_action_weight) or 1.0,
+            config.max_health, config.max_energy,
+        )
+        self._n = len(sensors)
+        self._width = width
+        self._prepare_moves()
+        self._prepare_damage()
+        self._options: dict[int, tuple] = {}
+
+    def _options_at(self, index: int) -> tuple:
+        """Actions possible at a cell ignoring energy, their costs, and the largest cost."""
+        options = [(MOVES[q], self._move_cost[index][q]) for q in range(4) if self._move_dest[index][q] != self.cells]
+        options += list(zip(self._scan_actions, self._scan_cost))
+        entry = (tuple(a for a, _ in options), tuple(options), max(c for _, c in options))
+        self._options[index] = entry
+        return entry
+
+    def _prepare_moves(self) -> None:
+        world, mobility = self.world, self.agent.mobility
+        height, width, scale = world.height, world.width, world.scale
+        elevation = world.layers.get("Elevation", np.zeros((height, width)))
+        dest = self.geometry.neighbours
+        flat = np.append(elevation.ravel(), np.nan)
+        rise = flat[dest] - flat[:-1, None]
+        rise = np.where(np.isnan(rise), 0.0, rise)
+        slope = rise / scale
+        distance_ft = np.sqrt(scale * scale + rise * rise)
+        factor = np.maximum(0.0, 1.0 + mobility.slope_cost * slope)
+        cost = mobility.movement_cost * factor * distance_ft * mobility.energy_factor
+        fails = slope > mobility.movement_slope_upper_threshold
+        fall = np.where(slope < mobility.movement_slope_lower_threshold,
+                        np.abs(slope) * distance_ft * mobility.fall_damage_factor
+                        * (1.0 - mobility.movement_damage_resistance), 0.0)
+        self._move_dest = dest.tolist()
+        self._move_cost = cost.tolist()
+        self._move_fails = fails.tolist()
+        self._fall_damage = fall.tolist()
+
+    def _prepare_damage(self) -> None:
+        damage = np.zeros(self.cells)
+        for durability in self.agent.durabilities:
+            layer = self.world.layers.get(durability.element_type)
+            if layer is None:
+                continue
+            values = layer.ravel()
+            beyond = np.zeros(self.cells)
+            if durability.damage_upper_threshold is not None:
+                beyond = np.where(values > durability.damage_upper_threshold,
+                                  values - durability.damage_upper_threshold, beyond)
+            if durability.damage_lower_threshold is not None:
+                beyond = np.where(values < durability.damage_lower_threshold,
+                                  durability.damage_lower_threshold - values, beyond)
+            damage += beyond * (1.0 - durability.damage_resistance) * durability.damage_per_unit
+        self._cell_damage = damage.tolist()
+        self.hazard_cells = damage > 0
+        if "Water Depth" in self.world.layers:
+            self.hazard_cells |= self.world.layers["Water Depth"].ravel() > 0
+
+    def _draw_start(self) -> tuple[int, int]:
+        """SPEC: a random cell with no hazard and no anomaly within 3 cells; if the
+        world has none, the clearance and then the hazard rule are dropped."""
+        world = self.world
+        anomaly = world.anomaly_mask()
+        near = anomaly.copy()
+        for _ in range(START_CLEARANCE_CELLS):
+            near |= neighbours8(near)
+        safe = ~self.hazard_cells.reshape(world.height, world.width)
+        for candidates in (safe & ~near, safe & ~anomaly, ~anomaly):
+            flat = np.flatnonzero(candidates)
+            if flat.size:
+                index = int(flat[int(self._start_rng.random() * flat.size)])
+                return divmod(index, world.width)
+        raise ScoutError(f"world {world.name!r} has no cell an agent can start on")
+
+    # ---------- operation ----------
+
+    def reset(self) -> AgentState:
+        """Put the agent back on its start cell with an empty internal map."""
+        r, c = self._start
+        if not (0 <= r < self.world.height and 0 <= c < self.world.width):
+            raise ScoutError(f"start cell {self._start} lies outside the {self.world.height}x{self.world.width} grid")
+        self.position = r * self.world.width + c
+        self.health = float(self.agent.health)
+        self.energy = float(self.agent.energy)
+        n = len(self.element_types)
+        # rows 0..n-1: 1.0 where known; rows n..2n-1: known values, 0.0 where unknown
+        self._known_values = np.zeros((2 * n, self.cells + 1))
+        self._known_values[:n, self.cells] = 1.0  # read by the projection's empty-cone entries
+        self._internal = np.full((n, self.cells + 1), np.nan)
+        self._known_count = [0] * n
+        self._visited = bytearray(self.cells)
+        self._visited[self.position] = 1
+        self.events: list[Event] = []
+        self.end: LongTermEvent | None = None
+        self._state: AgentState | None = None
+        self._completion = self.goal.completion(self)
+        return self.state()
+
+    @property
+    def start(self) -> tuple[int, int]:
+        return self._start
+
+    @property
+    def row_col(self) -> tuple[int, int]:
+        return divmod(self.position, self.world.width)
+
+    @property
+    def done(self) -> bool:
+        return self.end is not None
+
+    @property
+    def internal_map(self) -> dict[str, np.ndarray]:
+        """What the agent knows, per element type: (height, width) arrays, NaN unknown."""
+        shape = (self.world.height, self.world.width)
+        return {element: self._internal[e, :-1].reshape(shape).copy() for e, element in enumerate(self.element_types)}
+
+    def known_fraction(self, element: str) -> float:
+        e = self._element_row.get(element)
+        return 0.0 if e is None else self._known_count[e] / self.cells
+
+    def goal_completion(self) -> float:
+        return self._completion
+
+    def valid_actions(self) -> Sequence[str]:
+        """Moves that stay on the grid and scans, each only if the agent can pay for it."""
+        if self.end is not None:
+            return ()
+        entry = self._options.get(self.position)
+        names, options, most = entry if entry is not None else self._options_at(self.position)
+        if self.energy >= most:
+            return names
+        return tuple(action for action, cost in options if cost <= self.energy)
+
+    def state(self) -> AgentState:
+        if self._state is None:
+            self._state = self._compute_state()
+        return self._state
+
+    def _compute_state(self) -> AgentState:
+        position = self.position
+        geometry = self.geometry
+        n = self._n
+        here_index, neighbour_index = geometry.lookups(position)
+        totals = self._known_values @ geometry.projection(position)
+        counts = totals[:n, :4]
+        internal = self._internal
+        here = internal.take(here_index)
+        average = totals[n:, :4] * geometry.reciprocal.take(counts.astype(np.intp)) - here
+        immediate = internal.take(neighbour_index) - here
+        r, c = divmod(position, self._width)
+        return AgentState(r, c, self.health, self.energy, self.element_types, self._indicator, self._hazard,
+                          totals[:n, 8:].diagonal(), totals[:n, 4:8], average, immediate)
+
+    def step(self, action: str) -> Event:
+        if self.end is not None:
+            raise ScoutError("the operation has ended; call reset() to start again")
+        kind = self._action_kind.get(action)
+        if kind is None:
+            raise ScoutError(f"unknown action {action!r}; actions: {', '.join(self._action_kind)}")
+        state = self._state if self._state is not None else self.state()
+        position = self.position
+        is_move, slot = kind
+        if is_move:
+            dest = self._move_dest[position][slot]
+            if dest == self.cells:
+                raise ScoutError(f"action {action!r} would leave the grid")
+            cost = self._move_cost[position][slot]
+            if cost > self.energy:
+                raise ScoutError(f"action {action!r} costs {cost:.3f} energy; the agent has {self.energy:.3f}")
+            if self._move_fails[position][slot]:
+                success, damage, action_share = False, 0.0, 0.0
+            else:
+                success = True
+                damage = self._fall_damage[position][slot]
+                action_share = 0.0 if self._visited[dest] else 1.0
+                self.position = position = dest
+                self._visited[dest] = 1
+        else:
+            cost = self._scan_cost[slot]
+            if cost > self.energy:
+                raise ScoutError(f"action {action!r} costs {cost:.3f} energy; the agent has {self.energy:.3f}")
+            success, damage = True, 0.0
+            action_share = self._scan(slot, position)
+        damage += self._cell_damage[position]
+        health_before, energy_before = self.health, self.energy
+        health = health_before - damage
+        energy = energy_before - cost
+        self.health = health = health if health > 0.0 else 0.0
+        self.energy = energy = energy if energy > 0.0 else 0.0
+        health_change = health - health_before
+        energy_change = energy - energy_before
+        # algorithm 1, with the weights folded in by _reward_weights
+        if health > 0.0:
+            w_health, w_energy, w_action, w_total, max_health, max_energy = self._reward_weights
+            reward = ((1.0 + health_change / max_health) * w_health + (1.0 + energy_change / max_energy) * w_energy
+                      + action_share * w_action) / w_total
+        else:
+            reward = 0.0
+        r, c = divmod(position, self._width)
+        event = Event(len(self.events), state, action, success, health_change, energy_change, reward, r, c)
+        self.events.append(event)
+        self._state = None
+        self._completion = completion = self.goal.completion(self)
+        if health <= 0.0 or completion >= 1.0 or energy <= 0.0 or (
+                self.max_actions is not None and len(self.events) >= self.max_actions) or not self.valid_actions():
+            self._finish(self._end_reason())
+        return event
+
+    def _scan(self, slot: int, position: int) -> float:
+        """Copy the true values of the sensor's disc into the internal map; return the
+        share of scanned cells that were unknown before."""
+        indices = self.geometry.disc_indices(position, slot)
+        known_row = self._known_values[slot]
+        scanned = indices.size
+        newly = scanned - int(known_row[indices].sum())
+        if newly:
+            values = self._truth[slot, indices]
+            known_row[indices] = 1.0
+            self._known_values[self._n + slot, indices] = values
+            self._internal[slot, indices] = values
+            self._known_count[slot] += newly
+        return newly / scanned
+
+    def _end_reason(self) -> str:
+        if self.health <= 0.0:
+            return "health"
+        if self._completion >= 1.0:
+            return "goal"
+        if self.energy <= 0.0 or not self.valid_actions():
+            return "energy"
+        return "action-cap"
+
+    def _finish(self, reason: str) -> None:
+        config = self.rewards
+        health = self.health / config.max_health
+        energy = self.energy / config.max_energy
+        long_term = long_term_reward(config, goal_completion=self._completion, remaining_health=health,
+                                     remaining_energy=energy)
+        per_action = propagate(config, long_term, len(self.events)).tolist()
+        for event, value in zip(self.events, per_action):
+            event.long_term_reward = value
+        self.end = LongTermEvent(reason, len(self.events), self._completion, self.health, self.energy,
+                                 long_term, per_action)
+
+    def stop(self, reason: str = "stopped") -> LongTermEvent:
+        """End the operation now (a face's own limit); rewards are assigned as usual."""
+        if self.end is None:
+            self._finish(reason)
+        return self.end

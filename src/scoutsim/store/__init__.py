@@ -1,0 +1,1 @@
+"""Persistence: the SQLite workspace and atomic file writes."""

@@ -1,0 +1,130 @@
+"""The workspace: one SQLite database of saved templates, worlds and operation logs.
+
+Location: `--workspace PATH`, else `$SCOUT_WORKSPACE`, else
+`$XDG_DATA_HOME/scoutsim/workspace.sqlite` (`~/.local/share/scoutsim/...`).
+Every write is one transaction; saving under an existing name is refused unless
+`overwrite=True`, so nothing saved is lost by accident.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import sqlite3
+import time
+from contextlib import closing
+from pathlib import Path
+from typing import Any
+
+from scoutsim.errors import WorkspaceError
+
+KINDS = ("template", "world", "operation")
+NAME_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
+SCHEMA_VERSION = 1
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS entries (
+    kind TEXT NOT NULL,
+    name TEXT NOT NULL,
+    created REAL NOT NULL,
+    summary TEXT NOT NULL,
+    body TEXT NOT NULL,
+    PRIMARY KEY (kind, name)
+);
+"""
+
+
+def default_workspace_path() -> Path:
+    env = os.environ.get("SCOUT_WORKSPACE")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_DATA_HOME") or str(Path.home() / ".local" / "share")
+    return Path(base) / "scoutsim" / "workspace.sqlite"
+
+
+def check_name(name: str) -> str:
+    if not isinstance(name, str) or not NAME_PATTERN.match(name) or ".." in name:
+        raise WorkspaceError(
+            f"invalid name {name!r}: use 1-64 letters, digits, '_', '-' or '.', starting with a letter or digit"
+        )
+    return name
+
+
+def _check_kind(kind: str) -> str:
+    if kind not in KINDS:
+        raise WorkspaceError(f"unknown kind {kind!r}; kinds: {', '.join(KINDS)}")
+    return kind
+
+
+class Workspace:
+    def __init__(self, path: str | Path | None = None) -> None:
+        self.path = Path(path) if path is not None else default_workspace_path()
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            with closing(self._connect()) as db, db:
+                db.executescript(_SCHEMA)
+                row = db.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone()
+                if row is None:
+                    db.execute("INSERT INTO meta VALUES ('schema', ?)", (str(SCHEMA_VERSION),))
+                elif int(row[0]) != SCHEMA_VERSION:
+                    raise WorkspaceError(f"workspace {self.path} has schema {row[0]}, this version reads {SCHEMA_VERSION}")
+        except sqlite3.DatabaseError as exc:
+            raise WorkspaceError(f"cannot open workspace {self.path}: {exc}") from None
+        except OSError as exc:
+            raise WorkspaceError(f"cannot create workspace {self.path}: {exc.strerror}") from None
+
+    def _connect(self) -> sqlite3.Connection:
+        db = sqlite3.connect(self.path, timeout=30)
+        db.execute("PRAGMA journal_mode=WAL")
+        db.execute("PRAGMA foreign_keys=ON")
+        return db
+
+    def save(self, kind: str, name: str, body: dict[str, Any], summary: dict[str, Any] | None = None,
+             overwrite: bool = False) -> None:
+        _check_kind(kind)
+        check_name(name)
+        text = json.dumps(body, separators=(",", ":"))
+        with closing(self._connect()) as db, db:
+            exists = db.execute("SELECT 1 FROM entries WHERE kind = ? AND name = ?", (kind, name)).fetchone()
+            if exists and not overwrite:
+                raise WorkspaceError(f"a {kind} named {name!r} already exists in the workspace (use --force to replace it)")
+            db.execute(
+                "INSERT OR REPLACE INTO entries (kind, name, created, summary, body) VALUES (?, ?, ?, ?, ?)",
+                (kind, name, time.time(), json.dumps(summary or {}), text),
+            )
+
+    def load(self, kind: str, name: str) -> dict[str, Any]:
+        _check_kind(kind)
+        check_name(name)
+        with closing(self._connect()) as db:
+            row = db.execute("SELECT body FROM entries WHERE kind = ? AND name = ?", (kind, name)).fetchone()
+        if row is None:
+            raise WorkspaceError(f"no {kind} named {name!r} in the workspace {self.path}")
+        return json.loads(row[0])
+
+    def exists(self, kind: str, name: str) -> bool:
+        _check_kind(kind)
+        with closing(self._connect()) as db:
+            return db.execute("SELECT 1 FROM entries WHERE kind = ? AND name = ?", (kind, name)).fetchone() is not None
+
+    def delete(self, kind: str, name: str) -> None:
+        _check_kind(kind)
+        check_name(name)
+        with closing(self._connect()) as db, db:
+            cursor = db.execute("DELETE FROM entries WHERE kind = ? AND name = ?", (kind, name))
+        if cursor.rowcount == 0:
+            raise WorkspaceError(f"no {kind} named {name!r} in the workspace {self.path}")
+
+    def list(self, kind: str | None = None) -> list[dict[str, Any]]:
+        query = "SELECT kind, name, created, summary FROM entries"
+        args: tuple = ()
+        if kind is not None:
+            _check_kind(kind)
+            query += " WHERE kind = ?"
+            args = (kind,)
+        query += " ORDER BY kind, name"
+        with closing(self._connect()) as db:
+            rows = db.execute(query, args).fetchall()
+        return [{"kind": k, "name": n, "created": c, "summary": json.loads(s)} for k, n, c, s in rows]

@@ -1,0 +1,101 @@
+"""Anomalies and their effects (thesis 3.2, 3.5.4, appendix A-5..A-7; SPEC "Anomalies").
+
+An anomaly occupies one or more hazard-free cells and radiates effects that change
+element layers around it. Effects whose element is absent from the world are skipped.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import ClassVar, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from scoutsim.world.components import ANOMALIES
+from scoutsim.world.quantities import Measure
+
+_NEIGHBOURS4 = ((-1, 0), (1, 0), (0, -1), (0, 1))
+
+
+class AnomalySpec(BaseModel):
+    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+    anomaly_name: ClassVar[str]
+
+    def cell_count(self, scale: float) -> int:
+        raise NotImplementedError
+
+    def apply_effects(self, layers: dict[str, np.ndarray], cells: list[tuple[int, int]], scale: float) -> None:
+        raise NotImplementedError
+
+    def parameters(self) -> dict[str, float]:
+        return self.model_dump(by_alias=True, exclude={"kind"}, mode="python")
+
+
+def place_cells(free: np.ndarray, count: int, rng: np.random.Generator) -> list[tuple[int, int]]:
+    """A random free cell, then random free side-neighbours until `count` cells."""
+    candidates = np.flatnonzero(free)
+    if candidates.size == 0:
+        return []
+    start = divmod(int(candidates[int(rng.random() * candidates.size)]), free.shape[1])
+    cells = [start]
+    taken = {start}
+    while len(cells) < count:
+        options = sorted(
+            {(r + dr, c + dc) for r, c in cells for dr, dc in _NEIGHBOURS4
+             if 0 <= r + dr < free.shape[0] and 0 <= c + dc < free.shape[1]
+             and free[r + dr, c + dc] and (r + dr, c + dc) not in taken}
+        )
+        if not options:
+            break
+        cell = options[int(rng.random() * len(options))]
+        cells.append(cell)
+        taken.add(cell)
+    return cells
+
+
+def distance_to_cells_ft(shape: tuple[int, int], cells: list[tuple[int, int]], scale: float) -> np.ndarray:
+    """Euclidean distance in feet from every cell centre to the nearest of `cells`."""
+    rows = np.arange(shape[0], dtype=float)[:, None, None]
+    cols = np.arange(shape[1], dtype=float)[None, :, None]
+    source = np.asarray(cells, dtype=float)
+    d2 = (rows - source[:, 0]) ** 2 + (cols - source[:, 1]) ** 2
+    return np.sqrt(d2.min(axis=2)) * scale
+
+
+def sound_effect(ambient: np.ndarray, level_db: float, distance_ft: np.ndarray,
+                 reference_ft: float = 1.0) -> np.ndarray:
+    """A point source of `level_db` at `reference_ft`, falling 20·log10(d) dB with
+    distance and added to the ambient level as sound energy."""
+    d = np.maximum(distance_ft, reference_ft) / reference_ft
+    source = level_db - 20.0 * np.log10(d)
+    return 10.0 * np.log10(10.0 ** (ambient / 10.0) + 10.0 ** (source / 10.0))
+
+
+def heat_effect(ambient: np.ndarray, heat: float, distance_ft: np.ndarray, body_radius_ft: float) -> np.ndarray:
+    """The body's cells take `heat`; elsewhere the excess over ambient falls with the
+    square of distance beyond the body's radius."""
+    safe = np.where(distance_ft > 0, distance_ft, 1.0)
+    share = np.where(distance_ft > 0, np.minimum(1.0, (body_radius_ft / safe) ** 2), 1.0)
+    return ambient + (heat - ambient) * share
+
+
+@ANOMALIES.register("Human")
+class Human(AnomalySpec):
+    """Appendix A-7: a person, radiating sound and heat."""
+
+    anomaly_name: ClassVar[str] = "Human"
+    kind: Literal["Human"] = Field("Human", alias="anomaly")
+    area: Measure("ft", 6.0, "Body size (diameter)", gt=0, le=1000) = Field(6.0, alias="Area")
+    sound: Measure("dB", 40.0, "Sound level 1 ft from the person", ge=0, le=200) = Field(40.0, alias="Sound")
+    heat: Measure("degrees F", 98.6, "Body temperature", ge=-200, le=400) = Field(98.6, alias="Heat")
+
+    def cell_count(self, scale: float) -> int:
+        return max(1, math.ceil(self.area / scale - 1e-9))
+
+    def apply_effects(self, layers, cells, scale) -> None:
+        distance = distance_to_cells_ft(next(iter(layers.values())).shape, cells, scale)
+        if "Decibel" in layers:
+            layers["Decibel"][:] = sound_effect(layers["Decibel"], self.sound, distance)
+        if "Temperature" in layers:
+            layers["Temperature"][:] = heat_effect(layers["Temperature"], self.heat, distance, self.area / 2.0)

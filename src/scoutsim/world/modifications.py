@@ -1,0 +1,232 @@
+"""Terrain modifications (thesis 3.5.3, algorithm 3, appendix C-3; SPEC "Building a world").
+
+Modifications run in template order. Each one starts on, and grows into, only cells
+that no earlier modification changed; the cells it changes join `modified`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import ClassVar, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from scoutsim.world.components import MODIFICATIONS
+from scoutsim.world.layers import edge_depth
+from scoutsim.world.quantities import Measure
+
+_NEIGHBOURS8 = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
+
+
+class TerrainModification(BaseModel):
+    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+    elements: ClassVar[tuple[str, ...]]
+
+    def modify(self, layers: dict[str, np.ndarray], modified: np.ndarray, scale: float,
+               rng: np.random.Generator) -> None:
+        """Change `layers` in place and mark the changed cells in `modified`."""
+        raise NotImplementedError
+
+
+def _random_free_cell(free: np.ndarray, rng: np.random.Generator) -> tuple[int, int] | None:
+    candidates = np.flatnonzero(free)
+    if candidates.size == 0:
+        return None
+    index = int(candidates[int(rng.random() * candidates.size)])
+    return divmod(index, free.shape[1])
+
+
+def grow_feature(free: np.ndarray, target_cells: int, rng: np.random.Generator) -> list[tuple[int, int]]:
+    """Algorithm 3's walk: a random free start cell, then random free 8-neighbours of
+    the feature, until it has `target_cells` cells or cannot grow. Returns the cells
+    in the order they joined (the start cell first), or [] when no cell is free."""
+    start = _random_free_cell(free, rng)
+    if start is None:
+        return []
+    height, width = free.shape
+    taken = np.zeros_like(free)
+    taken[start] = True
+    cells = [start]
+    frontier: list[tuple[int, int]] = []
+    queued = np.zeros_like(free)
+
+    def enqueue_neighbours(cell: tuple[int, int]) -> None:
+        r, c = cell
+        for dr, dc in _NEIGHBOURS8:
+            nr, nc = r + dr, c + dc
+            if 0 <= nr < height and 0 <= nc < width and free[nr, nc] and not taken[nr, nc] and not queued[nr, nc]:
+                queued[nr, nc] = True
+                frontier.append((nr, nc))
+
+    enqueue_neighbours(start)
+    while len(cells) < target_cells and frontier:
+        pick = int(rng.random() * len(frontier))
+        frontier[pick], frontier[-1] = frontier[-1], frontier[pick]
+        cell = frontier.pop()
+        taken[cell] = True
+        cells.append(cell)
+        enqueue_neighbours(cell)
+    return cells
+
+
+def target_size(coverage_percent: float, height: int, width: int) -> int:
+    return max(1, int(round(coverage_percent / 100.0 * height * width)))
+
+
+def slope_profile(mask: np.ndarray, slope_percent: float) -> np.ndarray:
+    """How much of the feature's full offset each cell of `mask` keeps (SPEC "slope").
+
+    The gradient band is slope × R cells wide, R = sqrt(cells / pi) being the radius
+    of a disc of the feature's area. A cell at Chebyshev depth e from the rim keeps
+    min(1, e / (band + 1)): slope 0 keeps everything (cliff edges), larger slopes
+    lower the rim further, so edges get gentler as slope grows."""
+    count = int(mask.sum())
+    band = slope_percent / 100.0 * math.sqrt(count / math.pi)
+    depth = edge_depth(mask)
+    return np.where(mask, np.minimum(1.0, depth / (band + 1.0)), 0.0)
+
+
+def _mask_of(cells: list[tuple[int, int]], shape: tuple[int, int]) -> np.ndarray:
+    mask = np.zeros(shape, dtype=bool)
+    rows, cols = zip(*cells)
+    mask[list(rows), list(cols)] = True
+    return mask
+
+
+def _percent(description: str, default: float, **bounds: float):
+    return Measure("%", default, description, **bounds)
+
+
+@MODIFICATIONS.register("Elevation Modification")
+class ElevationModification(TerrainModification):
+    """Hills (positive modification) and valleys (negative)."""
+
+    elements: ClassVar[tuple[str, ...]] = ("Elevation",)
+    kind: Literal["Elevation Modification"] = Field("Elevation Modification", alias="terrain-modification")
+    modification: Measure("ft", 25.0, "Height added at the feature's start cell", ge=-500, le=500) = Field(
+        25.0, alias="Modification"
+    )
+    deviation: Measure("ft", 5.0, "Spread of the height added to grown cells", ge=0, le=500) = Field(
+        5.0, alias="Deviation"
+    )
+    coverage: _percent("Share of the world the feature covers", 10.0, gt=0, le=100) = Field(10.0, alias="Coverage")
+    slope: _percent("Share of the feature's radius that is a gradient", 60.0, ge=0, le=100) = Field(
+        60.0, alias="Slope"
+    )
+
+    def modify(self, layers, modified, scale, rng) -> None:
+        elevation = layers["Elevation"]
+        cells = grow_feature(~modified, target_size(self.coverage, *elevation.shape), rng)
+        if not cells:
+            return
+        offsets = np.zeros(elevation.shape)
+        offsets[cells[0]] = self.modification
+        if len(cells) > 1:
+            draws = rng.uniform(self.modification - self.deviation, self.modification + self.deviation,
+                                size=len(cells) - 1)
+            rows, cols = zip(*cells[1:])
+            offsets[list(rows), list(cols)] = draws
+        mask = _mask_of(cells, elevation.shape)
+        elevation += offsets * slope_profile(mask, self.slope)
+        modified |= mask
+
+
+@MODIFICATIONS.register("Water Pool Modification")
+class WaterPoolModification(TerrainModification):
+    """A pool: deepest at its core, shallower toward its rim over the sloped share."""
+
+    elements: ClassVar[tuple[str, ...]] = ("Water Depth",)
+    kind: Literal["Water Pool Modification"] = Field("Water Pool Modification", alias="terrain-modification")
+    max_depth: Measure("ft", 30.0, "Depth at the pool's core", gt=0, le=1000) = Field(30.0, alias="Max Depth")
+    deviation: Measure("ft", 3.0, "Spread of the core depth", ge=0, le=1000) = Field(3.0, alias="Deviation")
+    coverage: _percent("Share of the world the pool covers", 10.0, gt=0, le=100) = Field(10.0, alias="Coverage")
+    slope: _percent("Share of the pool's radius over which it shallows", 70.0, ge=0, le=100) = Field(
+        70.0, alias="Slope"
+    )
+
+    def modify(self, layers, modified, scale, rng) -> None:
+        depth = layers["Water Depth"]
+        cells = grow_feature(~modified, target_size(self.coverage, *depth.shape), rng)
+        if not cells:
+            return
+        core = rng.uniform(self.max_depth - self.deviation, self.max_depth + self.deviation, size=len(cells))
+        values = np.zeros(depth.shape)
+        rows, cols = zip(*cells)
+        values[list(rows), list(cols)] = np.maximum(core, 0.0)
+        mask = _mask_of(cells, depth.shape)
+        depth += values * slope_profile(mask, self.slope)
+        modified |= mask
+
+
+def _round_half_up(x: float) -> int:
+    return int(math.floor(x + 0.5))
+
+
+@MODIFICATIONS.register("Water Stream Modification")
+class WaterStreamModification(TerrainModification):
+    """A channel that wanders from a random start, never turning more than
+    `Max Turn` from its first heading, and stops at the grid's edge or at an earlier
+    modification."""
+
+    elements: ClassVar[tuple[str, ...]] = ("Water Depth",)
+    kind: Literal["Water Stream Modification"] = Field("Water Stream Modification", alias="terrain-modification")
+    depth: Measure("ft", 20.0, "Depth of the channel", gt=0, le=1000) = Field(20.0, alias="Depth")
+    deviation: Measure("ft", 5.0, "Spread of the channel depth", ge=0, le=1000) = Field(5.0, alias="Deviation")
+    width: Measure("ft", 25.0, "Width of the channel", gt=0, le=10000) = Field(25.0, alias="Width")
+    length: Measure("ft", 250.0, "Length of the channel", gt=0, le=100000) = Field(250.0, alias="Length")
+    max_turn: Measure("degrees", 90.0, "Largest turn away from the first heading", ge=0, le=180) = Field(
+        90.0, alias="Max Turn"
+    )
+    wander: Measure("degrees", 30.0, "Largest change of heading per cell", ge=0, le=180) = Field(
+        30.0, alias="Wander"
+    )
+    bank_depth: _percent("Depth of the banks as a share of the channel depth", 50.0, ge=0, le=100) = Field(
+        50.0, alias="Bank Depth"
+    )
+
+    def modify(self, layers, modified, scale, rng) -> None:
+        depth = layers["Water Depth"]
+        height, width = depth.shape
+        start = _random_free_cell(~modified, rng)
+        if start is None:
+            return
+        steps = max(1, _round_half_up(self.length / scale))
+        channel_width = max(1, _round_half_up(self.width / scale))
+        first_heading = rng.uniform(0.0, 2.0 * math.pi)
+        heading = first_heading
+        max_turn = math.radians(self.max_turn)
+        wander = math.radians(self.wander)
+        position = (float(start[0]), float(start[1]))
+        channel = np.zeros(depth.shape, dtype=bool)
+        across = np.linspace(-(channel_width - 1) / 2.0, (channel_width - 1) / 2.0, channel_width)
+
+        def lay(point: tuple[float, float], angle: float) -> None:
+            perp = (math.cos(angle), -math.sin(angle))
+            for offset in across:
+                r = _round_half_up(point[0] + offset * perp[0])
+                c = _round_half_up(point[1] + offset * perp[1])
+                if 0 <= r < height and 0 <= c < width and not modified[r, c]:
+                    channel[r, c] = True
+
+        lay(position, heading)
+        current = start
+        for _ in range(steps - 1):
+            for _attempt in range(8):
+                turn = heading + rng.uniform(-wander, wander)
+                turn = min(max(turn, first_heading - max_turn), first_heading + max_turn)
+                candidate = (position[0] + math.sin(turn), position[1] + math.cos(turn))
+                cell = (_round_half_up(candidate[0]), _round_half_up(candidate[1]))
+                if 0 <= cell[0] < height and 0 <= cell[1] < width and not modified[cell] and cell != current:
+                    break
+            else:
+                break
+            heading, position, current = turn, candidate, cell
+            lay(position, heading)
+        draws = rng.uniform(self.depth - self.deviation, self.depth + self.deviation, size=depth.shape)
+        values = np.where(channel, np.maximum(draws, 0.0), 0.0)
+        padded = np.pad(channel, 1, constant_values=True)
+        interior = (padded[:-2, 1:-1] & padded[2:, 1:-1] & padded[1:-1, :-2] & padded[1:-1, 2:])
+        values = np.where(channel & ~interior, values * self.bank_depth / 100.0, values)
+        depth += values
+        modified |= channel

@@ -1,0 +1,90 @@
+"""Template values given as ``{"value": v, "unit": u}`` (thesis appendix E-2..E-4).
+
+Each template field is a float with a unit kind. The template may give the value
+bare (``10``) or as the appendix does (``{"value": 10, "unit": "ft"}``); a numeric
+string (``"6"``, as the appendix's EASY template writes the Human's area) is accepted.
+A unit that is given must be one this field accepts, so ``"m"`` for a depth in feet
+is an error rather than a silent misreading.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from pydantic import BeforeValidator, Field, PlainSerializer, WithJsonSchema
+
+# canonical unit -> accepted spellings (compared lowercase, with any "(...)" or
+# " of ..." qualifier removed, so "% of the environment" reads as "%").
+UNIT_ALIASES: dict[str, frozenset[str]] = {
+    "ft": frozenset({"ft", "feet", "foot"}),
+    "dB": frozenset({"db", "decibel", "decibels"}),
+    "degrees F": frozenset({"degrees f", "degree f", "f", "°f", "degf", "fahrenheit"}),
+    "%": frozenset({"%", "percent"}),
+    "degrees": frozenset({"degrees", "degree", "deg", "°"}),
+    "cells": frozenset({"cells", "cell"}),
+    "": frozenset({""}),
+}
+
+
+def _normalise_unit(unit: str) -> str:
+    text = unit.strip().lower()
+    for marker in (" (", "(", " of "):
+        if marker in text:
+            text = text.split(marker, 1)[0]
+    return text.strip()
+
+
+def _parse_quantity(unit: str):
+    accepted = UNIT_ALIASES[unit]
+
+    def parse(raw: Any) -> Any:
+        if isinstance(raw, dict):
+            extra = set(raw) - {"value", "unit"}
+            if extra:
+                raise ValueError(f"unexpected key(s) {sorted(extra)}; a quantity has 'value' and 'unit'")
+            if "value" not in raw:
+                raise ValueError("quantity is missing 'value'")
+            given = raw.get("unit")
+            if given is not None:
+                if not isinstance(given, str):
+                    raise ValueError("'unit' must be a string")
+                if _normalise_unit(given) not in accepted:
+                    raise ValueError(f"unit {given!r} is not accepted here; use {unit!r}")
+            raw = raw["value"]
+        if isinstance(raw, bool):
+            raise ValueError("expected a number, got a boolean")
+        if isinstance(raw, str):
+            try:
+                return float(raw)
+            except ValueError:
+                raise ValueError(f"expected a number, got {raw!r}") from None
+        return raw
+
+    return parse
+
+
+def Measure(unit: str, default: float, description: str, **bounds: float) -> Any:
+    """A float template field in `unit`, bounded by `bounds` (ge, gt, le, lt)."""
+    value_schema: dict[str, Any] = {"type": "number"}
+    names = {"ge": "minimum", "gt": "exclusiveMinimum", "le": "maximum", "lt": "exclusiveMaximum"}
+    for key, limit in bounds.items():
+        value_schema[names[key]] = limit
+    schema = {
+        "type": "object",
+        "description": description,
+        "properties": {
+            "value": value_schema,
+            "unit": {"type": "string", "default": unit, "enum": sorted(UNIT_ALIASES[unit] | {unit})},
+        },
+        "required": ["value"],
+        "additionalProperties": False,
+        "default": {"value": default, "unit": unit},
+        "x-unit": unit,
+    }
+    return Annotated[
+        float,
+        BeforeValidator(_parse_quantity(unit)),
+        Field(**bounds, allow_inf_nan=False),
+        PlainSerializer(lambda v: {"value": v, "unit": unit}, return_type=dict),
+        WithJsonSchema(schema),
+    ]

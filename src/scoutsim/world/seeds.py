@@ -1,0 +1,124 @@
+"""Element seeds (thesis 3.5.2, listing 1, appendix C-2): how each layer starts.
+
+Every seed draws from the builder's random generator in a fixed order, so a world is
+a pure function of (template, seed). Defaults not given by the thesis are documented
+in docs/worlds.md.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from scoutsim.world.components import SEEDS
+from scoutsim.world.layers import smooth
+from scoutsim.world.quantities import Measure
+
+FEET_PER_DEGREE_LATITUDE = 364_000.0
+
+
+class ElementSeed(BaseModel):
+    """Parameters that produce one element type's initial layer."""
+
+    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+    element: ClassVar[str]
+
+    def build_layer(self, height: int, width: int, scale: float, rng: np.random.Generator) -> np.ndarray:
+        raise NotImplementedError
+
+
+class _UniformSmoothedSeed(ElementSeed):
+    """Uniform draws in average ± spread, then `smoothing_passes` smoothing passes."""
+
+    smoothing_radius: Measure("cells", 3, "Smoothing radius (cells)", ge=0, le=10) = Field(
+        3.0, alias="Smoothing Radius", description="Radius of the smoothing pass, in cells (SPEC: 3)"
+    )
+    smoothing_weight: Measure("", 3, "Weight of a cell's own value when smoothing", ge=0, le=1000) = Field(
+        3.0, alias="Smoothing Weight", description="Weight of a cell's own value in smoothing (SPEC: 3)"
+    )
+
+    def _spread(self, scale: float) -> float:
+        raise NotImplementedError
+
+    def build_layer(self, height: int, width: int, scale: float, rng: np.random.Generator) -> np.ndarray:
+        spread = self._spread(scale)
+        layer = rng.uniform(self.average - spread, self.average + spread, size=(height, width))
+        return smooth(layer, self.smoothing_radius, self.smoothing_weight)
+
+
+@SEEDS.register("Elevation")
+class ElevationSeed(_UniformSmoothedSeed):
+    """Listing 1: each cell uniform in average ± deviation × scale, then smoothed."""
+
+    element: ClassVar[str] = "Elevation"
+    average: Measure("ft", 0.0, "Average elevation", ge=-500, le=500) = Field(0.0, alias="Average")
+    deviation: Measure("ft", 0.15, "Elevation deviation, multiplied by the cell scale", ge=0, le=100) = Field(
+        0.15, alias="Deviation"
+    )
+
+    def _spread(self, scale: float) -> float:
+        return self.deviation * scale
+
+
+@SEEDS.register("Temperature")
+class TemperatureSeed(_UniformSmoothedSeed):
+    element: ClassVar[str] = "Temperature"
+    average: Measure("degrees F", 70.0, "Average (ambient) temperature", ge=-200, le=400) = Field(
+        70.0, alias="Average"
+    )
+    deviation: Measure("degrees F", 1.0, "Temperature deviation", ge=0, le=200) = Field(1.0, alias="Deviation")
+
+    def _spread(self, scale: float) -> float:
+        return self.deviation
+
+
+@SEEDS.register("Decibel")
+class DecibelSeed(ElementSeed):
+    """Ambient sound level everywhere, with optional uniform deviation (no smoothing)."""
+
+    element: ClassVar[str] = "Decibel"
+    average: Measure("dB", 20.0, "Ambient sound level", ge=0, le=200) = Field(20.0, alias="Average")
+    deviation: Measure("dB", 0.0, "Sound level deviation", ge=0, le=100) = Field(0.0, alias="Deviation")
+
+    def build_layer(self, height: int, width: int, scale: float, rng: np.random.Generator) -> np.ndarray:
+        if self.deviation == 0.0:
+            return np.full((height, width), self.average)
+        return rng.uniform(self.average - self.deviation, self.average + self.deviation, size=(height, width))
+
+
+@SEEDS.register("Water Depth")
+class WaterDepthSeed(ElementSeed):
+    """No water until a water modification adds some (SPEC)."""
+
+    element: ClassVar[str] = "Water Depth"
+
+    def build_layer(self, height: int, width: int, scale: float, rng: np.random.Generator) -> np.ndarray:
+        return np.zeros((height, width))
+
+
+@SEEDS.register("Latitude")
+class LatitudeSeed(ElementSeed):
+    """Root latitude at row 0, increasing southward by the cell scale in degrees."""
+
+    element: ClassVar[str] = "Latitude"
+    root: Measure("degrees", 0.0, "Latitude of the grid's first row", ge=-90, le=90) = Field(0.0, alias="Root")
+
+    def build_layer(self, height: int, width: int, scale: float, rng: np.random.Generator) -> np.ndarray:
+        rows = np.arange(height, dtype=float)[:, None] * np.ones((1, width))
+        return self.root - rows * scale / FEET_PER_DEGREE_LATITUDE
+
+
+@SEEDS.register("Longitude")
+class LongitudeSeed(ElementSeed):
+    """Root longitude at column 0, increasing eastward by the cell scale in degrees."""
+
+    element: ClassVar[str] = "Longitude"
+    root: Measure("degrees", 0.0, "Longitude of the grid's first column", ge=-180, le=180) = Field(
+        0.0, alias="Root"
+    )
+
+    def build_layer(self, height: int, width: int, scale: float, rng: np.random.Generator) -> np.ndarray:
+        cols = np.ones((height, 1)) * np.arange(width, dtype=float)[None, :]
+        return self.root + cols * scale / FEET_PER_DEGREE_LATITUDE

@@ -1,0 +1,210 @@
+"""Environment templates (thesis 3.5.1, appendix C-1, E-2..E-4).
+
+The JSON format is the appendix's: `name`, `height`, `width`, optional `scale`
+(feet per cell, default 10), `elements`, `seeds` (keyed by element name),
+`terrain-modifications` (each tagged by "terrain-modification") and `anomalies`
+(each tagged by "anomaly"). The pydantic model is built from the registries, so a
+newly registered seed, modification or anomaly is accepted and appears in the
+JSON Schema without an edit here.
+"""
+
+from __future__ import annotations
+
+import json
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any, Optional, Union
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator, model_validator
+
+from scoutsim.errors import TemplateError
+from scoutsim.world import anomalies as _anomalies  # noqa: F401  (registers components)
+from scoutsim.world import modifications as _modifications  # noqa: F401
+from scoutsim.world import seeds as _seeds  # noqa: F401
+from scoutsim.world.components import ANOMALIES, MODIFICATIONS, SEEDS
+from scoutsim.world.elements import ELEMENTS
+from scoutsim.world.quantities import Measure
+
+MAX_SIDE = 256
+"""Largest height or width a template may ask for (cells)."""
+MAX_CELLS = 65_536
+"""Largest height × width a template may ask for (cells)."""
+DEFAULT_SCALE_FT = 10.0
+BUILTIN_TEMPLATES = ("EASY", "MEDIUM", "HARD")
+
+
+class TemplateBase(BaseModel):
+    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+
+    name: str = Field(min_length=1, max_length=64, description="Name of the environment")
+    height: int = Field(ge=1, le=MAX_SIDE, description=f"Rows of cells (1–{MAX_SIDE})")
+    width: int = Field(ge=1, le=MAX_SIDE, description=f"Columns of cells (1–{MAX_SIDE})")
+    scale: Measure("ft", DEFAULT_SCALE_FT, "Width of one cell", gt=0, le=10000) = Field(
+        DEFAULT_SCALE_FT, description="Feet per cell"
+    )
+    elements: list[str] = Field(min_length=1, description="Element types present in the world")
+
+    @field_validator("height", "width", mode="before")
+    @classmethod
+    def _integer_size(cls, value: Any) -> Any:
+        if isinstance(value, bool) or (isinstance(value, float) and not value.is_integer()):
+            raise ValueError("must be a whole number of cells")
+        return value
+
+    @field_validator("elements")
+    @classmethod
+    def _known_elements(cls, value: list[str]) -> list[str]:
+        for name in value:
+            if name not in ELEMENTS:
+                raise ValueError(f"unknown element {name!r}; known: {', '.join(ELEMENTS)}")
+        if len(set(value)) != len(value):
+            raise ValueError("elements are listed more than once")
+        return value
+
+    @model_validator(mode="before")
+    @classmethod
+    def _check_components(cls, data: Any) -> Any:
+        if not isinstance(data, dict):
+            return data
+        seeds = data.get("seeds", {})
+        if isinstance(seeds, dict):
+            elements = data.get("elements") if isinstance(data.get("elements"), list) else []
+            for key in seeds:
+                if key not in SEEDS:
+                    raise ValueError(f"seeds: unknown element {key!r}; known: {', '.join(SEEDS.names())}")
+                if key not in elements:
+                    raise ValueError(f"seeds: {key!r} has a seed but is not listed in elements")
+        for field, tag, registry in (("terrain-modifications", "terrain-modification", MODIFICATIONS),
+                                     ("anomalies", "anomaly", ANOMALIES)):
+            items = data.get(field, [])
+            if not isinstance(items, list):
+                continue
+            for index, item in enumerate(items):
+                if not isinstance(item, dict):
+                    continue
+                if tag not in item:
+                    raise ValueError(f"{field}.{index}: missing {tag!r} naming its type")
+                if item[tag] not in registry:
+                    raise ValueError(
+                        f"{field}.{index}: unknown {registry.kind} {item[tag]!r}; known: {', '.join(registry.names())}"
+                    )
+        return data
+
+    @model_validator(mode="after")
+    def _check_size_and_needs(self) -> "TemplateBase":
+        if self.height * self.width > MAX_CELLS:
+            raise ValueError(f"height × width = {self.height * self.width} exceeds the cap of {MAX_CELLS} cells")
+        for index, modification in enumerate(self.terrain_modifications):
+            for element in modification.elements:
+                if element not in self.elements:
+                    raise ValueError(
+                        f"terrain-modifications.{index} ({modification.kind}) needs element {element!r}, "
+                        "which is not listed in elements"
+                    )
+        return self
+
+    def seed_for(self, element: str):
+        """The template's seed for `element`, or the element's default seed."""
+        given = getattr(self.seeds, _field_name(element), None)
+        return given if given is not None else SEEDS.get(element)()
+
+    def to_json_dict(self) -> dict[str, Any]:
+        return self.model_dump(by_alias=True, mode="json", exclude_none=True)
+
+
+def _field_name(element: str) -> str:
+    return element.lower().replace(" ", "_")
+
+
+def _tagged_union(registry, tag: str):
+    classes = [cls for _, cls in registry.items()]
+    if len(classes) == 1:
+        return classes[0]
+    return Annotated[Union[tuple(classes)], Field(discriminator="kind")]
+
+
+@lru_cache(maxsize=8)
+def _template_model(versions: tuple[int, int, int]) -> type[TemplateBase]:
+    seed_fields = {
+        _field_name(element): (Optional[cls], Field(None, alias=element)) for element, cls in SEEDS.items()
+    }
+    seeds_model = create_model("Seeds", __config__=ConfigDict(extra="forbid", populate_by_name=True), **seed_fields)
+    return create_model(
+        "Template",
+        __base__=TemplateBase,
+        seeds=(seeds_model, Field(default_factory=seeds_model, description="Element seeds, keyed by element name")),
+        terrain_modifications=(
+            list[_tagged_union(MODIFICATIONS, "terrain-modification")],
+            Field(default_factory=list, alias="terrain-modifications", description="Applied in order"),
+        ),
+        anomalies=(list[_tagged_union(ANOMALIES, "anomaly")], Field(default_factory=list)),
+    )
+
+
+def template_model() -> type[TemplateBase]:
+    return _template_model((SEEDS.version, MODIFICATIONS.version, ANOMALIES.version))
+
+
+Template = TemplateBase
+
+
+def template_schema() -> dict[str, Any]:
+    return template_model().model_json_schema(by_alias=True)
+
+
+def format_validation_error(error: ValidationError) -> str:
+    lines = []
+    for item in error.errors():
+        location = ".".join(str(part) for part in item["loc"]) or "template"
+        message = item["msg"]
+        if message.startswith("Value error, "):
+            message = message[len("Value error, "):]
+        lines.append(f"{location}: {message}")
+    return "\n".join(lines)
+
+
+def parse_template(data: Any) -> TemplateBase:
+    """Validate a template given as a dict (or JSON text); raise TemplateError naming the field."""
+    if isinstance(data, (str, bytes)):
+        try:
+            data = json.loads(data)
+        except json.JSONDecodeError as exc:
+            raise TemplateError(f"malformed JSON: {exc}") from None
+    if not isinstance(data, dict):
+        raise TemplateError("a template must be a JSON object")
+    try:
+        return template_model().model_validate(data)
+    except ValidationError as exc:
+        raise TemplateError(format_validation_error(exc)) from None
+
+
+def load_template(path: str | Path) -> TemplateBase:
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise TemplateError(f"cannot read template {str(path)!r}: {exc.strerror}") from None
+    try:
+        return parse_template(text)
+    except TemplateError as exc:
+        raise TemplateError(f"{path}: {exc}") from None
+
+
+def load_builtin_template(name: str) -> TemplateBase:
+    key = name.upper()
+    if key not in BUILTIN_TEMPLATES:
+        raise TemplateError(f"unknown built-in template {name!r}; built-in: {', '.join(BUILTIN_TEMPLATES)}")
+    text = resources.files("scoutsim.data.templates").joinpath(f"{key}.json").read_text(encoding="utf-8")
+    return parse_template(text)
+
+
+def resolve_template(name_or_path: str) -> TemplateBase:
+    """A built-in template by name (EASY, MEDIUM, HARD) or a template file by path."""
+    if name_or_path.upper() in BUILTIN_TEMPLATES:
+        return load_builtin_template(name_or_path)
+    if Path(name_or_path).is_file():
+        return load_template(name_or_path)
+    raise TemplateError(
+        f"template {name_or_path!r} is neither a built-in ({', '.join(BUILTIN_TEMPLATES)}) nor a file"
+    )

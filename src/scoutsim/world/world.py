@@ -1,0 +1,128 @@
+"""The World (thesis appendix A-1): a grid of element layers plus placed anomalies.
+
+Layers are float64 arrays of shape (height, width); row 0 is the north edge. The
+file format is versioned JSON (docs/worlds.md); floats are written in Python's
+shortest round-trip form, so a world file is byte-identical for the same world.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from scoutsim.errors import ScoutError
+from scoutsim.world.elements import ELEMENTS
+
+WORLD_FORMAT = "scoutsim.world"
+WORLD_VERSION = 1
+
+
+@dataclass(frozen=True)
+class Anomaly:
+    """A placed anomaly: its type, the cells it occupies and its parameters."""
+
+    kind: str
+    cells: tuple[tuple[int, int], ...]
+    parameters: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class World:
+    name: str
+    height: int
+    width: int
+    scale: float
+    layers: dict[str, np.ndarray]
+    anomalies: list[Anomaly]
+    template: str | None = None
+    seed: int | None = None
+
+    def layer(self, element: str) -> np.ndarray:
+        try:
+            return self.layers[element]
+        except KeyError:
+            raise KeyError(f"world {self.name!r} has no {element!r} layer; it has {', '.join(self.layers)}") from None
+
+    def anomaly_mask(self, kind: str | None = None) -> np.ndarray:
+        mask = np.zeros((self.height, self.width), dtype=bool)
+        for anomaly in self.anomalies:
+            if kind is None or anomaly.kind == kind:
+                for r, c in anomaly.cells:
+                    mask[r, c] = True
+        return mask
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "format": WORLD_FORMAT,
+            "version": WORLD_VERSION,
+            "name": self.name,
+            "template": self.template,
+            "seed": self.seed,
+            "height": self.height,
+            "width": self.width,
+            "scale": self.scale,
+            "layers": {name: values.tolist() for name, values in self.layers.items()},
+            "anomalies": [
+                {"anomaly": a.kind, "cells": [list(cell) for cell in a.cells], "parameters": a.parameters}
+                for a in self.anomalies
+            ],
+        }
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), separators=(",", ":")) + "\n"
+
+    def save(self, path: str | Path) -> None:
+        from scoutsim.store.files import atomic_write_text
+
+        atomic_write_text(Path(path), self.to_json())
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "World":
+        if not isinstance(data, dict) or data.get("format") != WORLD_FORMAT:
+            raise ScoutError(f"not a world file (expected \"format\": \"{WORLD_FORMAT}\")")
+        if data.get("version") != WORLD_VERSION:
+            raise ScoutError(f"unsupported world file version {data.get('version')!r}; this is version {WORLD_VERSION}")
+        try:
+            height, width = int(data["height"]), int(data["width"])
+            layers = {}
+            for name, values in data["layers"].items():
+                if name not in ELEMENTS:
+                    raise ScoutError(f"world layer {name!r} is not a known element type")
+                array = np.asarray(values, dtype=float)
+                if array.shape != (height, width):
+                    raise ScoutError(f"world layer {name!r} has shape {array.shape}, expected {(height, width)}")
+                layers[name] = array
+            anomalies = [
+                Anomaly(item["anomaly"], tuple((int(r), int(c)) for r, c in item["cells"]), dict(item.get("parameters", {})))
+                for item in data.get("anomalies", [])
+            ]
+            for anomaly in anomalies:
+                for r, c in anomaly.cells:
+                    if not (0 <= r < height and 0 <= c < width):
+                        raise ScoutError(f"anomaly {anomaly.kind!r} cell {(r, c)} lies outside the grid")
+            return cls(
+                name=str(data["name"]), height=height, width=width, scale=float(data["scale"]),
+                layers=layers, anomalies=anomalies, template=data.get("template"), seed=data.get("seed"),
+            )
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ScoutError(f"malformed world file: {exc!r}") from None
+
+    @classmethod
+    def from_json(cls, text: str) -> "World":
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise ScoutError(f"malformed JSON in world file: {exc}") from None
+        return cls.from_dict(data)
+
+    @classmethod
+    def load(cls, path: str | Path) -> "World":
+        try:
+            text = Path(path).read_text(encoding="utf-8")
+        except OSError as exc:
+            raise ScoutError(f"cannot read world file {str(path)!r}: {exc.strerror}") from None
+        return cls.from_json(text)
