@@ -13,6 +13,7 @@ from typing import Any, Optional
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from scoutsim import __version__
@@ -37,11 +38,6 @@ out = Console()
 err = Console(stderr=True)
 
 WORKSPACE_HELP = "Workspace database (default: $SCOUT_WORKSPACE or ~/.local/share/scoutsim/workspace.sqlite)."
-
-
-def _fail(message: str) -> None:
-    err.print(f"[bold red]error:[/] {message}", highlight=False, markup=True, soft_wrap=True)
-    raise typer.Exit(2)
 
 
 def _workspace(ctx: typer.Context):
@@ -118,9 +114,8 @@ def template_check(file: Path = typer.Argument(..., help="Template JSON file to 
     from scoutsim.world.template import load_template
 
     template = load_template(file)
-    out.print(f"{file}: valid template {template.name!r} ({template.height}x{template.width}, "
-              f"{len(template.terrain_modifications)} modification(s), {len(template.anomalies)} anomaly(ies))",
-              highlight=False)
+    typer.echo(f"{file}: valid template {template.name!r} ({template.height}x{template.width}, "
+              f"{len(template.terrain_modifications)} modification(s), {len(template.anomalies)} anomaly(ies))")
 
 
 @template_app.command("list")
@@ -159,7 +154,7 @@ def template_save(
     summary = {"size": f"{template.height}x{template.width}",
                "modifications": [m.kind for m in template.terrain_modifications]}
     _workspace(ctx).save("template", key, template.to_json_dict(), summary, overwrite=force)
-    out.print(f"saved template {key!r}", highlight=False)
+    typer.echo(f"saved template {key!r}")
 
 
 # ---------------- world ----------------
@@ -183,11 +178,11 @@ def world_build(
         return
     if output is not None:
         _write_json(output, world.to_json())
-        err.print(f"wrote {output}", highlight=False)
+        typer.echo(f"wrote {output}", err=True)
     if save is not None:
         summary = {"template": world.template, "seed": world.seed, "size": f"{world.height}x{world.width}"}
         _workspace(ctx).save("world", save, world.to_dict(), summary, overwrite=force)
-        err.print(f"saved world {save!r}", highlight=False)
+        typer.echo(f"saved world {save!r}", err=True)
 
 
 @world_app.command("show")
@@ -373,14 +368,14 @@ def workspace_rm(
 ) -> None:
     """Delete one saved entry."""
     _workspace(ctx).delete(kind, name)
-    out.print(f"deleted {kind} {name!r}", highlight=False)
+    typer.echo(f"deleted {kind} {name!r}")
 
 
 def main() -> None:
     try:
         app()
     except ScoutError as exc:
-        err.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+        err.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
         sys.exit(2)
 
 
