@@ -242,7 +242,9 @@ def test_empty_cone_at_the_corner_reads_fully_known_with_no_differentials():
         assert quadrant.percent_known == 1.0
         assert quadrant.average_value_differential is None
         assert quadrant.immediate_value_differential is None
-    assert state.south_quadrant.percent_known == pytest.approx(1.0)
+    # south cone of (0,0): (1,0-1), (2,0-2), (3,0-3) = 9 cells; radius 3 reaches
+    # (1,0), (1,1), (2,0), (2,1), (2,2), (3,0) of them
+    assert state.south_quadrant.percent_known == pytest.approx(6 / 9)
     # before any scan an empty cone is still 1.0 known, a non-empty one 0.0
     fresh = simulation(world, (0, 0)).state().element_state("Temperature")
     assert fresh.north_quadrant.percent_known == 1.0

@@ -30,6 +30,11 @@ class Registry(Generic[T]):
 
         return decorate
 
+    def unregister(self, name: str) -> None:
+        self.get(name)
+        del self._items[name]
+        self.version += 1
+
     def get(self, name: str) -> T:
         try:
             return self._items[name]

@@ -69,17 +69,21 @@ def Measure(unit: str, default: float, description: str, **bounds: float) -> Any
     names = {"ge": "minimum", "gt": "exclusiveMinimum", "le": "maximum", "lt": "exclusiveMaximum"}
     for key, limit in bounds.items():
         value_schema[names[key]] = limit
-    schema = {
+    quantity = {
         "type": "object",
-        "description": description,
         "properties": {
             "value": value_schema,
-            "unit": {"type": "string", "default": unit, "enum": sorted(UNIT_ALIASES[unit] | {unit})},
+            "unit": {"type": "string", "default": unit},
         },
         "required": ["value"],
         "additionalProperties": False,
+    }
+    schema = {
+        "anyOf": [quantity, value_schema],
+        "description": description,
         "default": {"value": default, "unit": unit},
         "x-unit": unit,
+        "x-units-accepted": sorted(UNIT_ALIASES[unit] | {unit}),
     }
     return Annotated[
         float,
