@@ -344,3 +344,89 @@ def test_stream_adds_water_and_stays_within_depth_plus_deviation():
         assert (water > 0).any()
         assert water.max() <= 25.0 + 1e-9
         assert water.min() >= 0.0
+
+
+def test_pool_with_zero_slope_is_max_depth_plus_minus_deviation_everywhere():
+    template = parse_template({
+        "name": "P0", "height": 10, "width": 10, "elements": ["Water Depth"],
+        "terrain-modifications": [{"terrain-modification": "Water Pool Modification", "Max Depth": 30,
+                                   "Deviation": 3, "Coverage": 20, "Slope": 0}],
+    })
+    for seed in range(10):
+        water = build_world(template, seed).layers["Water Depth"]
+        pool = water[water > 0]
+        assert pool.size == 20
+        assert pool.min() >= 27.0 - 1e-9 and pool.max() <= 33.0 + 1e-9
+
+
+def test_sloped_pool_is_shallower_at_its_rim_than_at_its_core():
+    template = parse_template({
+        "name": "P1", "height": 14, "width": 14, "elements": ["Water Depth"],
+        "terrain-modifications": [{"terrain-modification": "Water Pool Modification", "Max Depth": 30,
+                                   "Deviation": 0, "Coverage": 40, "Slope": 100}],
+    })
+    shallower = 0
+    for seed in range(10):
+        water = build_world(template, seed).layers["Water Depth"]
+        pool = water > 0
+        padded = np.pad(pool, 1, constant_values=False)
+        interior = pool.copy()
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                interior &= padded[1 + dr:1 + dr + 14, 1 + dc:1 + dc + 14]
+        rim = pool & ~interior
+        assert water[pool].max() <= 30.0 + 1e-9
+        if interior.any() and rim.any() and water[rim].mean() < water[interior].mean():
+            shallower += 1
+    assert shallower >= 8
+
+
+def test_stream_never_overlaps_an_earlier_pool():
+    # pool cells are exactly 100 ft, stream cells 5 ft (or shallower banks): a sum would show
+    template = parse_template({
+        "name": "PS", "height": 12, "width": 12, "elements": ["Water Depth"],
+        "terrain-modifications": [
+            {"terrain-modification": "Water Pool Modification", "Max Depth": 100, "Deviation": 0,
+             "Coverage": 30, "Slope": 0},
+            {"terrain-modification": "Water Stream Modification", "Depth": 5, "Deviation": 0,
+             "Width": 20, "Length": 200},
+        ],
+    })
+    for seed in range(20):
+        water = build_world(template, seed).layers["Water Depth"]
+        assert (water == 100.0).sum() == round(0.3 * 144)
+        assert (water > 100.0).sum() == 0
+        stream = (water > 0) & (water < 100)
+        assert stream.any()
+        assert water[stream].max() <= 5.0
+
+
+def test_stream_never_runs_over_an_earlier_hill():
+    template = parse_template({
+        "name": "HS", "height": 12, "width": 12, "elements": ["Elevation", "Water Depth"],
+        "seeds": {"Elevation": {"Average": 0, "Deviation": 0}},
+        "terrain-modifications": [
+            {"terrain-modification": "Elevation Modification", "Modification": 400, "Deviation": 0,
+             "Coverage": 30, "Slope": 0},
+            {"terrain-modification": "Water Stream Modification", "Depth": 5, "Deviation": 1,
+             "Width": 20, "Length": 200},
+        ],
+    })
+    for seed in range(20):
+        world = build_world(template, seed)
+        hill = world.layers["Elevation"] > 100
+        stream = world.layers["Water Depth"] > 0
+        assert hill.any() and stream.any()
+        assert not (hill & stream).any()
+
+
+def test_stream_covers_at_most_length_by_width_cells():
+    # 50 ft long, 10 ft wide at 10 ft per cell: at most 5 cells
+    template = parse_template({
+        "name": "S5", "height": 12, "width": 12, "elements": ["Water Depth"],
+        "terrain-modifications": [{"terrain-modification": "Water Stream Modification", "Depth": 5,
+                                   "Deviation": 0, "Width": 10, "Length": 50}],
+    })
+    for seed in range(20):
+        cells = int((build_world(template, seed).layers["Water Depth"] > 0).sum())
+        assert 1 <= cells <= 5

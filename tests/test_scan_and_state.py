@@ -339,3 +339,25 @@ def test_state_to_dict_round_trips_with_none_for_unknown():
     again = AgentState.from_dict(data)
     assert again.to_dict() == data
     assert not math.isnan(again.percent_known[3, 2])
+
+
+def test_immediates_known_counts_known_neighbour_values_even_if_own_cell_is_unknown():
+    # SPEC "State": immediatesKnown = quadrants (0-4) whose immediate *value* is known;
+    # it does not depend on the agent's own cell being known.
+    world = random_world(5, 5, seed=10)
+    sim = simulation(world, (2, 2))
+    sim.step("scan:decibel")  # knows rows 1-3, cols 1-3
+    sim.step("east")
+    sim.step("east")          # at (2, 4): own cell unknown, west neighbour (2, 3) known
+    assert np.isnan(sim.internal_map["Decibel"][2, 4])
+    assert not np.isnan(sim.internal_map["Decibel"][2, 3])
+    assert sim.state().element_state("Decibel").immediates_known == 1
+
+
+def test_immediates_known_counts_each_known_neighbour():
+    world = random_world(7, 7, seed=11)
+    sim = simulation(world, (3, 3))
+    sim.step("scan:water")  # (3,3) and its four side neighbours
+    assert sim.state().element_state("Water Depth").immediates_known == 4
+    sim.step("north")       # at (2,3): only south (3,3) is a known neighbour
+    assert sim.state().element_state("Water Depth").immediates_known == 1

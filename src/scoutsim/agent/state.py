@@ -67,17 +67,18 @@ class AgentState:
     Arrays (E = number of sensors, quadrant order north, south, west, east):
     `percent_known_in_range` (E,), `percent_known` (E, 4),
     `average_differential` (E, 4), `immediate_differential` (E, 4),
-    `indicator` and `hazard` (E,) booleans.
+    `immediate_values` (E, 4, the side neighbours' known values),
+    `indicator` and `hazard` (E,) booleans. NaN means unknown.
     """
 
     __slots__ = ("row", "col", "health", "energy", "element_types", "indicator", "hazard",
                  "percent_known_in_range", "percent_known", "average_differential",
-                 "immediate_differential", "_element_states")
+                 "immediate_differential", "immediate_values", "_immediates_known", "_element_states")
 
     def __init__(self, row: int, col: int, health: float, energy: float, element_types: tuple[str, ...],
                  indicator: np.ndarray, hazard: np.ndarray, percent_known_in_range: np.ndarray,
                  percent_known: np.ndarray, average_differential: np.ndarray,
-                 immediate_differential: np.ndarray) -> None:
+                 immediate_differential: np.ndarray, immediate_values: np.ndarray | None = None) -> None:
         self.row = row
         self.col = col
         self.health = health
@@ -89,11 +90,16 @@ class AgentState:
         self.percent_known = percent_known
         self.average_differential = average_differential
         self.immediate_differential = immediate_differential
+        self.immediate_values = immediate_values
+        self._immediates_known: np.ndarray | None = None
         self._element_states: tuple[ElementState, ...] | None = None
 
     @property
     def immediates_known(self) -> np.ndarray:
-        return (~np.isnan(self.immediate_differential)).sum(axis=1)
+        """Per element, how many of the four side neighbours' values are known."""
+        if self._immediates_known is None:
+            self._immediates_known = (~np.isnan(self.immediate_values)).sum(axis=1)
+        return self._immediates_known
 
     @property
     def element_states(self) -> tuple[ElementState, ...]:
@@ -137,7 +143,7 @@ class AgentState:
             return np.array([[np.nan if s[f"{side}Quadrant"][key] is None else s[f"{side}Quadrant"][key]
                               for side in QUADRANTS] for s in states], dtype=float).reshape(len(states), 4)
 
-        return cls(
+        state = cls(
             row=int(data["row"]), col=int(data["col"]), health=float(data["health"]),
             energy=float(data["energyLevel"]),
             element_types=tuple(s["elementType"] for s in states),
@@ -148,6 +154,8 @@ class AgentState:
             average_differential=grid("averageValueDifferential"),
             immediate_differential=grid("immediateValueDifferential"),
         )
+        state._immediates_known = np.array([int(s["immediatesKnown"]) for s in states], dtype=np.intp)
+        return state
 
     def __repr__(self) -> str:
         return (f"AgentState(row={self.row}, col={self.col}, health={self.health:.2f}, "

@@ -177,6 +177,8 @@ class Simulation:
         if not (0 <= r < self.world.height and 0 <= c < self.world.width):
             raise ScoutError(f"start cell {self._start} lies outside the {self.world.height}x{self.world.width} grid")
         self.position = r * self.world.width + c
+        # a fresh controller stream, so re-running this simulation repeats its events
+        _, self.controller_rng = operation_streams(self.seed)
         self.health = float(self.agent.health)
         self.energy = float(self.agent.energy)
         n = len(self.element_types)
@@ -243,10 +245,10 @@ class Simulation:
         internal = self._internal
         here = internal.take(here_index)
         average = totals[n:, :4] * geometry.reciprocal.take(counts.astype(np.intp)) - here
-        immediate = internal.take(neighbour_index) - here
+        neighbours = internal.take(neighbour_index)
         r, c = divmod(position, self._width)
         return AgentState(r, c, self.health, self.energy, self.element_types, self._indicator, self._hazard,
-                          totals[:n, 8:].diagonal(), totals[:n, 4:8], average, immediate)
+                          totals[:n, 8:].diagonal(), totals[:n, 4:8], average, neighbours - here, neighbours)
 
     def step(self, action: str) -> Event:
         if self.end is not None:
