@@ -218,3 +218,26 @@ def test_workspace_option_overrides_environment(tmp_path):
                    env={"SCOUT_WORKSPACE": str(tmp_path / "other.sqlite")})
     assert result.returncode == 0
     assert result.stdout.strip() == str(chosen)
+
+
+def test_bad_world_files_are_clear_errors(tmp_path):
+    missing = scout("world", "show", str(tmp_path / "nope.json"))
+    assert missing.returncode == 2 and "cannot read world file" in missing.stderr
+    not_world = tmp_path / "t.json"
+    not_world.write_text(json.dumps({"name": "x"}))
+    wrong = scout("run", "--world", str(not_world))
+    assert wrong.returncode == 2 and "not a world file" in wrong.stderr
+    broken = tmp_path / "b.json"
+    broken.write_text("{")
+    malformed = scout("world", "show", str(broken))
+    assert malformed.returncode == 2 and "malformed JSON" in malformed.stderr
+    for result in (missing, wrong, malformed):
+        assert "Traceback" not in result.stderr
+
+
+def test_world_file_runs_like_its_template(tmp_path):
+    path = tmp_path / "w.json"
+    assert scout("world", "build", "--template", "HARD", "--seed", "4", "-o", str(path)).returncode == 0
+    from_file = json.loads(scout("run", "--world", str(path), "--seed", "4", "--json").stdout)
+    from_template = json.loads(scout("run", "--template", "HARD", "--seed", "4", "--json").stdout)
+    assert from_file == from_template
