@@ -280,7 +280,9 @@ def run(
     world = _load_world(ctx, world_file, template, seed, saved_world)
     agent = default_agent(resolve_sensors(sensors))
     the_goal = get_goal(goal)
-    the_controller = make_controller(controller)
+    from scoutsim.controllers import ControllerContext
+
+    the_controller = make_controller(controller, ControllerContext(the_goal.name, tuple(s.name for s in agent.sensors)))
     sim = Simulation(world, agent, the_goal, seed=seed, rewards=reward_variation(variation), max_actions=max_actions)
     metadata = {
         "template": world.template,

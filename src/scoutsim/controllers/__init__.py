@@ -1,6 +1,6 @@
 """Controllers: the protocol of appendix B-8, a registry, and the built-in controllers."""
 
-from scoutsim.controllers.base import CONTROLLERS, Controller, make_controller, register_controller
+from scoutsim.controllers.base import CONTROLLERS, Controller, ControllerContext, make_controller, register_controller
 from scoutsim.controllers.random import RandomController
 
-__all__ = ["CONTROLLERS", "Controller", "RandomController", "make_controller", "register_controller"]
+__all__ = ["CONTROLLERS", "Controller", "ControllerContext", "RandomController", "make_controller", "register_controller"]

@@ -7,6 +7,7 @@ seed, so a controller that draws random numbers is reproducible.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Callable, Protocol, Sequence, runtime_checkable
 
 import numpy as np
@@ -26,13 +27,23 @@ class Controller(Protocol):
     def shutdown(self, state_action_rewards: list) -> None: ...
 
 
-ControllerFactory = Callable[[str | None], Controller]
+@dataclass(frozen=True)
+class ControllerContext:
+    """What a factory may know when it builds a controller: the operation's goal and
+    the sensors' names. A controller still sees only actions and states."""
+
+    goal: str = "find-human"
+    sensors: tuple[str, ...] = ()
+
+
+ControllerFactory = Callable[[str | None, ControllerContext], Controller]
 CONTROLLERS: dict[str, tuple[ControllerFactory, str]] = {}
 
 
 def register_controller(name: str, description: str):
-    """Register a factory `f(argument) -> Controller`; `argument` is the text after
-    the colon in a controller spec such as 'scout:memory.npz' (None when absent)."""
+    """Register a factory `f(argument, context) -> Controller`; `argument` is the text
+    after the colon in a controller spec such as 'scout:memory.scoutmem' (None when
+    absent)."""
 
     def decorate(factory: ControllerFactory) -> ControllerFactory:
         if name in CONTROLLERS:
@@ -43,10 +54,10 @@ def register_controller(name: str, description: str):
     return decorate
 
 
-def make_controller(spec: str) -> Controller:
+def make_controller(spec: str, context: ControllerContext | None = None) -> Controller:
     """A controller from a spec 'name' or 'name:argument'."""
     name, _, argument = spec.partition(":")
     key = name.strip().lower()
     if key not in CONTROLLERS:
         raise ScoutError(f"unknown controller {spec!r}; known controllers: {', '.join(CONTROLLERS)}")
-    return CONTROLLERS[key][0](argument or None)
+    return CONTROLLERS[key][0](argument or None, context or ControllerContext())

@@ -7,7 +7,7 @@ from typing import Sequence
 import numpy as np
 
 from scoutsim.agent.state import AgentState
-from scoutsim.controllers.base import register_controller
+from scoutsim.controllers.base import ControllerContext, register_controller
 from scoutsim.errors import ScoutError
 
 
@@ -28,7 +28,7 @@ class RandomController:
 
 
 @register_controller("random", "uniformly random valid action")
-def _make_random(argument: str | None) -> RandomController:
+def _make_random(argument: str | None, context: ControllerContext) -> RandomController:
     if argument:
         raise ScoutError("the random controller takes no argument")
     return RandomController()
