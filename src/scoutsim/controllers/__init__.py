@@ -2,5 +2,9 @@
 
 from scoutsim.controllers.base import CONTROLLERS, Controller, ControllerContext, make_controller, register_controller
 from scoutsim.controllers.random import RandomController
+from scoutsim.controllers import scout as _scout  # noqa: F401  (registers scout)
+from scoutsim.controllers import heuristic as _heuristic  # noqa: F401 (registers)
+from scoutsim.controllers.heuristic import HeuristicFH, HeuristicMW
 
-__all__ = ["CONTROLLERS", "Controller", "ControllerContext", "RandomController", "make_controller", "register_controller"]
+__all__ = ["CONTROLLERS", "Controller", "ControllerContext", "HeuristicFH", "HeuristicMW", "RandomController",
+           "make_controller", "register_controller"]

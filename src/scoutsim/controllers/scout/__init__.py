@@ -1,0 +1,52 @@
+"""The SCOUt memory-based controller (thesis 4.2).
+
+Controller spec: ``scout:MEMORY`` or ``scout:MEMORY@WEIGHTS`` (a memory file and an
+optional weights JSON file). A memory file is loaded and normalized once per
+process and shared by every controller built from it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from scoutsim.controllers.base import ControllerContext, register_controller
+from scoutsim.controllers.scout.controller import ScoutController
+from scoutsim.controllers.scout.kernel import PreparedMemory
+from scoutsim.controllers.scout.memory import Memory
+from scoutsim.controllers.scout.weights import ScoutWeights
+from scoutsim.errors import ScoutError
+
+__all__ = ["Memory", "PreparedMemory", "ScoutController", "ScoutWeights", "load_prepared_memory"]
+
+_PREPARED: dict[str, tuple[tuple[int, int], PreparedMemory]] = {}
+
+
+def load_prepared_memory(path: str | Path) -> PreparedMemory:
+    """Load and normalize a memory file, once per process while the file is unchanged."""
+    from scoutsim.store.memory_file import MemoryFile
+
+    path = Path(path)
+    if not path.is_file():
+        raise ScoutError(f"memory file {str(path)!r} does not exist")
+    stat = path.stat()
+    wal = path.with_name(path.name + "-wal")
+    version = (stat.st_mtime_ns, stat.st_size + (wal.stat().st_size if wal.exists() else 0))
+    key = str(path.resolve())
+    cached = _PREPARED.get(key)
+    if cached is None or cached[0] != version:
+        cached = (version, PreparedMemory(MemoryFile(path, create=False).load()))
+        _PREPARED[key] = cached
+    return cached[1]
+
+
+def _weights_from(path: str | None) -> ScoutWeights:
+    return ScoutWeights.load(path) if path else ScoutWeights()
+
+
+@register_controller("scout", "SCOUt memory-based controller: scout:MEMORY[@WEIGHTS]")
+def _make_scout(argument: str | None, context: ControllerContext) -> ScoutController:
+    if not argument:
+        raise ScoutError("the scout controller needs a memory file: scout:MEMORY or scout:MEMORY@WEIGHTS")
+    memory_path, _, weights_path = argument.partition("@")
+    prepared = load_prepared_memory(memory_path)
+    return ScoutController(weights=_weights_from(weights_path or None), sensors=context.sensors, prepared=prepared)

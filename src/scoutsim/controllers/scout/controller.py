@@ -1,0 +1,130 @@
+"""The SCOUt controller (thesis 4.2, figure 4.2).
+
+Each decision: normalize the current state over the memory, compare it with every
+SAR (kernel.compare), predict each valid action's short- and long-term rewards and
+confidence (kernel.predict), score the actions with the movement or scanning
+selection weights, lower the score of an action already taken at the same cell by
+the repetition penalty, then pick by roulette while training (every score plus a
+small floor, SPEC) or the best otherwise.
+
+In training mode, `shutdown` selects the operation's SARs for memory (last 20 plus
+5 % of the rest, thesis 4.2.1) and adds them to the controller's memory; the
+trainer persists them (`take_new_sars`).
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from scoutsim.agent.state import AgentState
+from scoutsim.controllers.scout.kernel import Comparison, PreparedMemory, Prediction, compare, predict
+from scoutsim.controllers.scout.memory import MOVE_CODES, SCAN_BASE, Memory, encode_sars, select_for_memory
+from scoutsim.controllers.scout.weights import ScoutWeights
+
+
+class ScoutController:
+    name = "scout"
+
+    def __init__(self, memory: Memory | None = None, weights: ScoutWeights | None = None,
+                 sensors: Sequence[str] = (), training: bool = False,
+                 prepared: PreparedMemory | None = None) -> None:
+        self.weights = weights or ScoutWeights()
+        self.sensors = tuple(sensors)
+        self.training = training
+        self._memory = memory if memory is not None else (prepared.memory if prepared else Memory.empty())
+        self._prepared = prepared
+        self._new: list[Memory] = []
+        self._history: set[tuple[int, int, str]] = set()
+        self._rng = np.random.default_rng(0)
+        self._codes: dict[tuple, np.ndarray] = {}
+        self.last_prediction: Prediction | None = None
+
+    @property
+    def memory(self) -> Memory:
+        return self._memory
+
+    def prepared(self) -> PreparedMemory:
+        if self._prepared is None or self._prepared.memory is not self._memory:
+            self._prepared = PreparedMemory(self._memory)
+            self._codes.clear()
+        return self._prepared
+
+    def setup(self, map_height: int, map_width: int, rng: np.random.Generator) -> None:
+        self._rng = rng
+        self._history = set()
+        self.prepared()
+
+    def _candidate_codes(self, actions: Sequence[str], state: AgentState) -> np.ndarray:
+        key = (tuple(actions), state.element_types)
+        codes = self._codes.get(key)
+        if codes is None:
+            prepared = self.prepared()
+            element_of = dict(zip(self.sensors, state.element_types))
+            values = []
+            for action in actions:
+                code = MOVE_CODES.get(action)
+                if code is None:
+                    element = element_of.get(action.partition(":")[2])
+                    v = prepared.vocabulary.get(element, -1) if element is not None else -1
+                    code = SCAN_BASE + v if v >= 0 else -1
+                values.append(code)
+            codes = np.array(values, dtype=np.intp)
+            self._codes[key] = codes
+        return codes
+
+    def evaluate(self, actions: Sequence[str], state: AgentState) -> tuple[Comparison, Prediction]:
+        """The comparison and the per-action prediction, before repetition and selection."""
+        prepared = self.prepared()
+        actions = tuple(actions)
+        codes = self._candidate_codes(actions, state)
+        if prepared.size == 0:
+            comparison = Comparison(np.zeros(0, dtype=np.intp), np.zeros(0), np.zeros(0, dtype=np.intp),
+                                    np.zeros(0, dtype=np.intp))
+        else:
+            comparison = compare(prepared, prepared.normalize_state(state), self.weights)
+        return comparison, predict(prepared, comparison, actions, codes, self.weights)
+
+    def select_action(self, actions: Sequence[str], state: AgentState) -> str:
+        _, prediction = self.evaluate(actions, state)
+        self.last_prediction = prediction
+        score = prediction.score.copy()
+        cell = (state.row, state.col)
+        penalty = 1.0 - self.weights.repetition_penalty
+        for i, action in enumerate(prediction.actions):
+            if (cell[0], cell[1], action) in self._history:
+                score[i] *= penalty
+        if self.training:
+            odds = score + self.weights.roulette_floor
+            total = odds.sum()
+            if total > 0.0:
+                pick = int(np.searchsorted(np.cumsum(odds), self._rng.random() * total, side="right"))
+                choice = min(pick, len(actions) - 1)
+            else:
+                choice = int(self._rng.random() * len(actions))
+        else:
+            choice = int(np.argmax(score))
+        action = prediction.actions[choice]
+        self._history.add((cell[0], cell[1], action))
+        return action
+
+    def shutdown(self, state_action_rewards: list) -> None:
+        if not self.training or not state_action_rewards:
+            return
+        kept = select_for_memory(state_action_rewards, self.weights.keep_last, self.weights.sample_fraction)
+        batch = encode_sars(kept, self.sensors or _sensor_names(state_action_rewards))
+        self._new.append(batch)
+        self._memory = Memory.concatenate([self._memory, batch]) if self._memory.size else batch
+
+    def take_new_sars(self) -> list[Memory]:
+        """The batches added by training operations since the last call."""
+        new, self._new = self._new, []
+        return new
+
+
+def _sensor_names(sars: list) -> tuple[str, ...]:
+    from scoutsim.agent.sensors import SENSORS
+
+    by_element = {s.element_type: s.name for s in SENSORS.values()}
+    return tuple(by_element[e] for e in sars[0].state.element_types)

@@ -1,0 +1,94 @@
+"""SCOUt's weights and variables (thesis table 4.1), memory selection (4.2.1) and
+training selection (SPEC), as one typed config loadable from a JSON file.
+
+The 22 numbers of table 4.1 are the GA genome (SPEC "GA weight tuning"):
+`GENOME` lists them in the SPEC's order.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from scoutsim.errors import ScoutError
+
+WEIGHTS_FORMAT = "scoutsim.scout-weights"
+
+
+class ScoutWeights(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    # state comparison weights
+    health: float = Field(0.41, ge=0, description="State comparison: remaining health")
+    energy: float = Field(0.78, ge=0, description="State comparison: energy level")
+    element_states: float = Field(0.61, ge=0, description="State comparison: overall element states")
+    quadrant_states: float = Field(0.16, ge=0, description="State comparison: overall quadrant states")
+    # element state comparison weights
+    element_indicator: float = Field(0.31, ge=0, description="Element state: element type is indicator")
+    element_hazard: float = Field(0.07, ge=0, description="Element state: element type is hazardous")
+    element_percent_known_in_range: float = Field(1.0, ge=0, description="Element state: known values in sensor range")
+    element_immediates_known: float = Field(0.41, ge=0, description="Element state: immediate cell values known")
+    # quadrant state comparison weights
+    quadrant_indicator: float = Field(0.38, ge=0, description="Quadrant state: element type is indicator")
+    quadrant_hazard: float = Field(0.23, ge=0, description="Quadrant state: element type is hazardous")
+    quadrant_percent_known: float = Field(0.2, ge=0, description="Quadrant state: known values in quadrant")
+    quadrant_average_value: float = Field(0.19, ge=0, description="Quadrant state: average value differential")
+    quadrant_immediate_value: float = Field(0.29, ge=0, description="Quadrant state: immediate value differential")
+    # movement action score weights
+    movement_short_term: float = Field(0.87, ge=0, description="Movement score: predicted short-term reward")
+    movement_long_term: float = Field(0.45, ge=0, description="Movement score: predicted long-term reward")
+    movement_confidence: float = Field(0.25, ge=0, description="Movement score: confidence")
+    # scanning action score weights
+    scan_short_term: float = Field(0.61, ge=0, description="Scan score: predicted short-term reward")
+    scan_long_term: float = Field(0.34, ge=0, description="Scan score: predicted long-term reward")
+    scan_confidence: float = Field(1.0, ge=0, description="Scan score: confidence")
+    # action selection
+    repetition_penalty: float = Field(0.1, ge=0, le=1,
+                                      description="Score share removed from an action already taken at the same cell")
+    similarity_threshold: float = Field(0.26, ge=0, description="A SAR qualifies when its state difference is below this")
+    minimum_similar_states: float = Field(10.0, ge=0, le=1000,
+                                          description="Confidence divisor floor (equation 4.7); rounded to an integer")
+    # memory selection (thesis 4.2.1) and training selection (SPEC)
+    keep_last: int = Field(20, ge=0, description="SARs kept from the end of each training operation")
+    sample_fraction: float = Field(0.05, ge=0, le=1,
+                                   description="Share of the remaining SARs kept, sampled uniformly from index 0")
+    roulette_floor: float = Field(0.1, ge=0, description="Added to every score in roulette selection while training")
+
+    @property
+    def minimum_similar(self) -> int:
+        return int(round(self.minimum_similar_states))
+
+    @classmethod
+    def load(cls, path: str | Path) -> "ScoutWeights":
+        try:
+            data = json.loads(Path(path).read_text(encoding="utf-8"))
+        except OSError as exc:
+            raise ScoutError(f"cannot read weights file {str(path)!r}: {exc.strerror}") from None
+        except json.JSONDecodeError as exc:
+            raise ScoutError(f"malformed JSON in weights file {str(path)!r}: {exc}") from None
+        if isinstance(data, dict) and data.get("format") == WEIGHTS_FORMAT:
+            data = data.get("weights", {})
+        try:
+            return cls.model_validate(data)
+        except ValidationError as exc:
+            details = "; ".join(f"{'.'.join(map(str, e['loc']))}: {e['msg']}" for e in exc.errors())
+            raise ScoutError(f"bad weights file {path}: {details}") from None
+
+    def save(self, path: str | Path) -> None:
+        from scoutsim.store.files import atomic_write_text
+
+        atomic_write_text(Path(path), json.dumps({"format": WEIGHTS_FORMAT, "version": 1,
+                                                  "weights": self.model_dump()}, indent=2) + "\n")
+
+
+GENOME = (
+    "health", "energy", "element_states", "quadrant_states",
+    "element_indicator", "element_hazard", "element_percent_known_in_range", "element_immediates_known",
+    "quadrant_indicator", "quadrant_hazard", "quadrant_percent_known", "quadrant_average_value",
+    "quadrant_immediate_value",
+    "movement_short_term", "movement_long_term", "movement_confidence",
+    "scan_short_term", "scan_long_term", "scan_confidence",
+    "repetition_penalty", "similarity_threshold", "minimum_similar_states",
+)

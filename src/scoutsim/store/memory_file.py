@@ -1,0 +1,152 @@
+"""SCOUt memory files: an SQLite database of SAR batches.
+
+Layout (version 1):
+- `meta(key, value)`: format "scoutsim.memory", version, created.
+- `batches(id, created, goal, template, sensors, elements, count, data, source)`:
+  one row per appended operation; `data` is the float64 matrix of its SARs in the
+  layout of `scoutsim.controllers.scout.memory` (5 + 16 × len(elements) columns,
+  little-endian), so a memory round-trips bit for bit.
+- `progress(key, value)`: JSON values a trainer records in the same transaction as
+  the SARs it appends, so a run killed at any moment resumes from a consistent state.
+
+Every append is one transaction: a killed process leaves either the whole batch or
+none of it.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import time
+from collections import Counter
+from contextlib import closing
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+
+from scoutsim.controllers.scout.memory import ELEMENT_COLUMNS, SAR_COLUMNS, SCAN_BASE, Memory
+from scoutsim.errors import ScoutError
+
+MEMORY_FORMAT = "scoutsim.memory"
+MEMORY_VERSION = 1
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS batches (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    created REAL NOT NULL,
+    goal TEXT NOT NULL,
+    template TEXT NOT NULL,
+    sensors TEXT NOT NULL,
+    elements TEXT NOT NULL,
+    count INTEGER NOT NULL,
+    data BLOB NOT NULL,
+    source TEXT NOT NULL
+);
+CREATE TABLE IF NOT EXISTS progress (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+"""
+
+
+class MemoryFile:
+    def __init__(self, path: str | Path, create: bool = True) -> None:
+        self.path = Path(path)
+        if not self.path.exists() and not create:
+            raise ScoutError(f"memory file {str(self.path)!r} does not exist")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            with closing(self._connect()) as db, db:
+                tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+                if tables and "meta" not in tables:
+                    raise ScoutError(f"{self.path} is not a SCOUt memory file")
+                db.executescript(_SCHEMA)
+                meta = dict(db.execute("SELECT key, value FROM meta").fetchall())
+                if not meta:
+                    db.executemany("INSERT INTO meta VALUES (?, ?)", [
+                        ("format", MEMORY_FORMAT), ("version", str(MEMORY_VERSION)), ("created", repr(time.time()))])
+                elif meta.get("format") != MEMORY_FORMAT:
+                    raise ScoutError(f"{self.path} is not a SCOUt memory file")
+                elif int(meta.get("version", 0)) != MEMORY_VERSION:
+                    raise ScoutError(f"{self.path} is memory format version {meta.get('version')}; "
+                                     f"this version reads {MEMORY_VERSION}")
+        except sqlite3.DatabaseError as exc:
+            raise ScoutError(f"{self.path} is not a SCOUt memory file ({exc})") from None
+        except OSError as exc:
+            raise ScoutError(f"cannot open memory file {str(self.path)!r}: {exc.strerror}") from None
+
+    def _connect(self) -> sqlite3.Connection:
+        db = sqlite3.connect(self.path, timeout=60)
+        db.execute("PRAGMA journal_mode=WAL")
+        db.execute("PRAGMA synchronous=FULL")
+        return db
+
+    def append(self, batches: Iterable[tuple[Memory, dict[str, Any]]], progress: dict[str, Any] | None = None) -> None:
+        """Append SAR batches, each (memory, info) with info keys goal, template,
+        sensors and optional source, and record `progress`, in one transaction."""
+        rows = []
+        for memory, info in batches:
+            if memory.size == 0:
+                continue
+            if not memory.present.all():
+                raise ValueError("a batch must come from one agent (every SAR with every element)")
+            data = np.ascontiguousarray(memory.rows_for(memory.elements), dtype="<f8").tobytes()
+            rows.append((time.time(), info["goal"], info.get("template", ""), json.dumps(list(info["sensors"])),
+                         json.dumps(memory.elements), memory.size, data, json.dumps(info.get("source", {}))))
+        with closing(self._connect()) as db, db:
+            db.executemany("INSERT INTO batches (created, goal, template, sensors, elements, count, data, source) "
+                           "VALUES (?, ?, ?, ?, ?, ?, ?, ?)", rows)
+            for key, value in (progress or {}).items():
+                db.execute("INSERT OR REPLACE INTO progress VALUES (?, ?)", (key, json.dumps(value)))
+
+    def load(self) -> Memory:
+        with closing(self._connect()) as db:
+            rows = db.execute("SELECT elements, count, data FROM batches ORDER BY id").fetchall()
+        groups: list[tuple[list[str], list[np.ndarray]]] = []
+        for elements_json, count, data in rows:
+            elements = json.loads(elements_json)
+            matrix = np.frombuffer(data, dtype="<f8").reshape(count, SAR_COLUMNS + ELEMENT_COLUMNS * len(elements))
+            if groups and groups[-1][0] == elements:
+                groups[-1][1].append(matrix)
+            else:
+                groups.append((elements, [matrix]))
+        parts = [Memory.from_rows(elements, np.concatenate(matrices).astype(float)) for elements, matrices in groups]
+        return Memory.concatenate(parts) if parts else Memory.empty()
+
+    def progress(self) -> dict[str, Any]:
+        with closing(self._connect()) as db:
+            return {k: json.loads(v) for k, v in db.execute("SELECT key, value FROM progress").fetchall()}
+
+    def info(self) -> dict[str, Any]:
+        with closing(self._connect()) as db:
+            meta = dict(db.execute("SELECT key, value FROM meta").fetchall())
+            rows = db.execute("SELECT goal, template, sensors, elements, count, data FROM batches").fetchall()
+        goals: Counter = Counter()
+        templates: Counter = Counter()
+        sensor_sets: Counter = Counter()
+        actions: Counter = Counter()
+        vocabulary: list[str] = []
+        for goal, template, sensors, elements_json, count, data in rows:
+            goals[goal] += count
+            templates[template] += count
+            sensor_sets[",".join(json.loads(sensors))] += count
+            elements = json.loads(elements_json)
+            for element in elements:
+                if element not in vocabulary:
+                    vocabulary.append(element)
+            codes = np.frombuffer(data, dtype="<f8").reshape(count, -1)[:, 2].astype(int)
+            for code in codes:
+                actions["move" if code < SCAN_BASE else f"scan {elements[code - SCAN_BASE]}"] += 1
+        return {
+            "path": str(self.path),
+            "format": meta.get("format"),
+            "version": int(meta.get("version", 0)),
+            "created": float(meta.get("created", 0.0)),
+            "batches": len(rows),
+            "sars": sum(r[4] for r in rows),
+            "elements": vocabulary,
+            "goals": dict(goals),
+            "templates": dict(templates),
+            "sensor_sets": dict(sensor_sets),
+            "actions": dict(actions),
+            "progress": self.progress(),
+        }

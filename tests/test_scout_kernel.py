@@ -1,0 +1,125 @@
+"""The compiled SCOUt kernel returns what the plain per-SAR formulas return."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scoutsim.agent.state import AgentState
+from scoutsim.controllers.scout import PreparedMemory, ScoutController, ScoutWeights
+from scoutsim.controllers.scout.memory import Memory
+from tests.scout_reference import reference_decision
+
+ELEMENTS = ["Elevation", "Water Depth", "Temperature", "Decibel"]
+SENSOR_OF = {"Elevation": "elevation", "Water Depth": "water", "Temperature": "temperature", "Decibel": "decibel"}
+MOVES = ["north", "south", "west", "east"]
+
+
+def random_state(rng, elements, unknown_share=0.3):
+    e = len(elements)
+
+    def differentials():
+        values = rng.normal(0.0, 5.0, size=(e, 4))
+        values[rng.random((e, 4)) < unknown_share] = np.nan
+        return values
+
+    immediate = differentials()
+    neighbour_values = np.where(np.isnan(immediate), np.nan, 1.0)
+    return AgentState(
+        int(rng.integers(0, 10)), int(rng.integers(0, 10)), float(rng.uniform(0, 100)), float(rng.uniform(0, 100)),
+        tuple(elements), rng.random(e) < 0.5, rng.random(e) < 0.5, rng.random(e), rng.random((e, 4)),
+        differentials(), immediate, neighbour_values,
+    )
+
+
+def random_memory(rng, size, sensor_sets):
+    """A memory made of batches from agents with different sensor sets."""
+    parts = []
+    for i in range(size):
+        elements = sensor_sets[i % len(sensor_sets)]
+        state = random_state(rng, elements)
+        v = len(elements)
+        action = int(rng.integers(0, 4 + v))
+        row = np.concatenate([[state.health, state.energy, float(action), rng.random(), rng.random()],
+                              np.column_stack([state.indicator, state.hazard, state.percent_known_in_range,
+                                               state.immediates_known, state.percent_known,
+                                               state.average_differential, state.immediate_differential]).ravel()])
+        parts.append(Memory.from_rows(list(elements), row[None, :]))
+    return Memory.concatenate(parts)
+
+
+def kernel_decision(memory, state, actions, weights):
+    sensors = tuple(SENSOR_OF[e] for e in state.element_types)
+    controller = ScoutController(prepared=PreparedMemory(memory), weights=weights, sensors=sensors)
+    return controller.evaluate(actions, state)
+
+
+CASES = [
+    ("same sensors", [ELEMENTS], ELEMENTS),
+    ("memory with fewer sensors", [ELEMENTS[:2], ELEMENTS[1:]], ELEMENTS),
+    ("current with fewer sensors", [ELEMENTS], ["Elevation", "Decibel"]),
+    ("element unseen by memory", [["Elevation", "Temperature"]], ["Elevation", "Water Depth"]),
+]
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
+@pytest.mark.parametrize("seed", range(6))
+def test_kernel_matches_reference(case, seed):
+    _, sensor_sets, current = case
+    rng = np.random.default_rng(seed)
+    memory = random_memory(rng, 150, sensor_sets)
+    weights = ScoutWeights(similarity_threshold=float(rng.uniform(0.3, 0.9)),
+                           minimum_similar_states=float(rng.integers(0, 15)))
+    actions = tuple(MOVES + [f"scan:{SENSOR_OF[e]}" for e in current])
+    sensor_elements = {SENSOR_OF[e]: e for e in current}
+    for _ in range(5):
+        state = random_state(rng, current)
+        comparison, prediction = kernel_decision(memory, state, actions, weights)
+        expected, qualifying = reference_decision(memory, state, actions, sensor_elements, weights)
+        assert sorted(qualifying) == comparison.index.tolist()
+        for index, difference in zip(comparison.index, comparison.difference):
+            assert difference == pytest.approx(qualifying[int(index)][0], abs=1e-9)
+        for i, action in enumerate(actions):
+            n, short, long, confidence, score = expected[action]
+            assert prediction.count[i] == n
+            assert prediction.short[i] == pytest.approx(short, abs=1e-9)
+            assert prediction.long[i] == pytest.approx(long, abs=1e-9)
+            assert prediction.confidence[i] == pytest.approx(confidence, abs=1e-9)
+            assert prediction.score[i] == pytest.approx(score, abs=1e-9)
+
+
+def test_reference_cases_are_not_trivial():
+    """The randomized cases exercise qualifying SARs, rotations and unknown values."""
+    rng = np.random.default_rng(1)
+    memory = random_memory(rng, 300, [ELEMENTS])
+    weights = ScoutWeights(similarity_threshold=0.8)
+    state = random_state(rng, ELEMENTS)
+    comparison, prediction = kernel_decision(memory, state, tuple(MOVES), weights)
+    assert comparison.index.size > 10
+    assert set(comparison.orientation[comparison.orientation >= 0].tolist()) >= {1, 2, 3}
+    assert np.isnan(memory.average).any()
+    assert (prediction.count > 0).any()
+
+
+def test_moves_are_rotated_by_the_best_orientation():
+    """Figure 4.4: a SAR whose quadrants match ours turned 180 degrees and that moved
+    east votes for moving west."""
+    rng = np.random.default_rng(3)
+    state = random_state(rng, ["Decibel"], unknown_share=0.0)
+    turned = AgentState(state.row, state.col, state.health, state.energy, state.element_types, state.indicator,
+                        state.hazard, state.percent_known_in_range,
+                        state.percent_known[:, [1, 0, 3, 2]], state.average_differential[:, [1, 0, 3, 2]],
+                        state.immediate_differential[:, [1, 0, 3, 2]], state.immediate_values[:, [1, 0, 3, 2]])
+    other = random_state(rng, ["Decibel"], unknown_share=0.0)
+    rows = []
+    for s, action in ((turned, 3), (other, 0)):
+        rows.append(np.concatenate([[s.health, s.energy, float(action), 0.9, 0.8],
+                                    np.column_stack([s.indicator, s.hazard, s.percent_known_in_range,
+                                                     s.immediates_known, s.percent_known, s.average_differential,
+                                                     s.immediate_differential]).ravel()]))
+    memory = Memory.from_rows(["Decibel"], np.array(rows))
+    comparison, prediction = kernel_decision(memory, state, tuple(MOVES), ScoutWeights(similarity_threshold=0.05))
+    assert comparison.index.tolist() == [0]
+    assert comparison.orientation.tolist() == [2]
+    assert comparison.difference[0] == pytest.approx(0.0, abs=1e-12)
+    assert prediction.count.tolist() == [0, 0, 1, 0]  # west
