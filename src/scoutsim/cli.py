@@ -33,6 +33,8 @@ workspace_app = typer.Typer(help="The SQLite workspace of saved templates, world
 app.add_typer(template_app, name="template")
 app.add_typer(world_app, name="world")
 app.add_typer(workspace_app, name="workspace")
+memory_app = typer.Typer(help="SCOUt memory files.", no_args_is_help=True)
+app.add_typer(memory_app, name="memory")
 
 out = Console()
 err = Console(stderr=True)
@@ -314,6 +316,162 @@ def run(
     table.add_row("remaining energy", f"{summary['remaining_energy']:.2f}")
     table.add_row("ended by", summary["end_reason"])
     table.add_row("long-term reward", f"{summary['long_term_reward']:.4f}")
+    out.print(table)
+
+
+# ---------------- training and evaluation ----------------
+
+
+def _progress_bar():
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                    TextColumn("{task.fields[rate]}"), TimeElapsedColumn(), TextColumn("eta"), TimeRemainingColumn(),
+                    console=err, transient=False, disable=not err.is_terminal)
+
+
+def _split(text: str) -> tuple[str, ...]:
+    return tuple(part.strip() for part in text.split(",") if part.strip())
+
+
+@app.command("train")
+def train_command(
+    goal: str = typer.Option("find-human", "--goal", "-g", help="find-human, map-water or both (SCOUt-H)."),
+    iterations: int = typer.Option(30, "--iterations", "-n", min=0, help="Training iterations (thesis: 30)."),
+    memory: Path = typer.Option(..., "--memory", "-m", help="Memory file to create or to continue training."),
+    templates: str = typer.Option("EASY,MEDIUM,HARD", "--templates", help="Templates, one training operation each per iteration."),
+    sensors: str = typer.Option("elevation,water,temperature,decibel", "--sensors", help="Comma-separated sensors."),
+    seed: int = typer.Option(0, "--seed", "-s", min=0, help="Seed of every world and operation of the run."),
+    variation: int = typer.Option(2, "--variation", min=1, max=2, help="Long-term reward variation (thesis 5.3.2)."),
+    test_operations: int = typer.Option(20, "--test-operations", min=1, help="Iteration-test operations per template."),
+    weights: Optional[Path] = typer.Option(None, "--weights", help="SCOUt weights JSON (default: table 4.1)."),
+    curves: Optional[Path] = typer.Option(None, "--curves", help="Curves base path (.csv and .png); default beside the memory."),
+    as_json: bool = typer.Option(False, "--json", help="Print the curves as JSON at the end."),
+) -> None:
+    """Train a SCOUt memory; after each iteration, test it against Random (thesis 5.3).
+
+    A memory file that already holds training is continued from where it stopped."""
+    from scoutsim.controllers.scout.weights import ScoutWeights
+    from scoutsim.experiments.training import Progress, TrainingSettings, train
+
+    settings = TrainingSettings(goal=goal, iterations=iterations, templates=tuple(t.upper() for t in _split(templates)),
+                                sensors=sensors, seed=seed, variation=variation, test_operations=test_operations,
+                                weights=ScoutWeights.load(weights) if weights else ScoutWeights())
+    settings.goals()
+    curves_path = curves or memory.with_name(memory.stem + "-curves.csv")
+    bar = _progress_bar()
+    task = {}
+
+    def start(done: int, total: int) -> None:
+        task["id"] = bar.add_task("training", total=total, completed=done, rate="")
+
+    def operation(text: str) -> None:
+        bar.update(task["id"], advance=1, description=text)
+
+    def iteration(row: dict) -> None:
+        bar.console.print(
+            f"iteration {row['iteration']:>3}: memory {row['memory_sars']:>6} SARs | goal completion "
+            f"SCOUt {row['scout_goal_completion']:6.1f} % vs Random {row['random_goal_completion']:6.1f} % "
+            f"({row['difference_goal_completion']:+.1f}) | actions {row['difference_actions']:+.1f} | "
+            f"health {row['difference_remaining_health']:+.1f} | energy {row['difference_remaining_energy']:+.1f}",
+            highlight=False)
+
+    with bar:
+        result = train(settings, memory, curves_path, Progress(start, operation, iteration))
+    if as_json:
+        typer.echo(json.dumps(result))
+    elif result:
+        typer.echo(f"memory {memory}; curves {curves_path.with_suffix('.csv')} and {curves_path.with_suffix('.png')}")
+
+
+@app.command("evaluate")
+def evaluate_command(
+    ctx: typer.Context,
+    goal: str = typer.Option("find-human", "--goal", "-g", help="find-human or map-water."),
+    controllers: str = typer.Option("random,heuristic", "--controllers", "-c",
+                                    help="Comma-separated: random, heuristic, heuristic-fh, heuristic-mw, scout:MEMORY[@WEIGHTS]."),
+    templates: str = typer.Option("EASY,MEDIUM,HARD", "--templates", help="Comma-separated templates."),
+    worlds: int = typer.Option(200, "--worlds", min=1, help="Worlds per template."),
+    per_world: int = typer.Option(5, "--per-world", min=1, help="Operations per world (start cells)."),
+    seed: int = typer.Option(0, "--seed", "-s", min=0, help="Fixes every world, start cell and random choice."),
+    sensors: str = typer.Option("elevation,water,temperature,decibel", "--sensors", help="Comma-separated sensors."),
+    max_actions: Optional[int] = typer.Option(None, "--max-actions", min=1, help="Action cap (off by default)."),
+    name: Optional[str] = typer.Option(None, "--name", help="Name of the stored evaluation (default: generated)."),
+    force: bool = typer.Option(False, "--force", help="Replace a stored evaluation of the same name."),
+    out_csv: Optional[Path] = typer.Option(None, "--out", help="Write one CSV row per operation here."),
+    as_json: bool = typer.Option(False, "--json", help="Print a JSON list of the averages instead of a table."),
+) -> None:
+    """Run every controller on identical operations; print the four averages per
+    controller and template; store the per-operation rows in the workspace."""
+    import time
+
+    from scoutsim.agent.sensors import resolve_sensors
+    from scoutsim.experiments.evaluation import EvaluationSettings, evaluate, operation_count, rows_csv, summary_table
+    from scoutsim.store.workspace import check_name
+
+    resolve_sensors(sensors)
+    settings = EvaluationSettings(goal=goal, controllers=_split(controllers), templates=tuple(t for t in _split(templates)),
+                                  worlds=worlds, per_world=per_world, seed=seed, sensors=sensors, max_actions=max_actions)
+    key = check_name(name) if name else time.strftime("eval-%Y%m%d-%H%M%S")
+    workspace = _workspace(ctx)
+    if name and not force and any(e["name"] == key for e in workspace.evaluations()):
+        raise ScoutError(f"an evaluation named {key!r} already exists (use --force to replace it)")
+    bar = _progress_bar()
+    with bar:
+        task = bar.add_task("evaluating", total=operation_count(settings), rate="")
+        started = time.perf_counter()
+
+        def tick() -> None:
+            bar.update(task, advance=1)
+            done = bar.tasks[0].completed
+            bar.update(task, rate=f"{done / max(time.perf_counter() - started, 1e-9):.0f} op/s")
+
+        rows = evaluate(settings, on_operation=tick)
+    table_rows = summary_table(rows)
+    workspace.save_evaluation(key, settings.spec(), table_rows, rows, overwrite=force)
+    if out_csv is not None:
+        _write_json(out_csv, rows_csv(rows))
+    if as_json:
+        typer.echo(json.dumps([{k: r[k] for k in ("controller", "template", "operations", "goal_completion", "actions",
+                                                  "remaining_health", "remaining_energy")} for r in table_rows]))
+        return
+    table = Table("controller", "template", "operations", "goal completion (%)", "actions", "remaining health",
+                  "remaining energy", title=f"{goal}: evaluation {key!r} (seed {seed})")
+    for r in table_rows:
+        table.add_row(r["controller"], r["template"], str(r["operations"]), f"{r['goal_completion']:.1f}",
+                      f"{r['actions']:.1f}", f"{r['remaining_health']:.1f}", f"{r['remaining_energy']:.1f}")
+    out.print(table)
+
+
+@memory_app.command("info")
+def memory_info(
+    file: Path = typer.Argument(..., help="SCOUt memory file."),
+    as_json: bool = typer.Option(False, "--json", help="Print JSON."),
+) -> None:
+    """Summarise a memory file: SARs, elements, goals, templates, sensors, training."""
+    from scoutsim.store.memory_file import MemoryFile
+
+    info = MemoryFile(file, create=False).info()
+    if as_json:
+        typer.echo(json.dumps(info))
+        return
+    table = Table(show_header=False, title=str(file))
+    table.add_row("format", f"{info['format']} version {info['version']}")
+    table.add_row("SARs", f"{info['sars']} in {info['batches']} operation(s)")
+    table.add_row("elements", ", ".join(info["elements"]) or "-")
+    for label, key in (("goals", "goals"), ("templates", "templates"), ("sensor sets", "sensor_sets"),
+                       ("actions", "actions")):
+        table.add_row(label, ", ".join(f"{k}: {v}" for k, v in info[key].items()) or "-")
+    training = info["progress"].get("training")
+    if training:
+        settings = training["settings"]
+        table.add_row("training", f"goal {settings['goal']}, {training['iterations_done']} iteration(s) done, "
+                                  f"seed {settings['seed']}, variation {settings['variation']}")
+        if training["curves"]:
+            last = training["curves"][-1]
+            table.add_row("last iteration test",
+                          f"goal completion SCOUt {last['scout_goal_completion']:.1f} % vs Random "
+                          f"{last['random_goal_completion']:.1f} %")
     out.print(table)
 
 

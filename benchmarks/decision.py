@@ -1,0 +1,137 @@
+"""Decision speed: SCOUt select_action with memories of 10^3, 10^4 and 10^5 SARs
+(four sensors), the heuristic's decision time, loading a 10^5-SAR memory file, and
+whole operations per second for each controller on each template.
+
+Memories are made of every SAR of random-controller operations on all three
+templates and both goals. Decisions are timed on states from other operations.
+Prints a table; the last line is a JSON object whose `select_action_ms` maps each
+memory size to its mean select_action time in milliseconds.
+Usage: python3 benchmarks/decision.py [--states 300] [--operations 60]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from scoutsim.agent import default_agent
+from scoutsim.controllers import ControllerContext, make_controller
+from scoutsim.controllers.scout import ScoutController
+from scoutsim.controllers.scout.kernel import PreparedMemory
+from scoutsim.controllers.scout.memory import Memory, encode_sars
+from scoutsim.sim import Simulation, get_goal, run_operation
+from scoutsim.store.memory_file import MemoryFile
+from scoutsim.world import build_world, load_builtin_template
+
+SENSORS = ("elevation", "water", "temperature", "decibel")
+TEMPLATES = ("EASY", "MEDIUM", "HARD")
+SIZES = (1_000, 10_000, 100_000)
+
+
+def random_operations(count: int, offset: int):
+    agent = default_agent()
+    templates = [load_builtin_template(t) for t in TEMPLATES]
+    for i in range(offset, offset + count):
+        world = build_world(templates[i % 3], i)
+        goal = get_goal("find-human" if i % 2 == 0 else "map-water")
+        yield run_operation(Simulation(world, agent, goal, seed=i), make_controller("random"))
+
+
+def build_memory(size: int) -> list[Memory]:
+    parts, total = [], 0
+    for result in random_operations(10**9, 0):
+        part = encode_sars(result.state_action_rewards(), SENSORS)
+        parts.append(part)
+        total += part.size
+        if total >= size:
+            return parts
+    return parts
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--states", type=int, default=300, help="decisions timed per memory size")
+    parser.add_argument("--operations", type=int, default=60, help="operations per controller and template")
+    args = parser.parse_args()
+
+    parts = build_memory(max(SIZES))
+    everything = Memory.concatenate(parts)
+    decisions = []
+    for result in random_operations(40, 10**6):
+        decisions += [e.state for e in result.events]
+    decisions = decisions[: args.states]
+    actions = ("north", "south", "west", "east") + tuple(f"scan:{s}" for s in SENSORS)
+
+    select_ms = {}
+    for size in SIZES:
+        controller = ScoutController(memory=everything.subset(np.arange(size)), sensors=SENSORS)
+        controller.setup(12, 12, np.random.default_rng(0))
+        controller.select_action(actions, decisions[0])  # compile / warm up
+        best = None
+        for _ in range(3):
+            start = time.perf_counter()
+            for state in decisions:
+                controller.select_action(actions, state)
+            elapsed = (time.perf_counter() - start) / len(decisions)
+            best = elapsed if best is None else min(best, elapsed)
+        select_ms[str(size)] = best * 1e3
+
+    heuristic = make_controller("heuristic", ControllerContext("find-human", SENSORS))
+    heuristic.setup(12, 12, np.random.default_rng(0))
+    start = time.perf_counter()
+    for state in decisions:
+        heuristic.select_action(actions, state)
+    heuristic_ms = (time.perf_counter() - start) / len(decisions) * 1e3
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "bench.scoutmem"
+        memory_file = MemoryFile(path)
+        memory_file.append([(p, {"goal": "find-human", "template": "mixed", "sensors": SENSORS}) for p in parts])
+        start = time.perf_counter()
+        loaded = MemoryFile(path, create=False).load()
+        load_s = time.perf_counter() - start
+        start = time.perf_counter()
+        PreparedMemory(loaded)
+        prepare_s = time.perf_counter() - start
+        file_mb = path.stat().st_size / 2**20
+
+    ten_thousand = PreparedMemory(everything.subset(np.arange(10_000)))
+    sources = {
+        "random": lambda context: make_controller("random", context),
+        "heuristic": lambda context: make_controller("heuristic", context),
+        "scout (10^4 SARs)": lambda context: ScoutController(sensors=context.sensors, prepared=ten_thousand),
+    }
+    agent = default_agent()
+    ops_per_s: dict[str, dict[str, float]] = {}
+    for label, source in sources.items():
+        ops_per_s[label] = {}
+        for name in TEMPLATES:
+            template = load_builtin_template(name)
+            worlds = [build_world(template, 500 + i) for i in range(args.operations)]
+            start = time.perf_counter()
+            for i, world in enumerate(worlds):
+                context = ControllerContext("find-human", SENSORS)
+                run_operation(Simulation(world, agent, get_goal("find-human"), seed=i), source(context))
+            ops_per_s[label][name] = args.operations / (time.perf_counter() - start)
+
+    print("SCOUt select_action (four sensors, mean over", len(decisions), "states, best of 3)")
+    for size, ms in select_ms.items():
+        print(f"  memory {int(size):>7} SARs: {ms:8.3f} ms")
+    print(f"heuristic select_action: {heuristic_ms * 1e3:8.1f} us")
+    print(f"memory file of {loaded.size} SARs ({file_mb:.1f} MiB): load {load_s:.3f} s, normalize {prepare_s:.3f} s")
+    print("operations per second (Find Human, world building excluded)")
+    print(f"  {'controller':<20}" + "".join(f"{t:>10}" for t in TEMPLATES))
+    for label, row in ops_per_s.items():
+        print(f"  {label:<20}" + "".join(f"{row[t]:>10.1f}" for t in TEMPLATES))
+    print(json.dumps({"benchmark": "decision", "select_action_ms": select_ms, "heuristic_select_action_ms": heuristic_ms,
+                      "memory_load_s": {str(loaded.size): load_s}, "memory_normalize_s": prepare_s,
+                      "operations_per_s": ops_per_s}))
+
+
+if __name__ == "__main__":
+    main()

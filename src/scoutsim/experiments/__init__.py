@@ -1,0 +1,1 @@
+"""Harnesses that run many operations: seeds, batches, training and evaluation."""
