@@ -412,10 +412,16 @@ def evaluate_command(
     resolve_sensors(sensors)
     settings = EvaluationSettings(goal=goal, controllers=_split(controllers), templates=tuple(t for t in _split(templates)),
                                   worlds=worlds, per_world=per_world, seed=seed, sensors=sensors, max_actions=max_actions)
-    key = check_name(name) if name else time.strftime("eval-%Y%m%d-%H%M%S")
     workspace = _workspace(ctx)
-    if name and not force and any(e["name"] == key for e in workspace.evaluations()):
-        raise ScoutError(f"an evaluation named {key!r} already exists (use --force to replace it)")
+    taken = {e["name"] for e in workspace.evaluations()}
+    if name:
+        key = check_name(name)
+        if key in taken and not force:
+            raise ScoutError(f"an evaluation named {key!r} already exists (use --force to replace it)")
+    else:
+        stem = time.strftime("eval-%Y%m%d-%H%M%S")
+        key = next(candidate for candidate in [stem] + [f"{stem}-{i}" for i in range(2, 10_000)]
+                   if candidate not in taken)
     bar = _progress_bar()
     with bar:
         task = bar.add_task("evaluating", total=operation_count(settings), rate="")

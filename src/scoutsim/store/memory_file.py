@@ -109,7 +109,7 @@ class MemoryFile:
                 groups[-1][1].append(matrix)
             else:
                 groups.append((elements, [matrix]))
-        parts = [Memory.from_rows(elements, np.concatenate(matrices).astype(float)) for elements, matrices in groups]
+        parts = [Memory.from_rows(elements, np.concatenate(matrices)) for elements, matrices in groups]
         return Memory.concatenate(parts) if parts else Memory.empty()
 
     def progress(self) -> dict[str, Any]:
