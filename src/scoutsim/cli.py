@@ -322,14 +322,6 @@ def run(
 # ---------------- training and evaluation ----------------
 
 
-def _progress_bar():
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
-
-    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                    TextColumn("{task.fields[rate]}"), TimeElapsedColumn(), TextColumn("eta"), TimeRemainingColumn(),
-                    console=err, transient=False, disable=not err.is_terminal)
-
-
 def _split(text: str) -> tuple[str, ...]:
     return tuple(part.strip() for part in text.split(",") if part.strip())
 
@@ -359,22 +351,22 @@ def train_command(
                                 weights=ScoutWeights.load(weights) if weights else ScoutWeights())
     settings.goals()
     curves_path = curves or memory.with_name(memory.stem + "-curves.csv")
-    bar = _progress_bar()
-    task = {}
+    from scoutsim.progress import ProgressReporter
+
+    bar = ProgressReporter(err)
 
     def start(done: int, total: int) -> None:
-        task["id"] = bar.add_task("training", total=total, completed=done, rate="")
+        bar.start(total, done, "training")
 
     def operation(text: str) -> None:
-        bar.update(task["id"], advance=1, description=text)
+        bar.advance(1, text)
 
     def iteration(row: dict) -> None:
-        bar.console.print(
+        bar.log(
             f"iteration {row['iteration']:>3}: memory {row['memory_sars']:>6} SARs | goal completion "
             f"SCOUt {row['scout_goal_completion']:6.1f} % vs Random {row['random_goal_completion']:6.1f} % "
             f"({row['difference_goal_completion']:+.1f}) | actions {row['difference_actions']:+.1f} | "
-            f"health {row['difference_remaining_health']:+.1f} | energy {row['difference_remaining_energy']:+.1f}",
-            highlight=False)
+            f"health {row['difference_remaining_health']:+.1f} | energy {row['difference_remaining_energy']:+.1f}")
 
     with bar:
         result = train(settings, memory, curves_path, Progress(start, operation, iteration))
@@ -422,17 +414,11 @@ def evaluate_command(
         stem = time.strftime("eval-%Y%m%d-%H%M%S")
         key = next(candidate for candidate in [stem] + [f"{stem}-{i}" for i in range(2, 10_000)]
                    if candidate not in taken)
-    bar = _progress_bar()
-    with bar:
-        task = bar.add_task("evaluating", total=operation_count(settings), rate="")
-        started = time.perf_counter()
+    from scoutsim.progress import ProgressReporter
 
-        def tick() -> None:
-            bar.update(task, advance=1)
-            done = bar.tasks[0].completed
-            bar.update(task, rate=f"{done / max(time.perf_counter() - started, 1e-9):.0f} op/s")
-
-        rows = evaluate(settings, on_operation=tick)
+    with ProgressReporter(err) as bar:
+        bar.start(operation_count(settings), 0, "evaluating")
+        rows = evaluate(settings, on_operation=bar.advance)
     table_rows = summary_table(rows)
     workspace.save_evaluation(key, settings.spec(), table_rows, rows, overwrite=force)
     if out_csv is not None:
