@@ -224,12 +224,18 @@ def test_default_long_term_reward_keeps_the_goal_term_at_health_zero():
     assert end.long_term_reward == pytest.approx(algorithm_2(1.0, 0.0, 0.98))
 
 
-@pytest.mark.parametrize("config", [RewardConfig(goal_reward_requires_health=True), variation(1)])
-def test_variation_1_gives_no_goal_term_at_health_zero(config):
+@pytest.mark.parametrize("config, goal_weight", [(RewardConfig(goal_reward_requires_health=True), 1.5),
+                                                 (variation(1), 1.0)])
+def test_variation_1_gives_no_goal_term_at_health_zero(config, goal_weight):
     sim = dying_next_to_the_human(config)
     end = sim.end
     assert end.remaining_health == 0.0
-    assert end.long_term_reward == pytest.approx(algorithm_2(0.0, 0.0, 0.98))
+    assert end.long_term_reward == pytest.approx(algorithm_2(0.0, 0.0, 0.98, w=(goal_weight, 2.0, 1.0)))
+
+
+def test_variation_1_and_the_original_use_goal_weight_1():
+    assert variation(1).goal_weight == variation(0).goal_weight == 1.0
+    assert variation(1).goal_reward_requires_health and not variation(0).goal_reward_requires_health
 
 
 def test_variation_1_keeps_the_goal_term_while_health_remains():
@@ -237,7 +243,7 @@ def test_variation_1_keeps_the_goal_term_while_health_remains():
     sim.step("east")
     sim.step("east")
     assert sim.end.reason == "goal"
-    assert sim.end.long_term_reward == pytest.approx(algorithm_2(1.0, 1.0, 0.98))
+    assert sim.end.long_term_reward == pytest.approx(algorithm_2(1.0, 1.0, 0.98, w=(1.0, 2.0, 1.0)))
 
 
 def test_variation_1_map_water_death_drops_partial_goal_term():
@@ -252,7 +258,7 @@ def test_variation_1_map_water_death_drops_partial_goal_term():
         ends[name] = sim.end
     energy = (100 - 0.2 - 1.0) / 100
     assert ends["v2"].long_term_reward == pytest.approx(algorithm_2(5 / 81, 0.0, energy))
-    assert ends["v1"].long_term_reward == pytest.approx(algorithm_2(0.0, 0.0, energy))
+    assert ends["v1"].long_term_reward == pytest.approx(algorithm_2(0.0, 0.0, energy, w=(1.0, 2.0, 1.0)))
 
 
 def test_variation_2_is_the_default_with_goal_weight_1_5():

@@ -26,13 +26,21 @@ class RewardConfig(BaseModel):
     max_energy: float = Field(100.0, gt=0, description="Energy that counts as 1.0 in the rewards")
 
 
+ORIGINAL_GOAL_WEIGHT = 1.0
+"""goalRewardWeight of the thesis's original training set-up and of variation 1."""
+
+
 def variation(number: int) -> RewardConfig:
-    """The thesis's training variations: 1 (goal reward only with health left), 2 (default)."""
+    """The thesis's training set-ups (5.3.2): 0 the original (goal weight 1), 1 the
+    original with no goal reward when health is 0, 2 (the default, chosen by the
+    thesis) goal weight 1.5."""
+    if number == 0:
+        return RewardConfig(goal_weight=ORIGINAL_GOAL_WEIGHT)
     if number == 1:
-        return RewardConfig(goal_reward_requires_health=True)
+        return RewardConfig(goal_weight=ORIGINAL_GOAL_WEIGHT, goal_reward_requires_health=True)
     if number == 2:
         return RewardConfig()
-    raise ValueError(f"the thesis has training variations 1 and 2, not {number!r}")
+    raise ValueError(f"the thesis has training set-ups 0 (original), 1 and 2, not {number!r}")
 
 
 def short_term_reward(config: RewardConfig, *, is_move: bool, visited_before: bool, scanned: int,
