@@ -1,8 +1,9 @@
 """SCOUt training (thesis 5.3, figure 5.2).
 
-Each iteration runs one training operation per template (per goal, for the hybrid
-goal "both") with roulette selection, adding the selected SARs to the memory
-file; then the iteration test: 20 operations per template (and goal) with the
+Each iteration runs one training operation per template with roulette selection
+(the hybrid goal "both" alternates Find Human and Map Water between iterations),
+adding the selected SARs to the memory file; then the iteration test: 20
+operations per template (and, for "both", per goal) with the
 current memory and no learning, and the Random controller on the same operations.
 The four averages of both and their differences (SCOUt − Random) form one row of
 the training curves.
@@ -79,10 +80,15 @@ class Progress:
 
 
 def training_operations(settings: TrainingSettings, iteration: int) -> list[tuple[str, str, int, int]]:
-    """(goal, template, world seed, operation seed) of one iteration's training operations."""
+    """(goal, template, world seed, operation seed) of one iteration's training
+    operations: one per template. The hybrid goal alternates its goals from one
+    iteration to the next (the thesis's SCOUt-H trained 15 of its 30 iterations on
+    Find Human, 5.4)."""
+    goals = settings.goals()
+    goal = goals[iteration % len(goals)]
     return [(goal, template, derive_seed(settings.seed, "train", "world", goal, template, iteration),
              derive_seed(settings.seed, "train", "operation", goal, template, iteration))
-            for template in settings.templates for goal in settings.goals()]
+            for template in settings.templates]
 
 
 def iteration_plan(settings: TrainingSettings, iteration: int):
