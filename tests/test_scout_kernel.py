@@ -123,3 +123,29 @@ def test_moves_are_rotated_by_the_best_orientation():
     assert comparison.orientation.tolist() == [2]
     assert comparison.difference[0] == pytest.approx(0.0, abs=1e-12)
     assert prediction.count.tolist() == [0, 0, 1, 0]  # west
+
+
+def test_repetition_penalty_compounds_per_earlier_choice_at_the_same_cell():
+    rng = np.random.default_rng(11)
+    memory = random_memory(rng, 200, [ELEMENTS])
+    weights = ScoutWeights(similarity_threshold=0.9, repetition_penalty=0.25)
+    state = random_state(rng, ELEMENTS)
+    actions = tuple(MOVES + [f"scan:{SENSOR_OF[e]}" for e in ELEMENTS])
+    controller = ScoutController(prepared=PreparedMemory(memory), weights=weights, sensors=tuple(SENSOR_OF.values()))
+    controller.setup(10, 10, np.random.default_rng(0))
+    _, prediction = controller.evaluate(actions, state)
+    raw = prediction.score
+    first = controller.select_action(actions, state)
+    assert first == actions[int(np.argmax(raw))]
+    controller.select_action(actions, state)
+    penalized = controller.penalized(prediction, state)
+    assert sum(controller._history.values()) == 2
+    for i, action in enumerate(actions):
+        times = controller._history.get((state.row, state.col, action), 0)
+        assert penalized[i] == pytest.approx(raw[i] * 0.75 ** times)
+    moved = AgentState(state.row + 1, state.col, state.health, state.energy, state.element_types, state.indicator,
+                       state.hazard, state.percent_known_in_range, state.percent_known, state.average_differential,
+                       state.immediate_differential, state.immediate_values)
+    assert np.array_equal(controller.penalized(prediction, moved), raw)  # another cell: no penalty
+    controller.setup(10, 10, np.random.default_rng(0))
+    assert np.array_equal(controller.penalized(prediction, state), raw)  # a new operation forgets

@@ -4,7 +4,7 @@ Each decision: normalize the current state over the memory, compare it with ever
 SAR (kernel.compare), predict each valid action's short- and long-term rewards and
 confidence (kernel.predict), score the actions with the movement or scanning
 selection weights, lower the score of an action already taken at the same cell by
-the repetition penalty, then pick by roulette while training (every score plus a
+the repetition penalty (compounded per earlier choice), then pick by roulette while training (every score plus a
 small floor, SPEC) or the best otherwise.
 
 In training mode, `shutdown` selects the operation's SARs for memory (last 20 plus
@@ -36,7 +36,7 @@ class ScoutController:
         self._memory = memory if memory is not None else (prepared.memory if prepared else Memory.empty())
         self._prepared = prepared
         self._new: list[Memory] = []
-        self._history: set[tuple[int, int, str]] = set()
+        self._history: dict[tuple[int, int, str], int] = {}
         self._rng = np.random.default_rng(0)
         self._codes: dict[tuple, np.ndarray] = {}
         self.last_prediction: Prediction | None = None
@@ -53,7 +53,7 @@ class ScoutController:
 
     def setup(self, map_height: int, map_width: int, rng: np.random.Generator) -> None:
         self._rng = rng
-        self._history = set()
+        self._history = {}
         self.prepared()
 
     def _candidate_codes(self, actions: Sequence[str], state: AgentState) -> np.ndarray:
@@ -89,12 +89,7 @@ class ScoutController:
     def select_action(self, actions: Sequence[str], state: AgentState) -> str:
         _, prediction = self.evaluate(actions, state)
         self.last_prediction = prediction
-        score = prediction.score.copy()
-        cell = (state.row, state.col)
-        penalty = 1.0 - self.weights.repetition_penalty
-        for i, action in enumerate(prediction.actions):
-            if (cell[0], cell[1], action) in self._history:
-                score[i] *= penalty
+        score = self.penalized(prediction, state)
         if self.training:
             odds = score + self.weights.roulette_floor
             total = odds.sum()
@@ -106,8 +101,20 @@ class ScoutController:
         else:
             choice = int(np.argmax(score))
         action = prediction.actions[choice]
-        self._history.add((cell[0], cell[1], action))
+        key = (state.row, state.col, action)
+        self._history[key] = self._history.get(key, 0) + 1
         return action
+
+    def penalized(self, prediction: Prediction, state: AgentState) -> np.ndarray:
+        """Scores after the repetition penalty: an action chosen n times before at
+        this cell in this operation keeps (1 - repetition_penalty)^n of its score."""
+        score = prediction.score.copy()
+        keep = 1.0 - self.weights.repetition_penalty
+        for i, action in enumerate(prediction.actions):
+            times = self._history.get((state.row, state.col, action), 0)
+            if times:
+                score[i] *= keep ** times
+        return score
 
     def shutdown(self, state_action_rewards: list) -> None:
         if not self.training or not state_action_rewards:

@@ -46,7 +46,7 @@ class ScoutWeights(BaseModel):
     scan_confidence: float = Field(1.0, ge=0, description="Scan score: confidence")
     # action selection
     repetition_penalty: float = Field(0.1, ge=0, le=1,
-                                      description="Score share removed from an action already taken at the same cell")
+                                      description="Score share removed per earlier choice of the same action at the same cell")
     similarity_threshold: float = Field(0.26, ge=0, description="A SAR qualifies when its state difference is below this")
     minimum_similar_states: float = Field(10.0, ge=0, le=1000,
                                           description="Confidence divisor floor (equation 4.7); rounded to an integer")
