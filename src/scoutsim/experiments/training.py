@@ -25,9 +25,7 @@ from typing import Callable, Sequence
 
 from scoutsim.agent.body import default_agent
 from scoutsim.agent.sensors import resolve_sensors
-from scoutsim.controllers.base import ControllerContext
 from scoutsim.controllers.scout.controller import ScoutController
-from scoutsim.controllers.scout.kernel import PreparedMemory
 from scoutsim.controllers.scout.weights import ScoutWeights
 from scoutsim.errors import ScoutError
 from scoutsim.experiments.batch import MEASURES, BatchSettings, averages, plan_operations, run_batch
@@ -99,9 +97,18 @@ def iteration_plan(settings: TrainingSettings, iteration: int):
     return plan
 
 
+def serial_tester(plan, controllers, settings: BatchSettings, on_operation) -> list[dict]:
+    """Run an iteration test in this process (backends replace this)."""
+    from scoutsim.experiments.units import controller_factory
+
+    return run_batch(plan, [controller_factory(c) for c in controllers], settings,
+                     labels=[c.label for c in controllers], on_operation=on_operation)
+
+
 def train(settings: TrainingSettings, memory_path: Path, curves_path: Path | None = None,
-          progress: Progress | None = None) -> list[dict]:
-    """Train (or continue training) the memory at `memory_path`; return the curves."""
+          progress: Progress | None = None, tester=serial_tester) -> list[dict]:
+    """Train (or continue training) the memory at `memory_path`; return the curves.
+    `tester(plan, controllers, batch_settings, on_operation)` runs iteration tests."""
     progress = progress or Progress()
     if settings.iterations < 0:
         raise ScoutError("iterations must be 0 or more")
@@ -147,7 +154,7 @@ def train(settings: TrainingSettings, memory_path: Path, curves_path: Path | Non
                 "settings": state["settings"], "iterations_done": iteration, "operations_done": number + 1,
                 "curves": curves}})
             progress.operation(f"iteration {iteration + 1}: trained on {template} ({goal})")
-        row = iteration_test(settings, iteration, controller, progress)
+        row = iteration_test(settings, iteration, controller, progress, tester)
         curves.append(row)
         memory_file.append([], progress={"training": {
             "settings": state["settings"], "iterations_done": iteration + 1, "operations_done": 0, "curves": curves}})
@@ -160,17 +167,17 @@ def train(settings: TrainingSettings, memory_path: Path, curves_path: Path | Non
 
 
 def iteration_test(settings: TrainingSettings, iteration: int, trained: ScoutController,
-                   progress: Progress) -> dict:
+                   progress: Progress, tester=serial_tester) -> dict:
     """The iteration test: SCOUt with the current memory (no learning) and Random on
     the same operations; the four averages of each and their differences."""
-    prepared = PreparedMemory(trained.memory)
+    from scoutsim.experiments.units import ControllerSpec, MemoryRef
 
-    def scout(context: ControllerContext) -> ScoutController:
-        return ScoutController(weights=settings.weights, sensors=context.sensors, prepared=prepared)
-
+    controllers = [ControllerSpec("scout", "scout", memory=MemoryRef.from_memory(trained.memory),
+                                  weights=settings.weights.model_dump()),
+                   ControllerSpec("random", "random")]
     batch = BatchSettings(sensors=settings.sensors, rewards=settings.rewards())
-    rows = run_batch(iteration_plan(settings, iteration), [scout, "random"], batch, labels=["scout", "random"],
-                     on_operation=lambda: progress.operation(f"iteration {iteration + 1}: testing"))
+    rows = tester(iteration_plan(settings, iteration), controllers, batch,
+                  lambda: progress.operation(f"iteration {iteration + 1}: testing"))
     means = {entry["controller"]: entry for entry in averages(rows, keys=("controller",))}
     row = {"iteration": iteration + 1, "memory_sars": trained.memory.size}
     for measure in MEASURES:

@@ -112,6 +112,15 @@ class MemoryFile:
         parts = [Memory.from_rows(elements, np.concatenate(matrices)) for elements, matrices in groups]
         return Memory.concatenate(parts) if parts else Memory.empty()
 
+    def clear_progress(self) -> None:
+        with closing(self._connect()) as db, db:
+            db.execute("DELETE FROM progress")
+
+    def checkpoint(self) -> None:
+        """Fold the write-ahead log into the main file (before copying the file)."""
+        with closing(self._connect()) as db:
+            db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+
     def progress(self) -> dict[str, Any]:
         with closing(self._connect()) as db:
             return {k: json.loads(v) for k, v in db.execute("SELECT key, value FROM progress").fetchall()}

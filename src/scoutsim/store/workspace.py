@@ -47,6 +47,28 @@ CREATE TABLE IF NOT EXISTS evaluation_rows (
     end_reason TEXT NOT NULL
 );
 CREATE INDEX IF NOT EXISTS evaluation_rows_by_name ON evaluation_rows (evaluation);
+CREATE TABLE IF NOT EXISTS experiments (
+    name TEXT PRIMARY KEY,
+    kind TEXT NOT NULL,
+    spec TEXT NOT NULL,
+    identity TEXT NOT NULL,
+    status TEXT NOT NULL,
+    created REAL NOT NULL,
+    finished REAL,
+    summary TEXT NOT NULL
+);
+CREATE TABLE IF NOT EXISTS experiment_units (
+    experiment TEXT NOT NULL REFERENCES experiments(name) ON DELETE CASCADE,
+    unit INTEGER NOT NULL,
+    rows TEXT NOT NULL,
+    PRIMARY KEY (experiment, unit)
+);
+CREATE TABLE IF NOT EXISTS experiment_data (
+    experiment TEXT NOT NULL REFERENCES experiments(name) ON DELETE CASCADE,
+    key TEXT NOT NULL,
+    value TEXT NOT NULL,
+    PRIMARY KEY (experiment, key)
+);
 CREATE TABLE IF NOT EXISTS entries (
     kind TEXT NOT NULL,
     name TEXT NOT NULL,
@@ -172,6 +194,75 @@ class Workspace:
             rows = db.execute(f"SELECT {', '.join(self.ROW_COLUMNS)} FROM evaluation_rows WHERE evaluation = ? "
                               "ORDER BY rowid", (name,)).fetchall()
         return [dict(zip(self.ROW_COLUMNS, row)) for row in rows]
+
+    # ----- experiments: the results store -----
+
+    def experiment(self, name: str) -> dict[str, Any] | None:
+        check_name(name)
+        with closing(self._connect()) as db:
+            row = db.execute("SELECT name, kind, spec, identity, status, created, finished, summary FROM experiments "
+                             "WHERE name = ?", (name,)).fetchone()
+        if row is None:
+            return None
+        keys = ("name", "kind", "spec", "identity", "status", "created", "finished", "summary")
+        entry = dict(zip(keys, row))
+        entry["spec"] = json.loads(entry["spec"])
+        entry["summary"] = json.loads(entry["summary"])
+        return entry
+
+    def begin_experiment(self, name: str, kind: str, spec: dict[str, Any], identity: str, force: bool) -> str:
+        """Open (or re-open) an experiment; returns 'done' when stored results can be
+        served, 'resume' when finished units are kept, 'new' otherwise. Stored results
+        of another spec under the same name are replaced only with `force`."""
+        check_name(name)
+        existing = self.experiment(name)
+        with closing(self._connect()) as db, db:
+            if existing is not None:
+                if existing["identity"] == identity and not force:
+                    return "done" if existing["status"] == "done" else "resume"
+                if existing["identity"] != identity and not force:
+                    raise WorkspaceError(f"experiment {name!r} is stored with another spec; use --force to replace "
+                                         "its results or give the new spec another name")
+                for table in ("experiment_units", "experiment_data"):
+                    db.execute(f"DELETE FROM {table} WHERE experiment = ?", (name,))
+                db.execute("DELETE FROM experiments WHERE name = ?", (name,))
+            db.execute("INSERT INTO experiments VALUES (?, ?, ?, ?, 'running', ?, NULL, '{}')",
+                       (name, kind, json.dumps(spec), identity, time.time()))
+        return "new"
+
+    def store_unit(self, name: str, unit: int, rows: list[dict[str, Any]]) -> None:
+        with closing(self._connect()) as db, db:
+            db.execute("INSERT OR REPLACE INTO experiment_units VALUES (?, ?, ?)", (name, unit, json.dumps(rows)))
+
+    def stored_units(self, name: str) -> dict[int, list[dict[str, Any]]]:
+        with closing(self._connect()) as db:
+            rows = db.execute("SELECT unit, rows FROM experiment_units WHERE experiment = ?", (name,)).fetchall()
+        return {unit: json.loads(text) for unit, text in rows}
+
+    def experiment_rows(self, name: str) -> list[dict[str, Any]]:
+        if self.experiment(name) is None:
+            raise WorkspaceError(f"no experiment named {name!r} in the workspace {self.path}")
+        units = self.stored_units(name)
+        return [row for unit in sorted(units) for row in units[unit]]
+
+    def set_data(self, name: str, key: str, value: Any) -> None:
+        with closing(self._connect()) as db, db:
+            db.execute("INSERT OR REPLACE INTO experiment_data VALUES (?, ?, ?)", (name, key, json.dumps(value)))
+
+    def data(self, name: str) -> dict[str, Any]:
+        with closing(self._connect()) as db:
+            rows = db.execute("SELECT key, value FROM experiment_data WHERE experiment = ?", (name,)).fetchall()
+        return {key: json.loads(value) for key, value in rows}
+
+    def finish_experiment(self, name: str, summary: Any) -> None:
+        with closing(self._connect()) as db, db:
+            db.execute("UPDATE experiments SET status = 'done', finished = ?, summary = ? WHERE name = ?",
+                       (time.time(), json.dumps(summary), name))
+
+    def experiments(self) -> list[dict[str, Any]]:
+        with closing(self._connect()) as db:
+            names = [r[0] for r in db.execute("SELECT name FROM experiments ORDER BY created").fetchall()]
+        return [self.experiment(n) for n in names]
 
     def list(self, kind: str | None = None) -> list[dict[str, Any]]:
         query = "SELECT kind, name, created, summary FROM entries"

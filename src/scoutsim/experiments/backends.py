@@ -1,0 +1,164 @@
+"""Backends that run work units: `local` (a process pool, one worker per core by
+default) and `ray` (an existing Ray cluster, or a local one started for the run).
+
+`Backend.run(units, on_done)` returns the units' rows in unit order, so results do
+not depend on the backend or the number of workers. `on_done(unit, rows)` is called
+in the main process as each unit finishes (in any order), so a caller can store
+finished work as it comes and lose none of it to Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from typing import Callable, Sequence
+
+from scoutsim.errors import ScoutError
+from scoutsim.experiments.units import MemoryRef, WorkUnit, run_unit
+
+OnDone = Callable[[WorkUnit, list[dict]], None]
+
+
+def _worker_init() -> None:
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+
+class Backend:
+    name = "backend"
+    workers = 1
+
+    def run(self, units: Sequence[WorkUnit], on_done: OnDone | None = None) -> list[list[dict]]:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self) -> "Backend":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class SerialBackend(Backend):
+    """In this process, one unit after another (what --workers 1 uses)."""
+
+    name = "local"
+
+    def run(self, units, on_done=None):
+        results = []
+        for unit in units:
+            rows = run_unit(unit)
+            if on_done is not None:
+                on_done(unit, rows)
+            results.append(rows)
+        return results
+
+
+class LocalBackend(Backend):
+    """A pool of worker processes on this machine."""
+
+    name = "local"
+
+    def __init__(self, workers: int | None = None) -> None:
+        self.workers = workers or os.cpu_count() or 1
+        context = multiprocessing.get_context("fork" if hasattr(os, "fork") else "spawn")
+        self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=context, initializer=_worker_init)
+
+    def run(self, units, on_done=None):
+        futures = {self._pool.submit(run_unit, unit): position for position, unit in enumerate(units)}
+        results: list[list[dict] | None] = [None] * len(units)
+        pending = set(futures)
+        try:
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    position = futures[future]
+                    results[position] = future.result()
+                    if on_done is not None:
+                        on_done(units[position], results[position])
+        except BaseException:
+            for future in pending:
+                future.cancel()
+            raise
+        return results  # type: ignore[return-value]
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class RayBackend(Backend):
+    """Work units as Ray tasks. With `address`, joins that cluster; without, starts a
+    local Ray instance bound to loopback for the run and shuts it down after."""
+
+    name = "ray"
+
+    def __init__(self, address: str | None = None, workers: int | None = None) -> None:
+        try:
+            import ray
+        except ImportError:
+            raise ScoutError("the ray backend needs Ray: pip install 'scoutsim[ray]'") from None
+        self._ray = ray
+        self._started_here = False
+        if not ray.is_initialized():
+            os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
+            if address:
+                ray.init(address=address, log_to_driver=False)
+            else:
+                ray.init(num_cpus=workers or os.cpu_count() or 1, include_dashboard=False,
+                         _node_ip_address="127.0.0.1", log_to_driver=False,
+                         runtime_env={"env_vars": {"OMP_NUM_THREADS": "1"}})
+                self._started_here = True
+        self.workers = int(ray.cluster_resources().get("CPU", 1))
+        self._remote = ray.remote(run_unit)
+        self._objects: dict[str, object] = {}
+
+    def _ship_memories(self, unit: WorkUnit) -> WorkUnit:
+        """Put each memory in the object store once; units carry references."""
+        for spec in unit.controllers:
+            ref = spec.memory
+            if ref is None or ref.object_ref is not None:
+                continue
+            if ref.key not in self._objects:
+                from scoutsim.store.memory_file import MemoryFile
+
+                memory = ref.memory if ref.memory is not None else MemoryFile(ref.path, create=False).load()
+                self._objects[ref.key] = self._ray.put(memory)
+            spec.memory = MemoryRef(key=ref.key, object_ref=self._objects[ref.key])
+        return unit
+
+    def run(self, units, on_done=None):
+        ray = self._ray
+        shipped = [self._ship_memories(unit) for unit in units]
+        refs = [self._remote.remote(unit) for unit in shipped]
+        position = {ref: i for i, ref in enumerate(refs)}
+        results: list[list[dict] | None] = [None] * len(units)
+        pending = list(refs)
+        try:
+            while pending:
+                done, pending = ray.wait(pending, num_returns=1)
+                for ref in done:
+                    i = position[ref]
+                    results[i] = ray.get(ref)
+                    if on_done is not None:
+                        on_done(units[i], results[i])
+        except BaseException:
+            for ref in pending:
+                ray.cancel(ref, force=True)
+            raise
+        return results  # type: ignore[return-value]
+
+    def close(self) -> None:
+        if self._started_here and self._ray.is_initialized():
+            self._ray.shutdown()
+
+
+def make_backend(name: str = "local", workers: int | None = None, address: str | None = None) -> Backend:
+    if workers is not None and workers < 1:
+        raise ScoutError("--workers must be at least 1")
+    if name == "local":
+        return SerialBackend() if workers == 1 else LocalBackend(workers)
+    if name == "ray":
+        return RayBackend(address, workers)
+    raise ScoutError(f"unknown backend {name!r}; use local or ray")

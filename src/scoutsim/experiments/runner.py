@@ -1,0 +1,298 @@
+"""Run experiment specs against a backend, with the workspace as the results store.
+
+Every spec's results go into the workspace under the spec's name: evaluation rows
+unit by unit as they finish (so Ctrl-C loses no finished work and a re-run carries
+on), training curves, GA generations. A re-run of a finished experiment with the
+same spec and inputs is served from the store unless `force`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from scoutsim.controllers.scout.weights import ScoutWeights
+from scoutsim.errors import ScoutError
+from scoutsim.experiments.backends import Backend
+from scoutsim.experiments.batch import BatchSettings, averages, plan_operations
+from scoutsim.experiments.seeds import derive_seed
+from scoutsim.experiments.specs import EvaluateSpec, TrainSpec, TuneSpec
+from scoutsim.experiments.units import ControllerSpec, MemoryRef, WorkUnit, split
+from scoutsim.progress import ProgressReporter
+from scoutsim.sim.rewards import variation as reward_variation
+from scoutsim.store.memory_file import MemoryFile
+from scoutsim.store.workspace import Workspace
+from scoutsim.world.template import BUILTIN_TEMPLATES, resolve_template
+
+UNIT_OPERATIONS = 25
+"""Operations per work unit; fixed, so stored units match whatever the worker count."""
+
+
+@dataclass
+class RunContext:
+    workspace: Workspace
+    backend: Backend
+    memories: Path
+    progress: ProgressReporter | None = None
+    force: bool = False
+
+    def memory_path(self, name: str) -> Path:
+        return _named_path(self.memories, name, ".scoutmem")
+
+    def weights_path(self, name: str) -> Path:
+        return _named_path(self.memories, name, ".weights.json")
+
+    def log(self, text: str) -> None:
+        if self.progress is not None:
+            self.progress.log(text)
+
+
+def _named_path(folder: Path, name: str, suffix: str) -> Path:
+    if "/" in name or name.endswith(suffix) or name.endswith(".json"):
+        return Path(name)
+    return folder / f"{name}{suffix}"
+
+
+def _fingerprint(path: Path) -> str:
+    if not path.exists():
+        return "missing"
+    stat = path.stat()
+    wal = path.with_name(path.name + "-wal")
+    extra = wal.stat().st_size if wal.exists() else 0
+    return f"{stat.st_size}:{extra}:{stat.st_mtime_ns}"
+
+
+def _templates_json(names) -> dict[str, dict]:
+    return {name: resolve_template(name).to_json_dict() for name in names if name.upper() not in BUILTIN_TEMPLATES}
+
+
+def run_spec(spec, ctx: RunContext) -> Any:
+    if isinstance(spec, TrainSpec):
+        return run_train(spec, ctx)
+    if isinstance(spec, EvaluateSpec):
+        return run_evaluate(spec, ctx)
+    if isinstance(spec, TuneSpec):
+        return run_tune(spec, ctx)
+    raise ScoutError(f"unknown spec {spec!r}")
+
+
+# ----------------------------- batches -----------------------------
+
+
+def run_units(ctx: RunContext, name: str | None, units: list[WorkUnit], description: str) -> list[dict]:
+    """Run units on the backend; with `name`, store each finished unit and skip the
+    units stored before."""
+    stored = ctx.workspace.stored_units(name) if name else {}
+    todo = [u for u in units if u.index not in stored]
+    per_unit = {u.index: len(u.operations) * len(u.controllers) for u in units}
+    results = dict(stored)
+    if ctx.progress is not None:
+        ctx.progress.start(sum(per_unit.values()), sum(per_unit[i] for i in stored if i in per_unit), description)
+
+    def done(unit: WorkUnit, rows: list[dict]) -> None:
+        if name:
+            ctx.workspace.store_unit(name, unit.index, rows)
+        results[unit.index] = rows
+        if ctx.progress is not None:
+            ctx.progress.advance(per_unit[unit.index])
+
+    ctx.backend.run(todo, done)
+    return [row for u in units for row in results[u.index]]
+
+
+def batch_tester(ctx: RunContext, description: str):
+    """An iteration-test runner for training that fans out over the backend."""
+
+    def tester(plan, controllers, settings, on_operation) -> list[dict]:
+        units = [WorkUnit(i, chunk, controllers, settings) for i, chunk in enumerate(split(plan, UNIT_OPERATIONS))]
+        results: dict[int, list[dict]] = {}
+
+        def done(unit: WorkUnit, rows: list[dict]) -> None:
+            results[unit.index] = rows
+            for _ in rows:
+                on_operation()
+
+        ctx.backend.run(units, done)
+        return [row for u in units for row in results[u.index]]
+
+    return tester
+
+
+# ----------------------------- evaluate -----------------------------
+
+
+def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[ControllerSpec], dict[str, str]]:
+    controllers, inputs = [], {}
+    for entry in spec.controllers:
+        memory = weights = None
+        if entry.spec == "scout":
+            path = ctx.memory_path(entry.memory)
+            if not path.is_file():
+                raise ScoutError(f"controller {entry.label!r}: memory {str(path)!r} does not exist "
+                                 "(train it first, e.g. with its train spec)")
+            memory = MemoryRef.from_path(path)
+            inputs[f"memory:{entry.memory}"] = _fingerprint(path)
+        if entry.weights:
+            path = ctx.weights_path(entry.weights)
+            weights = ScoutWeights.load(path).model_dump()
+            inputs[f"weights:{entry.weights}"] = _fingerprint(path)
+        controllers.append(ControllerSpec(entry.label, entry.spec, memory=memory, weights=weights,
+                                          sensors=entry.sensors))
+    return controllers, inputs
+
+
+def run_evaluate(spec: EvaluateSpec, ctx: RunContext) -> list[dict]:
+    controllers, inputs = controller_specs(spec, ctx)
+    identity = json.dumps({"spec": spec.identity(), "inputs": inputs}, sort_keys=True)
+    status = ctx.workspace.begin_experiment(spec.name, "evaluate", spec.model_dump(mode="json"), identity, ctx.force)
+    if status == "done":
+        ctx.log(f"{spec.name}: served from the results store (use --force to run it again)")
+        return ctx.workspace.experiment_rows(spec.name)
+    plan = plan_operations(spec.seed, "evaluate", spec.goal, spec.templates, spec.worlds, spec.per_world)
+    settings = BatchSettings(sensors=spec.sensors, max_actions=spec.max_actions)
+    templates = _templates_json(spec.templates)
+    units = [WorkUnit(i, chunk, controllers, settings, templates)
+             for i, chunk in enumerate(split(plan, UNIT_OPERATIONS))]
+    rows = run_units(ctx, spec.name, units, spec.name)
+    ctx.workspace.finish_experiment(spec.name, {"averages": averages(rows), "operations": len(rows)})
+    return rows
+
+
+# ----------------------------- train -----------------------------
+
+
+def run_train(spec: TrainSpec, ctx: RunContext) -> list[dict]:
+    from scoutsim.experiments.training import Progress, TrainingSettings, train
+
+    path = ctx.memory_path(spec.memory)
+    inputs = {}
+    if spec.start_from:
+        start = ctx.memory_path(spec.start_from)
+        inputs["start_from"] = _fingerprint(start) if not path.exists() else "used"
+    weights = ScoutWeights.load(ctx.weights_path(spec.weights)) if spec.weights else ScoutWeights()
+    identity = json.dumps({"spec": spec.identity(), "inputs": inputs}, sort_keys=True)
+    if ctx.force and path.exists():
+        for leftover in (path, path.with_name(path.name + "-wal"), path.with_name(path.name + "-shm")):
+            leftover.unlink(missing_ok=True)
+    status = ctx.workspace.begin_experiment(spec.name, "train", spec.model_dump(mode="json"), identity, ctx.force)
+    if status == "done" and path.exists():
+        ctx.log(f"{spec.name}: served from the results store (use --force to train again)")
+        return ctx.workspace.data(spec.name).get("curves", [])
+    if spec.start_from and not path.exists():
+        copy_memory(ctx.memory_path(spec.start_from), path)
+    settings = TrainingSettings(goal=spec.goal, iterations=spec.iterations, templates=tuple(spec.templates),
+                                sensors=spec.sensors, seed=spec.seed, variation=spec.variation,
+                                test_operations=spec.test_operations, weights=weights)
+    progress = ctx.progress
+
+    def start(done: int, total: int) -> None:
+        if progress is not None:
+            progress.start(total, done, spec.name)
+
+    def operation(text: str) -> None:
+        if progress is not None:
+            progress.advance(1, f"{spec.name}: {text}")
+
+    def iteration(row: dict) -> None:
+        ctx.workspace.set_data(spec.name, "curves", ctx.workspace.data(spec.name).get("curves", []) + [row])
+        ctx.log(f"{spec.name} iteration {row['iteration']}: goal completion SCOUt "
+                f"{row['scout_goal_completion']:.1f} % vs Random {row['random_goal_completion']:.1f} %")
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    curves = train(settings, path, path.with_name(path.name.removesuffix(".scoutmem") + "-curves.csv"),
+                   Progress(start, operation, iteration), tester=batch_tester(ctx, spec.name))
+    ctx.workspace.set_data(spec.name, "curves", curves)
+    ctx.workspace.set_data(spec.name, "memory", str(path))
+    ctx.workspace.finish_experiment(spec.name, {"iterations": len(curves), "memory": str(path),
+                                                "last": curves[-1] if curves else None})
+    return curves
+
+
+def copy_memory(source: Path, target: Path) -> None:
+    """Copy a memory file for additional training, without its training record."""
+    if not source.is_file():
+        raise ScoutError(f"memory {str(source)!r} to start from does not exist (train it first)")
+    MemoryFile(source, create=False).checkpoint()
+    target.parent.mkdir(parents=True, exist_ok=True)
+    handle, temp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
+    os.close(handle)
+    try:
+        shutil.copyfile(source, temp)
+        MemoryFile(temp, create=False).clear_progress()
+        MemoryFile(temp, create=False).checkpoint()
+        os.replace(temp, target)
+    finally:
+        for leftover in (Path(temp), Path(temp + "-wal"), Path(temp + "-shm")):
+            leftover.unlink(missing_ok=True)
+
+
+# ----------------------------- tune -----------------------------
+
+
+def run_tune(spec: TuneSpec, ctx: RunContext) -> dict:
+    from scoutsim.experiments.tuning import GASettings, best_weights, fitness, genome_weights, run_ga
+
+    memory_path = ctx.memory_path(spec.memory)
+    if not memory_path.is_file():
+        raise ScoutError(f"memory {str(memory_path)!r} to tune does not exist (train it first)")
+    identity = json.dumps({"spec": spec.identity(), "inputs": {"memory": _fingerprint(memory_path)}}, sort_keys=True)
+    status = ctx.workspace.begin_experiment(spec.name, "tune", spec.model_dump(mode="json"), identity, ctx.force)
+    output = ctx.weights_path(spec.output)
+    stored = ctx.workspace.data(spec.name).get("ga")
+    if status == "done" and stored is not None and output.exists():
+        ctx.log(f"{spec.name}: served from the results store (use --force to tune again)")
+        return stored
+    ga = GASettings(population=spec.population, generations=spec.generations, mutants=spec.mutants,
+                    crossovers=spec.crossovers, elite=spec.elite, mutation_probability=spec.mutation_probability,
+                    max_actions=spec.max_actions, seed=spec.seed)
+    memory = MemoryRef.from_path(memory_path)
+    settings = BatchSettings(sensors=spec.sensors, max_actions=spec.max_actions, rewards=reward_variation(2))
+    per_generation = (spec.population + spec.mutants + spec.crossovers) * sum(spec.operations.values())
+    if ctx.progress is not None:
+        done = (stored["generation"] + 1) * per_generation if stored else 0
+        ctx.progress.start((spec.generations + 1) * per_generation, done, spec.name)
+
+    def evaluate(generation: int, genomes: np.ndarray) -> np.ndarray:
+        seed = derive_seed(spec.seed, "ga-fitness", generation)
+        plans = {t: plan_operations(seed, "fitness", spec.goal, [t], n, 1) for t, n in spec.operations.items()}
+        units, owner = [], []
+        for i, genome in enumerate(genomes):
+            controller = ControllerSpec(f"individual-{i}", "scout", memory=memory,
+                                        weights=genome_weights(genome).model_dump())
+            for template, plan in plans.items():
+                units.append(WorkUnit(len(units), plan, [controller], settings, _templates_json([template])))
+                owner.append(i)
+        results: dict[int, list[dict]] = {}
+
+        def done(unit: WorkUnit, rows: list[dict]) -> None:
+            results[unit.index] = rows
+            if ctx.progress is not None:
+                ctx.progress.advance(len(rows), f"{spec.name}: generation {generation}")
+
+        ctx.backend.run(units, done)
+        rows_by = [[] for _ in genomes]
+        for index, i in enumerate(owner):
+            rows_by[i] += results[index]
+        return np.array([fitness(rows, spec.max_actions) for rows in rows_by])
+
+    def checkpoint(state: dict) -> None:
+        ctx.workspace.set_data(spec.name, "ga", state)
+
+    def report(entry: dict) -> None:
+        ctx.log(f"{spec.name} generation {entry['generation']}: best fitness {entry['best_fitness']:.4f}, "
+                f"mean {entry['mean_fitness']:.4f}")
+
+    state = run_ga(ga, evaluate, stored if status == "resume" else None, checkpoint, report)
+    weights = best_weights(state)
+    output.parent.mkdir(parents=True, exist_ok=True)
+    weights.save(output)
+    ctx.workspace.finish_experiment(spec.name, {"generations": state["generation"],
+                                                "best_fitness": max(state["fitness"]), "weights": str(output)})
+    return state
