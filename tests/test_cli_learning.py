@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import json
-import sqlite3
 
 from tests.test_cli import scout
 
@@ -57,11 +56,15 @@ def test_train_then_evaluate_then_inspect(tmp_path):
     easy_random = [float(r["goal_completion"]) for r in rows if r["controller"] == "random" and r["template"] == "EASY"]
     assert [t for t in table if t["controller"] == "random" and t["template"] == "EASY"][0]["goal_completion"] == \
         sum(easy_random) / len(easy_random)
-    # stored in the workspace
-    with sqlite3.connect(tmp_path / "ws.sqlite") as db:
-        assert db.execute("SELECT COUNT(*) FROM evaluation_rows WHERE evaluation = 'first'").fetchone()[0] == len(rows)
+    # stored in the workspace's results store
+    from scoutsim.store.workspace import Workspace
+
+    stored = Workspace(tmp_path / "ws.sqlite").experiment_rows("first")
+    assert len(stored) == len(rows)
+    assert [(r["controller"], r["seed"], r["actions"]) for r in stored] == \
+        [(r["controller"], int(r["seed"]), int(r["actions"])) for r in rows]
     again = scout("evaluate", "--controllers", "random", "--worlds", "1", "--per-world", "1", "--name", "first", env=env)
-    assert again.returncode == 2 and "already exists" in again.stderr
+    assert again.returncode == 2 and "another spec" in again.stderr
 
 
 def test_evaluate_is_reproducible_and_seeded(tmp_path):

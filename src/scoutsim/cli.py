@@ -39,6 +39,9 @@ app.add_typer(memory_app, name="memory")
 out = Console()
 err = Console(stderr=True)
 
+BACKEND_HELP = "Where operations run: local (process pool) or ray."
+WORKERS_HELP = "Local worker processes (default: one per core; 1 runs in this process)."
+ADDRESS_HELP = "Ray cluster address (default: start a local Ray instance for the run)."
 WORKSPACE_HELP = "Workspace database (default: $SCOUT_WORKSPACE or ~/.local/share/scoutsim/workspace.sqlite)."
 
 
@@ -341,6 +344,9 @@ def train_command(
     weights: Optional[Path] = typer.Option(None, "--weights", help="SCOUt weights JSON (default: table 4.1)."),
     curves: Optional[Path] = typer.Option(None, "--curves", help="Curves base path (.csv and .png); default beside the memory."),
     as_json: bool = typer.Option(False, "--json", help="Print the curves as JSON at the end."),
+    backend: str = typer.Option("local", "--backend", help=BACKEND_HELP + " Iteration tests fan out over it."),
+    workers: Optional[int] = typer.Option(1, "--workers", min=1, help="Local worker processes for iteration tests."),
+    address: Optional[str] = typer.Option(None, "--address", help=ADDRESS_HELP),
 ) -> None:
     """Train a SCOUt memory; after each iteration, test it against Random (thesis 5.3).
 
@@ -370,12 +376,31 @@ def train_command(
             f"({row['difference_goal_completion']:+.1f}) | actions {row['difference_actions']:+.1f} | "
             f"health {row['difference_remaining_health']:+.1f} | energy {row['difference_remaining_energy']:+.1f}")
 
-    with bar:
-        result = train(settings, memory, curves_path, Progress(start, operation, iteration))
+    from scoutsim.experiments.runner import RunContext, batch_tester
+
+    with bar, _backend(backend, workers, address) as runner_backend:
+        tester = batch_tester(RunContext(None, runner_backend, memory.parent), "iteration test")
+        result = train(settings, memory, curves_path, Progress(start, operation, iteration), tester=tester)
     if as_json:
         typer.echo(json.dumps(result))
     elif result:
         typer.echo(f"memory {memory}; curves {curves_path.with_suffix('.csv')} and {curves_path.with_suffix('.png')}")
+
+
+
+
+def _run_context(ctx: typer.Context, backend, memories: Optional[Path], force: bool, reporter):
+    from scoutsim.experiments.runner import RunContext
+
+    workspace = _workspace(ctx)
+    folder = memories or workspace.path.parent / "memories"
+    return RunContext(workspace, backend, Path(folder), reporter, force)
+
+
+def _backend(name: str, workers: Optional[int], address: Optional[str]):
+    from scoutsim.experiments.backends import make_backend
+
+    return make_backend(name, workers, address)
 
 
 @app.command("evaluate")
@@ -391,50 +416,69 @@ def evaluate_command(
     sensors: str = typer.Option("elevation,water,temperature,decibel", "--sensors", help="Comma-separated sensors."),
     max_actions: Optional[int] = typer.Option(None, "--max-actions", min=1, help="Action cap (off by default)."),
     name: Optional[str] = typer.Option(None, "--name", help="Name of the stored evaluation (default: generated)."),
-    force: bool = typer.Option(False, "--force", help="Replace a stored evaluation of the same name."),
+    force: bool = typer.Option(False, "--force", help="Run again even if stored; replace stored results."),
     out_csv: Optional[Path] = typer.Option(None, "--out", help="Write one CSV row per operation here."),
     as_json: bool = typer.Option(False, "--json", help="Print a JSON list of the averages instead of a table."),
+    backend: str = typer.Option("local", "--backend", help=BACKEND_HELP),
+    workers: Optional[int] = typer.Option(None, "--workers", min=1, help=WORKERS_HELP),
+    address: Optional[str] = typer.Option(None, "--address", help=ADDRESS_HELP),
 ) -> None:
     """Run every controller on identical operations; print the four averages per
     controller and template; store the per-operation rows in the workspace."""
     import time
 
-    from scoutsim.agent.sensors import resolve_sensors
-    from scoutsim.experiments.evaluation import EvaluationSettings, evaluate, operation_count, rows_csv, summary_table
+    from scoutsim.experiments.batch import averages
+    from scoutsim.experiments.evaluation import rows_csv
+    from scoutsim.experiments.runner import run_evaluate
+    from scoutsim.experiments.specs import parse_spec
+    from scoutsim.progress import ProgressReporter
     from scoutsim.store.workspace import check_name
 
-    resolve_sensors(sensors)
-    settings = EvaluationSettings(goal=goal, controllers=_split(controllers), templates=tuple(t for t in _split(templates)),
-                                  worlds=worlds, per_world=per_world, seed=seed, sensors=sensors, max_actions=max_actions)
+    entries = []
+    for item in _split(controllers):
+        kind, _, argument = item.partition(":")
+        entry = {"label": item, "spec": kind}
+        if kind == "scout":
+            if not argument:
+                raise ScoutError("the scout controller needs a memory file: scout:MEMORY or scout:MEMORY@WEIGHTS")
+            memory, _, weights = argument.partition("@")
+            if not Path(memory).is_file():
+                raise ScoutError(f"memory file {memory!r} does not exist")
+            entry["memory"] = str(Path(memory).resolve())
+            if weights:
+                entry["weights"] = str(Path(weights).resolve())
+        elif argument:
+            entry["spec"] = item
+        entries.append(entry)
     workspace = _workspace(ctx)
-    taken = {e["name"] for e in workspace.evaluations()}
     if name:
         key = check_name(name)
-        if key in taken and not force:
-            raise ScoutError(f"an evaluation named {key!r} already exists (use --force to replace it)")
     else:
+        taken = {e["name"] for e in workspace.experiments()}
         stem = time.strftime("eval-%Y%m%d-%H%M%S")
-        key = next(candidate for candidate in [stem] + [f"{stem}-{i}" for i in range(2, 10_000)]
-                   if candidate not in taken)
-    from scoutsim.progress import ProgressReporter
-
-    with ProgressReporter(err) as bar:
-        bar.start(operation_count(settings), 0, "evaluating")
-        rows = evaluate(settings, on_operation=bar.advance)
-    table_rows = summary_table(rows)
-    workspace.save_evaluation(key, settings.spec(), table_rows, rows, overwrite=force)
+        key = next(c for c in [stem] + [f"{stem}-{i}" for i in range(2, 10_000)] if c not in taken)
+    spec = parse_spec({"kind": "evaluate", "name": key, "goal": goal, "templates": list(_split(templates)),
+                       "worlds": worlds, "per_world": per_world, "seed": seed, "sensors": sensors,
+                       "max_actions": max_actions, "controllers": entries})
+    with ProgressReporter(err) as bar, _backend(backend, workers, address) as runner_backend:
+        rows = run_evaluate(spec, _run_context(ctx, runner_backend, None, force, bar))
+    table_rows = averages(rows)
     if out_csv is not None:
         _write_json(out_csv, rows_csv(rows))
     if as_json:
         typer.echo(json.dumps([{k: r[k] for k in ("controller", "template", "operations", "goal_completion", "actions",
                                                   "remaining_health", "remaining_energy")} for r in table_rows]))
         return
+    out.print(_averages_table(table_rows, f"{goal}: evaluation {key!r} (seed {seed})"))
+
+
+def _averages_table(rows, title: str) -> Table:
     table = Table("controller", "template", "operations", "goal completion (%)", "actions", "remaining health",
-                  "remaining energy", title=f"{goal}: evaluation {key!r} (seed {seed})")
-    for r in table_rows:
+                  "remaining energy", title=title)
+    for r in rows:
         table.add_row(r["controller"], r["template"], str(r["operations"]), f"{r['goal_completion']:.1f}",
                       f"{r['actions']:.1f}", f"{r['remaining_health']:.1f}", f"{r['remaining_energy']:.1f}")
-    out.print(table)
+    return table
 
 
 @memory_app.command("info")
@@ -467,6 +511,251 @@ def memory_info(
                           f"goal completion SCOUt {last['scout_goal_completion']:.1f} % vs Random "
                           f"{last['random_goal_completion']:.1f} %")
     out.print(table)
+
+
+# ---------------- experiments ----------------
+
+experiment_app = typer.Typer(help="Declarative experiment specs (TOML): list, show, run.", no_args_is_help=True)
+results_app = typer.Typer(help="The results store: experiments kept in the workspace.", no_args_is_help=True)
+app.add_typer(experiment_app, name="experiment")
+app.add_typer(results_app, name="results")
+MEMORIES_HELP = "Folder of named memories and weights (default: 'memories' beside the workspace)."
+
+
+@experiment_app.command("list")
+def experiment_list() -> None:
+    """List the shipped specs (the thesis's study)."""
+    from scoutsim.experiments.specs import builtin_specs, resolve_spec
+
+    table = Table("spec", "kind", "description")
+    for name in builtin_specs():
+        spec = resolve_spec(name)
+        table.add_row(name, spec.kind, spec.description)
+    out.print(table)
+
+
+@experiment_app.command("show")
+def experiment_show(spec: str = typer.Argument(..., help="Shipped spec name or spec file.")) -> None:
+    """Print a spec, validated, as JSON (every default filled in)."""
+    from scoutsim.experiments.specs import resolve_spec
+
+    typer.echo(json.dumps(resolve_spec(spec).model_dump(mode="json"), indent=2))
+
+
+@experiment_app.command("run")
+def experiment_run(
+    ctx: typer.Context,
+    specs: list[str] = typer.Argument(..., help="Shipped spec names or spec files, run in order."),
+    backend: str = typer.Option("local", "--backend", help=BACKEND_HELP),
+    workers: Optional[int] = typer.Option(None, "--workers", min=1, help=WORKERS_HELP),
+    address: Optional[str] = typer.Option(None, "--address", help=ADDRESS_HELP),
+    memories: Optional[Path] = typer.Option(None, "--memories", help=MEMORIES_HELP),
+    force: bool = typer.Option(False, "--force", help="Run again even if the store has the results."),
+) -> None:
+    """Run experiment specs; results go to the workspace (served from it on a re-run)."""
+    from scoutsim.experiments.runner import run_spec
+    from scoutsim.experiments.specs import resolve_spec
+    from scoutsim.progress import ProgressReporter
+
+    resolved = [resolve_spec(s) for s in specs]
+    with ProgressReporter(err) as bar, _backend(backend, workers, address) as runner_backend:
+        context = _run_context(ctx, runner_backend, memories, force, bar)
+        for spec in resolved:
+            run_spec(spec, context)
+            typer.echo(f"{spec.name}: done", err=True)
+
+
+@app.command("tune")
+def tune_command(
+    ctx: typer.Context,
+    goal: str = typer.Option("find-human", "--goal", "-g", help="find-human or map-water."),
+    memory: Path = typer.Option(..., "--memory", "-m", help="The SCOUt memory file whose weights are tuned."),
+    output: Optional[Path] = typer.Option(None, "--output", "-o", help="Weights file to write (default: beside the memory)."),
+    population: int = typer.Option(10, "--population", min=2, help="Population size (thesis: 10)."),
+    generations: int = typer.Option(50, "--generations", min=0, help="Generations (thesis: 50)."),
+    mutants: int = typer.Option(5, "--mutants", min=0, help="Mutated children per generation (thesis: 5)."),
+    crossovers: int = typer.Option(5, "--crossovers", min=0, help="Crossover children per generation (thesis: 5)."),
+    elite: int = typer.Option(2, "--elite", min=0, help="Fittest individuals that always survive (thesis: 2)."),
+    mutation_probability: float = typer.Option(0.4, "--mutation-probability", min=0, max=1, help="Per gene (SPEC: 0.4)."),
+    max_actions: int = typer.Option(75, "--max-actions", min=1, help="Action cap of fitness operations (SPEC: 75)."),
+    operations: str = typer.Option("EASY=25,MEDIUM=15,HARD=10", "--operations", help="Fitness operations per template."),
+    seed: int = typer.Option(0, "--seed", "-s", min=0, help="Seed of the GA and of every fitness operation."),
+    name: Optional[str] = typer.Option(None, "--name", help="Name in the results store (default: tune-<memory>-<goal>)."),
+    force: bool = typer.Option(False, "--force", help="Start again instead of resuming or serving stored results."),
+    backend: str = typer.Option("local", "--backend", help=BACKEND_HELP),
+    workers: Optional[int] = typer.Option(None, "--workers", min=1, help=WORKERS_HELP),
+    address: Optional[str] = typer.Option(None, "--address", help=ADDRESS_HELP),
+) -> None:
+    """GA weight tuning (thesis 4.2): evolve SCOUt's 22 weights; write the best as a
+    weights file (use it as scout:MEMORY@WEIGHTS). Each generation is checkpointed in
+    the workspace; a killed run resumes from its last finished generation."""
+    from scoutsim.experiments.runner import run_tune
+    from scoutsim.experiments.specs import parse_spec
+    from scoutsim.progress import ProgressReporter
+
+    counts = {}
+    for item in _split(operations):
+        template, _, count = item.partition("=")
+        if not count.strip().isdigit():
+            raise ScoutError(f"--operations: {item!r} is not TEMPLATE=COUNT")
+        counts[template.strip()] = int(count)
+    if not memory.is_file():
+        raise ScoutError(f"memory file {str(memory)!r} does not exist")
+    target = output or memory.with_name(memory.name.removesuffix(".scoutmem") + f"-{goal}.weights.json")
+    key = name or f"tune-{memory.name.removesuffix('.scoutmem')}-{goal}"
+    spec = parse_spec({"kind": "tune", "name": key, "goal": goal, "memory": str(memory.resolve()),
+                       "output": str(target.resolve()), "population": population, "generations": generations,
+                       "mutants": mutants, "crossovers": crossovers, "elite": elite,
+                       "mutation_probability": mutation_probability, "max_actions": max_actions,
+                       "operations": counts, "seed": seed, "templates": list(counts)})
+    with ProgressReporter(err) as bar, _backend(backend, workers, address) as runner_backend:
+        state = run_tune(spec, _run_context(ctx, runner_backend, None, force, bar))
+    typer.echo(f"best fitness {max(state['fitness']):.4f} after {state['generation']} generation(s); weights {target}")
+
+
+@results_app.command("ls")
+def results_ls(ctx: typer.Context, as_json: bool = typer.Option(False, "--json", help="Print JSON.")) -> None:
+    """List stored experiments."""
+    entries = _workspace(ctx).experiments()
+    if as_json:
+        typer.echo(json.dumps([{k: e[k] for k in ("name", "kind", "status", "created", "finished")} for e in entries]))
+        return
+    table = Table("name", "kind", "status", "description")
+    for e in entries:
+        table.add_row(e["name"], e["kind"], e["status"], e["spec"].get("description", ""))
+    out.print(table)
+    if not entries:
+        out.print("(no experiments stored)")
+
+
+@results_app.command("show")
+def results_show(ctx: typer.Context, name: str = typer.Argument(..., help="Experiment name."),
+                 as_json: bool = typer.Option(False, "--json", help="Print JSON.")) -> None:
+    """Show an experiment's aggregates (evaluations), last curves row (training) or
+    best fitness (tuning)."""
+    from scoutsim.experiments.batch import averages
+    from scoutsim.store.workspace import WorkspaceError
+
+    workspace = _workspace(ctx)
+    entry = workspace.experiment(name)
+    if entry is None:
+        raise WorkspaceError(f"no experiment named {name!r} in the workspace {workspace.path}")
+    if entry["kind"] == "evaluate":
+        table = averages(workspace.experiment_rows(name))
+        if as_json:
+            typer.echo(json.dumps(table))
+        else:
+            out.print(_averages_table(table, f"{name} ({entry['status']})"))
+        return
+    data = workspace.data(name)
+    if as_json:
+        typer.echo(json.dumps({"experiment": {k: entry[k] for k in ("name", "kind", "status", "summary")},
+                               "data": data}))
+        return
+    table = Table("key", "value", title=f"{name} ({entry['kind']}, {entry['status']})")
+    for key, value in entry["summary"].items():
+        table.add_row(key, value if isinstance(value, str) else json.dumps(value))
+    out.print(table)
+
+
+@results_app.command("export")
+def results_export(
+    ctx: typer.Context,
+    name: str = typer.Argument(..., help="Experiment name."),
+    as_csv: bool = typer.Option(True, "--csv/--json", help="CSV of per-operation rows (default) or JSON."),
+    output: Optional[Path] = typer.Option(None, "--output", "-o", help="Write here instead of stdout."),
+) -> None:
+    """Export an experiment's per-operation rows (evaluations) or curves/generations."""
+    from scoutsim.experiments.evaluation import rows_csv
+
+    workspace = _workspace(ctx)
+    entry = workspace.experiment(name)
+    if entry is None:
+        from scoutsim.store.workspace import WorkspaceError
+
+        raise WorkspaceError(f"no experiment named {name!r} in the workspace {workspace.path}")
+    if entry["kind"] == "evaluate":
+        rows = workspace.experiment_rows(name)
+        text = rows_csv(rows) if as_csv else json.dumps(rows) + "\n"
+    else:
+        data = workspace.data(name)
+        records = data.get("curves") or data.get("ga", {}).get("history", [])
+        if as_csv and records:
+            import csv
+            import io
+
+            buffer = io.StringIO()
+            writer = csv.DictWriter(buffer, fieldnames=[k for k in records[0] if not isinstance(records[0][k], list)],
+                                    extrasaction="ignore")
+            writer.writeheader()
+            writer.writerows(records)
+            text = buffer.getvalue()
+        else:
+            text = json.dumps(data) + "\n"
+    if output is None:
+        typer.echo(text, nl=False)
+    else:
+        _write_json(output, text)
+
+
+@app.command("report")
+def report_command(
+    ctx: typer.Context,
+    experiments: list[str] = typer.Argument(..., help="Stored experiment names."),
+    out_dir: Optional[Path] = typer.Option(None, "--out", help="Report folder (default: report-<first name>)."),
+    title: str = typer.Option("SCOUt report", "--title", help="Title of the HTML page."),
+) -> None:
+    """Write tables, thesis-style plots (PNG) and one self-contained HTML page."""
+    from scoutsim.reports import build_report
+
+    folder = out_dir or Path(f"report-{experiments[0]}")
+    page = build_report(_workspace(ctx), experiments, folder, title)
+    typer.echo(f"report: {page}")
+
+
+def _study(ctx, scale: str, tune: bool, backend: str, workers, address, out_dir: Path, force: bool) -> Path:
+    from scoutsim.experiments.runner import run_spec
+    from scoutsim.experiments.study import memories_folder, study_specs, suffix
+    from scoutsim.progress import ProgressReporter
+    from scoutsim.reports import build_report
+
+    specs = study_specs(scale, tune)
+    with ProgressReporter(err) as bar, _backend(backend, workers, address) as runner_backend:
+        context = _run_context(ctx, runner_backend, memories_folder(out_dir), force, bar)
+        for number, spec in enumerate(specs, start=1):
+            bar.log(f"[{number}/{len(specs)}] {spec.name}")
+            run_spec(spec, context)
+    title = "SCOUt: the thesis's study" + ("" if scale == "full" else f" ({scale} scale)")
+    return build_report(_workspace(ctx), [s.name for s in specs], out_dir / "report", title, suffix(scale))
+
+
+@app.command("reproduce")
+def reproduce_command(
+    ctx: typer.Context,
+    quick: bool = typer.Option(False, "--quick", help="A scaled-down run (a few minutes) with every table and plot."),
+    tune: bool = typer.Option(False, "--tune", help="Also run GA weight tuning (thesis 4.2)."),
+    backend: str = typer.Option("local", "--backend", help=BACKEND_HELP),
+    workers: Optional[int] = typer.Option(None, "--workers", min=1, help=WORKERS_HELP),
+    address: Optional[str] = typer.Option(None, "--address", help=ADDRESS_HELP),
+    out_dir: Path = typer.Option(Path("scout-reproduction"), "--out", help="Folder for memories and the report."),
+    force: bool = typer.Option(False, "--force", help="Run everything again instead of using stored results."),
+) -> None:
+    """Run the thesis's study: training, (tuning), Experiment 1, Experiment 2, report."""
+    page = _study(ctx, "quick" if quick else "full", tune, backend, workers, address, out_dir, force)
+    typer.echo(f"report: {page}")
+
+
+@app.command("demo")
+def demo_command(
+    ctx: typer.Context,
+    backend: str = typer.Option("local", "--backend", help=BACKEND_HELP),
+    workers: Optional[int] = typer.Option(None, "--workers", min=1, help=WORKERS_HELP),
+    out_dir: Path = typer.Option(Path("scout-demo"), "--out", help="Folder for memories and the report."),
+    force: bool = typer.Option(False, "--force", help="Run again instead of using stored results."),
+) -> None:
+    """A small end-to-end run of the study (train, Experiment 1 and 2, report)."""
+    page = _study(ctx, "demo", True, backend, workers, None, out_dir, force)
+    typer.echo(f"report: {page}")
 
 
 # ---------------- workspace ----------------
@@ -528,6 +817,9 @@ def workspace_rm(
 def main() -> None:
     try:
         app()
+    except KeyboardInterrupt:
+        err.print("interrupted: finished work is kept; run the same command again to carry on", highlight=False)
+        sys.exit(130)
     except ScoutError as exc:
         err.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
         sys.exit(2)

@@ -71,7 +71,7 @@ class TrainSpec(_Spec):
 class ControllerEntry(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    label: str = Field(min_length=1, max_length=64)
+    label: str = Field(min_length=1, max_length=512)
     spec: str = Field(description="random, heuristic, heuristic-fh, heuristic-mw or scout")
     memory: str | None = Field(None, description="For scout: the memory name or path")
     weights: str | None = Field(None, description="For scout: a weights name or path")

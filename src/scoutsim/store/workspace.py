@@ -25,28 +25,6 @@ SCHEMA_VERSION = 1
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
-CREATE TABLE IF NOT EXISTS evaluations (
-    name TEXT PRIMARY KEY,
-    created REAL NOT NULL,
-    spec TEXT NOT NULL,
-    summary TEXT NOT NULL
-);
-CREATE TABLE IF NOT EXISTS evaluation_rows (
-    evaluation TEXT NOT NULL REFERENCES evaluations(name) ON DELETE CASCADE,
-    controller TEXT NOT NULL,
-    goal TEXT NOT NULL,
-    template TEXT NOT NULL,
-    world_index INTEGER NOT NULL,
-    operation_index INTEGER NOT NULL,
-    world_seed INTEGER NOT NULL,
-    seed INTEGER NOT NULL,
-    goal_completion REAL NOT NULL,
-    actions INTEGER NOT NULL,
-    remaining_health REAL NOT NULL,
-    remaining_energy REAL NOT NULL,
-    end_reason TEXT NOT NULL
-);
-CREATE INDEX IF NOT EXISTS evaluation_rows_by_name ON evaluation_rows (evaluation);
 CREATE TABLE IF NOT EXISTS experiments (
     name TEXT PRIMARY KEY,
     kind TEXT NOT NULL,
@@ -160,40 +138,6 @@ class Workspace:
             cursor = db.execute("DELETE FROM entries WHERE kind = ? AND name = ?", (kind, name))
         if cursor.rowcount == 0:
             raise WorkspaceError(f"no {kind} named {name!r} in the workspace {self.path}")
-
-    ROW_COLUMNS = ("controller", "goal", "template", "world_index", "operation_index", "world_seed", "seed",
-                   "goal_completion", "actions", "remaining_health", "remaining_energy", "end_reason")
-
-    def save_evaluation(self, name: str, spec: dict[str, Any], summary: Any, rows: list[dict[str, Any]],
-                        overwrite: bool = False) -> None:
-        """Store an evaluation's spec, aggregates and per-operation rows in one transaction."""
-        check_name(name)
-        with closing(self._connect()) as db, db:
-            if db.execute("SELECT 1 FROM evaluations WHERE name = ?", (name,)).fetchone():
-                if not overwrite:
-                    raise WorkspaceError(f"an evaluation named {name!r} already exists (use --force to replace it)")
-                db.execute("DELETE FROM evaluation_rows WHERE evaluation = ?", (name,))
-                db.execute("DELETE FROM evaluations WHERE name = ?", (name,))
-            db.execute("INSERT INTO evaluations VALUES (?, ?, ?, ?)",
-                       (name, time.time(), json.dumps(spec), json.dumps(summary)))
-            db.executemany(
-                f"INSERT INTO evaluation_rows (evaluation, {', '.join(self.ROW_COLUMNS)}) "
-                f"VALUES (?, {', '.join('?' * len(self.ROW_COLUMNS))})",
-                [(name, *(row[c] for c in self.ROW_COLUMNS)) for row in rows])
-
-    def evaluations(self) -> list[dict[str, Any]]:
-        with closing(self._connect()) as db:
-            rows = db.execute("SELECT name, created, spec, summary FROM evaluations ORDER BY created").fetchall()
-        return [{"name": n, "created": c, "spec": json.loads(s), "summary": json.loads(m)} for n, c, s, m in rows]
-
-    def evaluation_rows(self, name: str) -> list[dict[str, Any]]:
-        check_name(name)
-        with closing(self._connect()) as db:
-            if not db.execute("SELECT 1 FROM evaluations WHERE name = ?", (name,)).fetchone():
-                raise WorkspaceError(f"no evaluation named {name!r} in the workspace {self.path}")
-            rows = db.execute(f"SELECT {', '.join(self.ROW_COLUMNS)} FROM evaluation_rows WHERE evaluation = ? "
-                              "ORDER BY rowid", (name,)).fetchall()
-        return [dict(zip(self.ROW_COLUMNS, row)) for row in rows]
 
     # ----- experiments: the results store -----
 
