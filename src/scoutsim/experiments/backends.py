@@ -95,6 +95,9 @@ class RayBackend(Backend):
     name = "ray"
 
     def __init__(self, address: str | None = None, workers: int | None = None) -> None:
+        # read by Ray when it is imported: without it Ray replaces 127.0.0.1 by the
+        # machine's address and binds beyond loopback
+        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
         try:
             import ray
         except ImportError:
@@ -102,7 +105,6 @@ class RayBackend(Backend):
         self._ray = ray
         self._started_here = False
         if not ray.is_initialized():
-            os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
             if address:
                 ray.init(address=address, log_to_driver=False)
             else:
