@@ -106,3 +106,56 @@ def test_learning_commands_report_bad_input(tmp_path):
         assert result.returncode == 2, (args, result.stderr)
         assert message in result.stderr, (args, result.stderr)
         assert "Traceback" not in result.stderr
+
+
+def test_demo_runs_the_study_end_to_end_and_reruns_from_the_store(tmp_path):
+    env = {"SCOUT_WORKSPACE": str(tmp_path / "ws.sqlite")}
+    out = tmp_path / "demo"
+    first = scout("demo", "--out", str(out), "--workers", "2", env=env)
+    assert first.returncode == 0, first.stderr[-2000:]
+    page = out / "report" / "index.html"
+    assert page.exists() and page.stat().st_size > 100_000
+    for name in ("experiment-1-find-human-demo-by-difficulty.png", "train-scout-fh-demo-curves.png",
+                 "training-variations-fh.png", "tune-scout-fh-demo-fitness.png", "tables.md"):
+        assert (out / "report" / name).exists(), name
+    assert (out / "memories" / "scout-fh-demo.scoutmem").exists()
+    assert (out / "memories" / "weights-fh-demo.weights.json").exists()
+    listing = json.loads(scout("results", "ls", "--json", env=env).stdout)
+    names = {e["name"] for e in listing}
+    assert {"train-scout-fh-demo", "experiment-1-find-human-demo", "experiment-2-additional-find-human-demo",
+            "tune-scout-fh-demo"} <= names
+    assert all(e["status"] == "done" for e in listing)
+    again = scout("demo", "--out", str(out), env=env)
+    assert again.returncode == 0
+    assert again.stderr.count("served from the results store") == len(names)
+
+    shown = json.loads(scout("results", "show", "experiment-1-find-human-demo", "--json", env=env).stdout)
+    assert {r["controller"] for r in shown} == {"Random", "HeuristicFH", "SCOUt-FH"}
+    exported = scout("results", "export", "experiment-1-find-human-demo", "--csv", env=env).stdout.splitlines()
+    assert exported[0].startswith("controller,goal,template,world_index")
+    assert len(exported) - 1 == sum(r["operations"] for r in shown)
+    curves = scout("results", "export", "train-scout-fh-demo", "--csv", env=env).stdout.splitlines()
+    assert curves[0].startswith("iteration,memory_sars") and len(curves) == 4
+    report = scout("report", "experiment-1-find-human-demo", "--out", str(tmp_path / "r"), env=env)
+    assert report.returncode == 0 and (tmp_path / "r" / "index.html").exists()
+    missing = scout("report", "nothing-here", env=env)
+    assert missing.returncode == 2 and "no experiment" in missing.stderr
+
+
+def test_experiment_commands_list_show_and_run(tmp_path):
+    env = {"SCOUT_WORKSPACE": str(tmp_path / "ws.sqlite")}
+    listed = scout("experiment", "list", env=env)
+    assert listed.returncode == 0 and "experiment-1-find-human" in listed.stdout
+    shown = json.loads(scout("experiment", "show", "train-scout-h", env=env).stdout)
+    assert shown["goal"] == "both" and shown["iterations"] == 30
+    spec = tmp_path / "mine.toml"
+    spec.write_text('kind = "evaluate"\nname = "mine"\ngoal = "map-water"\ntemplates = ["EASY"]\nworlds = 2\n'
+                    'per_world = 1\n[[controllers]]\nlabel = "R"\nspec = "random"\n'
+                    '[[controllers]]\nlabel = "H"\nspec = "heuristic-mw"\n')
+    ran = scout("experiment", "run", str(spec), "--workers", "1", env=env)
+    assert ran.returncode == 0, ran.stderr
+    assert len(json.loads(scout("results", "show", "mine", "--json", env=env).stdout)) == 2
+    spec.write_text(spec.read_text().replace("worlds = 2", "worlds = 3"))
+    changed = scout("experiment", "run", str(spec), env=env)
+    assert changed.returncode == 2 and "another spec" in changed.stderr
+    assert scout("experiment", "run", str(spec), "--force", env=env).returncode == 0

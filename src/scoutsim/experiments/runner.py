@@ -69,6 +69,15 @@ def _fingerprint(path: Path) -> str:
     return f"{stat.st_size}:{extra}:{stat.st_mtime_ns}"
 
 
+def _memory_fingerprint(path: Path) -> str:
+    """What a memory file holds (batches, last batch, SARs), unaffected by journal
+    checkpoints, so stored results stay valid until the memory really changes."""
+    if not path.exists():
+        return "missing"
+    info = MemoryFile(path, create=False).summary()
+    return f"{info[0]}:{info[1]}:{info[2]}"
+
+
 def _templates_json(names) -> dict[str, dict]:
     return {name: resolve_template(name).to_json_dict() for name in names if name.upper() not in BUILTIN_TEMPLATES}
 
@@ -138,7 +147,7 @@ def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[Controll
                 raise ScoutError(f"controller {entry.label!r}: memory {str(path)!r} does not exist "
                                  "(train it first, e.g. with its train spec)")
             memory = MemoryRef.from_path(path)
-            inputs[f"memory:{entry.memory}"] = _fingerprint(path)
+            inputs[f"memory:{entry.memory}"] = _memory_fingerprint(path)
         if entry.weights:
             path = ctx.weights_path(entry.weights)
             weights = ScoutWeights.load(path).model_dump()
@@ -175,7 +184,7 @@ def run_train(spec: TrainSpec, ctx: RunContext) -> list[dict]:
     inputs = {}
     if spec.start_from:
         start = ctx.memory_path(spec.start_from)
-        inputs["start_from"] = _fingerprint(start) if not path.exists() else "used"
+        inputs["start_from"] = _memory_fingerprint(start)
     weights = ScoutWeights.load(ctx.weights_path(spec.weights)) if spec.weights else ScoutWeights()
     identity = json.dumps({"spec": spec.identity(), "inputs": inputs}, sort_keys=True)
     if ctx.force and path.exists():
@@ -242,7 +251,8 @@ def run_tune(spec: TuneSpec, ctx: RunContext) -> dict:
     memory_path = ctx.memory_path(spec.memory)
     if not memory_path.is_file():
         raise ScoutError(f"memory {str(memory_path)!r} to tune does not exist (train it first)")
-    identity = json.dumps({"spec": spec.identity(), "inputs": {"memory": _fingerprint(memory_path)}}, sort_keys=True)
+    identity = json.dumps({"spec": spec.identity(), "inputs": {"memory": _memory_fingerprint(memory_path)}},
+                          sort_keys=True)
     status = ctx.workspace.begin_experiment(spec.name, "tune", spec.model_dump(mode="json"), identity, ctx.force)
     output = ctx.weights_path(spec.output)
     stored = ctx.workspace.data(spec.name).get("ga")

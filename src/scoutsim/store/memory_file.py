@@ -112,6 +112,12 @@ class MemoryFile:
         parts = [Memory.from_rows(elements, np.concatenate(matrices)) for elements, matrices in groups]
         return Memory.concatenate(parts) if parts else Memory.empty()
 
+    def summary(self) -> tuple[int, int, int]:
+        """(batches, id of the last batch, SARs)."""
+        with closing(self._connect()) as db:
+            row = db.execute("SELECT COUNT(*), COALESCE(MAX(id), 0), COALESCE(SUM(count), 0) FROM batches").fetchone()
+        return int(row[0]), int(row[1]), int(row[2])
+
     def clear_progress(self) -> None:
         with closing(self._connect()) as db, db:
             db.execute("DELETE FROM progress")

@@ -1,0 +1,143 @@
+"""Specs, the runner's training and tuning, the study's scaling, and reports."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from scoutsim.errors import ScoutError
+from scoutsim.experiments.backends import SerialBackend
+from scoutsim.experiments.runner import RunContext, run_spec, run_train, run_tune
+from scoutsim.experiments.specs import builtin_specs, load_spec, parse_spec, resolve_spec
+from scoutsim.experiments.study import stages, study_specs
+from scoutsim.reports import build_report
+from scoutsim.store.memory_file import MemoryFile
+from scoutsim.store.workspace import Workspace
+
+
+def context(tmp_path, backend=None, force=False):
+    return RunContext(Workspace(tmp_path / "ws.sqlite"), backend or SerialBackend(), tmp_path / "memories",
+                      force=force)
+
+
+def test_every_shipped_spec_is_valid_and_the_study_names_only_shipped_specs():
+    names = set(builtin_specs())
+    assert len(names) >= 20
+    for stage, members in stages().items():
+        assert set(members) <= names, stage
+    exp1 = resolve_spec("experiment-1-find-human")
+    assert (exp1.worlds, exp1.per_world, [c.label for c in exp1.controllers]) == (200, 5, ["Random", "HeuristicFH",
+                                                                                           "SCOUt-FH"])
+    tune = resolve_spec("tune-scout-fh")
+    assert (tune.population, tune.generations, tune.mutants, tune.crossovers, tune.max_actions, tune.operations) == \
+        (10, 50, 5, 5, 75, {"EASY": 25, "MEDIUM": 15, "HARD": 10})
+    assert resolve_spec("train-scout-mw-plus").start_from == "scout-mw"
+
+
+def test_quick_scale_shrinks_budgets_and_renames_everything():
+    specs = {s.name: s for s in study_specs("quick", tune=True)}
+    assert all(name.endswith("-quick") for name in specs)
+    assert specs["train-scout-fh-quick"].memory == "scout-fh-quick"
+    assert specs["train-scout-fh-plus-quick"].start_from == "scout-fh-quick"
+    assert specs["experiment-1-find-human-quick"].worlds < 200
+    assert {c.memory for c in specs["experiment-1-find-human-quick"].controllers} == {None, "scout-fh-quick"}
+    assert specs["tune-scout-fh-quick"].output == "weights-fh-quick"
+    assert len(study_specs("full")) == len(stages()["train"]) + len(stages()["experiment-1"]) + \
+        len(stages()["experiment-2"])
+
+
+def test_bad_specs_name_the_field(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('kind = "evaluate"\nname = "x"\ngoal = "find-cat"\n[[controllers]]\nlabel = "A"\nspec = "random"\n')
+    with pytest.raises(ScoutError, match="goal"):
+        load_spec(bad)
+    bad.write_text('kind = "evaluate"\nname = "x"\ngoal = "find-human"\n[[controllers]]\nlabel = "S"\nspec = "scout"\n')
+    with pytest.raises(ScoutError, match="scout needs a memory"):
+        load_spec(bad)
+    bad.write_text('kind = "train"\nname = "../etc"\ngoal = "find-human"\nmemory = "m"\n')
+    with pytest.raises(ScoutError, match="name"):
+        load_spec(bad)
+    bad.write_text('kind = "train" name')
+    with pytest.raises(ScoutError, match="malformed TOML"):
+        load_spec(bad)
+    with pytest.raises(ScoutError, match="neither a file nor a shipped spec"):
+        resolve_spec("no-such-spec")
+
+
+SMALL_TRAIN = {"kind": "train", "name": "t", "goal": "find-human", "iterations": 2, "test_operations": 2,
+               "templates": ["EASY"], "memory": "m"}
+
+
+def test_training_spec_writes_its_memory_and_is_served_from_the_store(tmp_path):
+    ctx = context(tmp_path)
+    curves = run_train(parse_spec(SMALL_TRAIN), ctx)
+    assert len(curves) == 2
+    memory = tmp_path / "memories" / "m.scoutmem"
+    assert MemoryFile(memory).info()["sars"] == curves[-1]["memory_sars"]
+    assert ctx.workspace.experiment("t")["status"] == "done"
+    stamp = memory.stat().st_mtime_ns
+    assert run_train(parse_spec(SMALL_TRAIN), ctx) == curves
+    assert memory.stat().st_mtime_ns == stamp  # not trained again
+
+
+def test_additional_training_starts_from_a_copy_of_another_memory(tmp_path):
+    ctx = context(tmp_path)
+    run_train(parse_spec(SMALL_TRAIN), ctx)
+    original = MemoryFile(tmp_path / "memories" / "m.scoutmem").load()
+    plus = {**SMALL_TRAIN, "name": "t-plus", "goal": "map-water", "memory": "m-plus", "start_from": "m"}
+    run_train(parse_spec(plus), ctx)
+    grown = MemoryFile(tmp_path / "memories" / "m-plus.scoutmem").load()
+    assert grown.size > original.size
+    assert grown.subset(range(original.size)).equals(original)
+    assert MemoryFile(tmp_path / "memories" / "m.scoutmem").load().equals(original)  # the source is untouched
+
+
+def test_tuning_checkpoints_each_generation_and_a_killed_run_resumes(tmp_path):
+    ctx = context(tmp_path)
+    run_train(parse_spec(SMALL_TRAIN), ctx)
+    tune = parse_spec({"kind": "tune", "name": "g", "goal": "find-human", "memory": "m", "output": "w",
+                       "population": 4, "generations": 3, "mutants": 2, "crossovers": 2,
+                       "operations": {"EASY": 2, "MEDIUM": 1}, "templates": ["EASY", "MEDIUM"]})
+
+    class Killing(SerialBackend):
+        calls = 0
+
+        def run(self, units, on_done=None):
+            Killing.calls += 1
+            if Killing.calls == 3:  # generation 2
+                raise KeyboardInterrupt
+            return super().run(units, on_done)
+
+    with pytest.raises(KeyboardInterrupt):
+        run_tune(tune, RunContext(ctx.workspace, Killing(), ctx.memories))
+    assert ctx.workspace.data("g")["ga"]["generation"] == 1
+    resumed = run_tune(tune, ctx)
+    fresh_ctx = context(tmp_path / "fresh")
+    fresh_ctx.memories = ctx.memories
+    fresh = run_tune(parse_spec({**tune.model_dump(), "output": "w2"}), fresh_ctx)
+    assert resumed["history"] == fresh["history"]
+    weights = json.loads((tmp_path / "memories" / "w.weights.json").read_text())
+    assert weights["format"] == "scoutsim.scout-weights" and len(weights["weights"]) >= 22
+    assert len(resumed["history"]) == 4 and resumed["history"][0]["evaluated"] == 4
+    assert all(h["evaluated"] == 8 for h in resumed["history"][1:])
+
+
+def test_report_has_tables_plots_and_one_page(tmp_path):
+    ctx = context(tmp_path)
+    run_train(parse_spec(SMALL_TRAIN), ctx)
+    evaluation = parse_spec({"kind": "evaluate", "name": "e", "goal": "find-human", "worlds": 2, "per_world": 2,
+                             "controllers": [{"label": "Random", "spec": "random"},
+                                             {"label": "SCOUt", "spec": "scout", "memory": "m"}]})
+    run_spec(evaluation, ctx)
+    page = build_report(ctx.workspace, ["t", "e"], tmp_path / "report")
+    html = page.read_text()
+    assert html.count("data:image/png;base64,") == 3
+    assert "SCOUt" in html and "Random" in html
+    for name in ("e.csv", "e-by-difficulty.png", "e-overall.png", "t-curves.png", "t-curves.csv", "tables.md"):
+        assert (tmp_path / "report" / name).stat().st_size > 0
+    table = (tmp_path / "report" / "e.csv").read_text().splitlines()
+    assert table[0].startswith("controller,template,operations,goal_completion")
+    assert len(table) == 1 + 2 * 3 + 2  # per template and averaged over them
+    with pytest.raises(ScoutError, match="no experiment"):
+        build_report(ctx.workspace, ["nothing"], tmp_path / "r2")
