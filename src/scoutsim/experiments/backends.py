@@ -24,6 +24,12 @@ def _worker_init() -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 
+def _warm_kernel() -> None:
+    from scoutsim.controllers.scout.kernel import warm_up
+
+    warm_up()
+
+
 class Backend:
     name = "backend"
     workers = 1
@@ -63,6 +69,7 @@ class LocalBackend(Backend):
 
     def __init__(self, workers: int | None = None) -> None:
         self.workers = workers or os.cpu_count() or 1
+        _warm_kernel()  # forked workers inherit the compiled kernel instead of each loading it
         context = multiprocessing.get_context("fork" if hasattr(os, "fork") else "spawn")
         self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=context, initializer=_worker_init)
 

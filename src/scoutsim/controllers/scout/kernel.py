@@ -302,3 +302,12 @@ def predict(prepared: PreparedMemory, comparison: Comparison, actions: tuple[str
     score = np.where(total > 0, (w_short * mean_short + w_long * mean_long + w_conf * confidence)
                      / np.where(total > 0, total, 1.0), 0.0)
     return Prediction(actions, n, mean_short, mean_long, confidence, score)
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the kernel now, on a one-SAR memory."""
+    memory = Memory.from_rows(["Decibel"], np.zeros((1, 5 + 16)))
+    prepared = PreparedMemory(memory)
+    state = AgentState(0, 0, 100.0, 100.0, ("Decibel",), np.zeros(1, dtype=bool), np.zeros(1, dtype=bool),
+                       np.zeros(1), np.zeros((1, 4)), np.zeros((1, 4)), np.zeros((1, 4)), np.zeros((1, 4)))
+    compare(prepared, prepared.normalize_state(state), ScoutWeights())
