@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Optional
 
@@ -326,6 +327,16 @@ def run(
 # ---------------- training and evaluation ----------------
 
 
+@contextmanager
+def _interruptible():
+    """Ctrl-C ends long work with status 130 and says that finished work is kept."""
+    try:
+        yield
+    except KeyboardInterrupt:
+        err.print("interrupted: finished work is kept; run the same command again to carry on", highlight=False)
+        raise typer.Exit(130) from None
+
+
 def _split(text: str) -> tuple[str, ...]:
     return tuple(part.strip() for part in text.split(",") if part.strip())
 
@@ -378,7 +389,7 @@ def train_command(
 
     from scoutsim.experiments.runner import RunContext, batch_tester
 
-    with bar, _backend(backend, workers, address) as runner_backend:
+    with _interruptible(), bar, _backend(backend, workers, address) as runner_backend:
         tester = batch_tester(RunContext(None, runner_backend, memory.parent), "iteration test")
         result = train(settings, memory, curves_path, Progress(start, operation, iteration), tester=tester)
     if as_json:
@@ -460,7 +471,7 @@ def evaluate_command(
     spec = parse_spec({"kind": "evaluate", "name": key, "goal": goal, "templates": list(_split(templates)),
                        "worlds": worlds, "per_world": per_world, "seed": seed, "sensors": sensors,
                        "max_actions": max_actions, "controllers": entries})
-    with ProgressReporter(err) as bar, _backend(backend, workers, address) as runner_backend:
+    with _interruptible(), ProgressReporter(err) as bar, _backend(backend, workers, address) as runner_backend:
         rows = run_evaluate(spec, _run_context(ctx, runner_backend, None, force, bar))
     table_rows = averages(rows)
     if out_csv is not None:
@@ -558,7 +569,7 @@ def experiment_run(
     from scoutsim.progress import ProgressReporter
 
     resolved = [resolve_spec(s) for s in specs]
-    with ProgressReporter(err) as bar, _backend(backend, workers, address) as runner_backend:
+    with _interruptible(), ProgressReporter(err) as bar, _backend(backend, workers, address) as runner_backend:
         context = _run_context(ctx, runner_backend, memories, force, bar)
         for spec in resolved:
             run_spec(spec, context)
@@ -608,7 +619,7 @@ def tune_command(
                        "mutants": mutants, "crossovers": crossovers, "elite": elite,
                        "mutation_probability": mutation_probability, "max_actions": max_actions,
                        "operations": counts, "seed": seed, "templates": list(counts)})
-    with ProgressReporter(err) as bar, _backend(backend, workers, address) as runner_backend:
+    with _interruptible(), ProgressReporter(err) as bar, _backend(backend, workers, address) as runner_backend:
         state = run_tune(spec, _run_context(ctx, runner_backend, None, force, bar))
     typer.echo(f"best fitness {max(state['fitness']):.4f} after {state['generation']} generation(s); weights {target}")
 
@@ -720,7 +731,7 @@ def _study(ctx, scale: str, tune: bool, backend: str, workers, address, out_dir:
     from scoutsim.reports import build_report
 
     specs = study_specs(scale, tune)
-    with ProgressReporter(err) as bar, _backend(backend, workers, address) as runner_backend:
+    with _interruptible(), ProgressReporter(err) as bar, _backend(backend, workers, address) as runner_backend:
         context = _run_context(ctx, runner_backend, memories_folder(out_dir), force, bar)
         for number, spec in enumerate(specs, start=1):
             bar.log(f"[{number}/{len(specs)}] {spec.name}")
@@ -817,9 +828,6 @@ def workspace_rm(
 def main() -> None:
     try:
         app()
-    except KeyboardInterrupt:
-        err.print("interrupted: finished work is kept; run the same command again to carry on", highlight=False)
-        sys.exit(130)
     except ScoutError as exc:
         err.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
         sys.exit(2)

@@ -42,7 +42,7 @@ class ProgressReporter:
         if self._bar is not None:
             self._bar.__exit__(*exc)
         elif self.total and self.done > self._baseline and self.done != self._printed:
-            self._plain_line(final=True)
+            self._plain_line(final=exc[0] is None, stopped=exc[0] is not None)
 
     def start(self, total: int, done: int = 0, description: str = "working") -> None:
         self.total, self.done, self.description = total, done, description
@@ -73,11 +73,14 @@ class ProgressReporter:
     def log(self, text: str) -> None:
         (self._bar.console if self._bar is not None else self.console).print(text, highlight=False, soft_wrap=True)
 
-    def _plain_line(self, final: bool = False) -> None:
+    def _plain_line(self, final: bool = False, stopped: bool = False) -> None:
         self._printed = self.done
         rate = self.rate()
         left = (self.total - self.done) / rate if rate > 0 else float("nan")
-        eta = "done" if final or self.done >= self.total else f"eta {left:.0f} s"
+        if stopped:
+            eta = "stopped"
+        else:
+            eta = "done" if final or self.done >= self.total else f"eta {left:.0f} s"
         self.console.print(f"{self.description}: {self.done}/{self.total} {self.unit}s "
                            f"({100 * self.done / max(self.total, 1):.0f} %), {rate:.1f} {self.unit}/s, {eta}",
                            highlight=False, soft_wrap=True)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Callable, Sequence
 
@@ -21,7 +22,9 @@ OnDone = Callable[[WorkUnit, list[dict]], None]
 
 
 def _worker_init() -> None:
+    """Workers leave Ctrl-C to the main process, which stops them itself."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _warm_kernel() -> None:
@@ -72,6 +75,7 @@ class LocalBackend(Backend):
         _warm_kernel()  # forked workers inherit the compiled kernel instead of each loading it
         context = multiprocessing.get_context("fork" if hasattr(os, "fork") else "spawn")
         self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=context, initializer=_worker_init)
+        self._interrupted = False
 
     def run(self, units, on_done=None):
         futures = {self._pool.submit(run_unit, unit): position for position, unit in enumerate(units)}
@@ -86,13 +90,21 @@ class LocalBackend(Backend):
                     if on_done is not None:
                         on_done(units[position], results[position])
         except BaseException:
-            for future in pending:
-                future.cancel()
+            self._interrupted = True
             raise
         return results  # type: ignore[return-value]
 
     def close(self) -> None:
-        self._pool.shutdown(wait=True, cancel_futures=True)
+        if self._interrupted:
+            # units in flight are abandoned (finished ones were handed to on_done)
+            processes = list((getattr(self._pool, "_processes", None) or {}).values())
+            for process in processes:
+                process.terminate()
+            for process in processes:
+                process.join(timeout=5)
+            self._pool.shutdown(wait=True)
+        else:
+            self._pool.shutdown(wait=True, cancel_futures=True)
 
 
 class RayBackend(Backend):
