@@ -92,3 +92,57 @@ def draw_layer(world: World, element: str, path: Iterable[tuple[int, int]] = (),
     for extra in extras:
         legend.add_row(extra)
     return Group(grid, legend)
+
+
+def _known_any(sim) -> np.ndarray:
+    maps = sim.internal_map
+    shape = (sim.world.height, sim.world.width)
+    known = np.zeros(shape, dtype=bool)
+    for values in maps.values():
+        known |= ~np.isnan(values)
+    return known
+
+
+def draw_ansi(world: World, sim) -> str:
+    """Text view of an operation: 'A' the agent, 'H' a human, '~' water ('≈' once
+    known), '.' dry land (':' once known), then a status line."""
+    known = _known_any(sim)
+    water = world.layers.get("Water Depth", np.zeros((world.height, world.width))) > 0
+    humans = world.anomaly_mask()
+    agent = sim.row_col
+    lines = []
+    for r in range(world.height):
+        row = []
+        for c in range(world.width):
+            if (r, c) == agent:
+                row.append("A")
+            elif humans[r, c]:
+                row.append("H")
+            elif water[r, c]:
+                row.append("≈" if known[r, c] else "~")
+            else:
+                row.append(":" if known[r, c] else ".")
+        lines.append(" ".join(row))
+    lines.append(f"health {sim.health:.1f}  energy {sim.energy:.1f}  actions {len(sim.events)}  "
+                 f"goal {sim.goal_completion() * 100:.0f} %")
+    return "\n".join(lines) + "\n"
+
+
+def draw_rgb(world: World, sim, cell: int = 12) -> np.ndarray:
+    """(height·cell, width·cell, 3) uint8 image: elevation as a green heatmap, water
+    blue, cells the agent has not scanned darkened, humans orange, the agent red."""
+    elevation = world.layers.get("Elevation", np.zeros((world.height, world.width)))
+    low, high = float(elevation.min()), float(elevation.max())
+    share = (elevation - low) / (high - low) if high > low else np.zeros_like(elevation)
+    image = np.empty((world.height, world.width, 3))
+    image[..., 0] = 200 - 150 * share
+    image[..., 1] = 230 - 110 * share
+    image[..., 2] = 180 - 140 * share
+    water = world.layers.get("Water Depth", np.zeros_like(elevation)) > 0
+    image[water] = (40, 90, 200)
+    image[~_known_any(sim)] *= 0.45
+    image[world.anomaly_mask()] = (245, 150, 30)
+    r, c = sim.row_col
+    image[r, c] = (220, 20, 20)
+    pixels = np.repeat(np.repeat(image.astype(np.uint8), cell, axis=0), cell, axis=1)
+    return np.ascontiguousarray(pixels)

@@ -5,6 +5,7 @@ from scoutsim.controllers.random import RandomController
 from scoutsim.controllers import scout as _scout  # noqa: F401  (registers scout)
 from scoutsim.controllers import heuristic as _heuristic  # noqa: F401 (registers)
 from scoutsim.controllers.heuristic import HeuristicFH, HeuristicMW
+from scoutsim.controllers import policy as _policy  # noqa: F401 (registers policy, sb3)
 
 __all__ = ["CONTROLLERS", "Controller", "ControllerContext", "HeuristicFH", "HeuristicMW", "RandomController",
            "make_controller", "register_controller"]

@@ -1,0 +1,124 @@
+"""Policies on observations as controllers, and controllers as Gymnasium agents.
+
+- `ObservationPolicyController(policy)`: `policy(observation, action_mask) -> int`
+  on the observation of `scoutsim.sim.observation` becomes a controller, so a deep-RL
+  agent meets Random, the heuristics and SCOUt on identical operations in
+  `scout evaluate`. A chosen action that is not valid is replaced by the first valid
+  action in action order (and counted in `invalid_choices`).
+- Specs: `policy:MODULE:NAME` (a callable with that signature) and `sb3:PATH` (a
+  Stable-Baselines3 PPO or DQN policy saved by `scout baseline train`; needs the
+  `rl` extra).
+- `ControllerAgent(controller)`: any controller acting in a `ScoutEnv`.
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from scoutsim.agent.state import AgentState
+from scoutsim.controllers.base import ControllerContext, register_controller
+from scoutsim.errors import ScoutError
+
+Policy = Callable[[np.ndarray, np.ndarray], int]
+
+
+class ObservationPolicyController:
+    name = "policy"
+
+    def __init__(self, policy: Policy, label: str = "policy") -> None:
+        self.policy = policy
+        self.name = label
+        self.invalid_choices = 0
+
+    def setup(self, map_height: int, map_width: int, rng: np.random.Generator) -> None:
+        self.invalid_choices = 0
+
+    def select_action(self, actions: Sequence[str], state: AgentState) -> str:
+        from scoutsim.sim.observation import ACTIONS, action_mask, encode
+
+        mask = action_mask(actions)
+        choice = int(self.policy(encode(state), mask))
+        if 0 <= choice < len(ACTIONS) and mask[choice]:
+            return ACTIONS[choice]
+        self.invalid_choices += 1
+        return ACTIONS[int(np.flatnonzero(mask)[0])]
+
+    def shutdown(self, state_action_rewards: list) -> None:
+        pass
+
+
+class ControllerAgent:
+    """Chooses a ScoutEnv action index with any controller."""
+
+    def __init__(self, controller) -> None:
+        self.controller = controller
+        self._episode = None
+
+    def act(self, env) -> int:
+        from scoutsim.sim.observation import ACTION_INDEX
+
+        sim = env.unwrapped.sim
+        if self._episode is not sim:
+            self.controller.setup(sim.world.height, sim.world.width, sim.controller_rng)
+            self._episode = sim
+        return ACTION_INDEX[self.controller.select_action(sim.valid_actions(), sim.state())]
+
+
+@register_controller("policy", "an observation policy: policy:MODULE:NAME, NAME(observation, mask) -> action")
+def _make_policy(argument: str | None, context: ControllerContext) -> ObservationPolicyController:
+    if not argument or ":" not in argument:
+        raise ScoutError("the policy controller needs policy:MODULE:NAME")
+    module_name, _, name = argument.rpartition(":")
+    try:
+        policy = getattr(importlib.import_module(module_name), name)
+    except (ImportError, AttributeError) as exc:
+        raise ScoutError(f"cannot load policy {argument!r}: {exc}") from None
+    if not callable(policy):
+        raise ScoutError(f"policy {argument!r} is not callable")
+    return ObservationPolicyController(policy, f"policy:{argument}")
+
+
+_SB3: dict[str, tuple[int, Policy]] = {}
+
+
+def load_sb3_policy(path: str | Path) -> Policy:
+    """A saved Stable-Baselines3 PPO or DQN model as a deterministic policy (cached)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ScoutError(f"policy file {str(path)!r} does not exist")
+    key = str(path.resolve())
+    stamp = path.stat().st_mtime_ns
+    cached = _SB3.get(key)
+    if cached is not None and cached[0] == stamp:
+        return cached[1]
+    try:
+        import stable_baselines3
+    except ImportError:
+        raise ScoutError("sb3 policies need Stable-Baselines3: pip install 'scoutsim[rl]'") from None
+    model = None
+    for algorithm in (stable_baselines3.PPO, stable_baselines3.DQN):
+        try:
+            model = algorithm.load(str(path), device="cpu")
+            break
+        except Exception:  # noqa: BLE001 - try the next algorithm's format
+            continue
+    if model is None:
+        raise ScoutError(f"{path} is not a Stable-Baselines3 PPO or DQN policy")
+
+    def policy(observation: np.ndarray, mask: np.ndarray) -> int:
+        action, _ = model.predict(observation, deterministic=True)
+        return int(action)
+
+    _SB3[key] = (stamp, policy)
+    return policy
+
+
+@register_controller("sb3", "a Stable-Baselines3 policy: sb3:PATH (scout baseline train)")
+def _make_sb3(argument: str | None, context: ControllerContext) -> ObservationPolicyController:
+    if not argument:
+        raise ScoutError("the sb3 controller needs a policy file: sb3:PATH")
+    return ObservationPolicyController(load_sb3_policy(argument), f"sb3:{argument}")

@@ -1,0 +1,130 @@
+"""`ScoutEnv`: SCOUt's operations as a Gymnasium environment, over the same
+`Simulation` (no rule is re-implemented here).
+
+Each `reset` builds a new world from the template (its seed drawn from the env's
+generator, or given in `options`) and starts an operation; `step` applies one of the
+8 actions (see `scoutsim.sim.observation`). Reward: the thesis's short-term reward
+of the action, plus, when the operation ends, its long-term reward times
+`long_term_weight` (0 turns it off). `terminated` when the operation ends (goal,
+health 0, energy 0); `truncated` at `max_steps` env steps. An invalid action
+(off the grid, unaffordable, or a sensor the agent lacks) changes nothing, earns
+`invalid_action_reward` and is reported in `info["invalid_action"]`; `info["action_mask"]`
+always holds the valid actions for the next step.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from scoutsim.agent.body import default_agent
+from scoutsim.agent.sensors import resolve_sensors
+from scoutsim.errors import ScoutError
+from scoutsim.sim.observation import ACTIONS, CLIP, OBSERVATION_SIZE, action_mask, encode
+from scoutsim.render import draw_ansi, draw_rgb
+from scoutsim.sim.goals import get_goal
+from scoutsim.sim.rewards import RewardConfig
+from scoutsim.sim.simulation import Simulation
+from scoutsim.world.builder import build_world
+from scoutsim.world.template import resolve_template
+
+
+class ScoutEnv(gym.Env):
+    metadata = {"render_modes": ["rgb_array", "ansi"], "render_fps": 8}
+
+    def __init__(self, template: str = "EASY", goal: str = "find-human",
+                 sensors: str = "elevation,water,temperature,decibel", max_steps: int = 500,
+                 long_term_weight: float = 1.0, invalid_action_reward: float = 0.0,
+                 render_mode: str | None = None, rewards: RewardConfig | None = None) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ScoutError(f"render_mode must be one of {self.metadata['render_modes']}, not {render_mode!r}")
+        if max_steps < 1:
+            raise ScoutError("max_steps must be at least 1")
+        self.template_name = template
+        self.template = resolve_template(template)
+        self.goal = get_goal(goal)
+        self.agent = default_agent(resolve_sensors(sensors))
+        self.max_steps = max_steps
+        self.long_term_weight = long_term_weight
+        self.invalid_action_reward = invalid_action_reward
+        self.rewards = rewards or RewardConfig()
+        self.render_mode = render_mode
+        self.observation_space = spaces.Box(low=-CLIP, high=CLIP, shape=(OBSERVATION_SIZE,), dtype=np.float32)
+        self.action_space = spaces.Discrete(len(ACTIONS))
+        self.sim: Simulation | None = None
+        self.world = None
+        self._steps = 0
+
+    # the world and operation of an episode
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        options = options or {}
+        world_seed = int(options.get("world_seed", self.np_random.integers(0, 2**31 - 1)))
+        operation_seed = int(options.get("seed", self.np_random.integers(0, 2**31 - 1)))
+        self.world = build_world(self.template, world_seed)
+        self.sim = Simulation(self.world, self.agent, self.goal, seed=operation_seed, rewards=self.rewards)
+        self._steps = 0
+        return self._observation(), self._info(world_seed=world_seed, seed=operation_seed)
+
+    def step(self, action):
+        if self.sim is None:
+            raise ScoutError("call reset() before step()")
+        if self.sim.done:
+            raise ScoutError("the episode has ended; call reset()")
+        index = int(action)
+        if not 0 <= index < len(ACTIONS):
+            raise ScoutError(f"action {action!r} is outside Discrete({len(ACTIONS)})")
+        self._steps += 1
+        name = ACTIONS[index]
+        invalid = name not in self.sim.valid_actions()
+        if invalid:
+            reward = float(self.invalid_action_reward)
+        else:
+            event = self.sim.step(name)
+            reward = float(event.short_term_reward)
+            if self.sim.done:
+                reward += self.long_term_weight * float(self.sim.end.long_term_reward)
+        terminated = self.sim.done
+        truncated = not terminated and self._steps >= self.max_steps
+        return self._observation(), reward, terminated, truncated, self._info(invalid_action=invalid)
+
+    def action_masks(self) -> np.ndarray:
+        """The valid actions now, as a boolean array (sb3-contrib's MaskablePPO API)."""
+        return action_mask(self.sim.valid_actions()).astype(bool)
+
+    def _observation(self) -> np.ndarray:
+        return encode(self.sim.state(), self.rewards.max_health, self.rewards.max_energy)
+
+    def _info(self, **extra) -> dict[str, Any]:
+        info = {"action_mask": action_mask(self.sim.valid_actions()),
+                "goal_completion": self.sim.goal_completion() * 100.0,
+                "health": self.sim.health, "energy": self.sim.energy, "actions": len(self.sim.events)}
+        if self.sim.done:
+            info["end_reason"] = self.sim.end.reason
+        info.update(extra)
+        return info
+
+    def render(self):
+        if self.sim is None or self.render_mode is None:
+            return None
+        if self.render_mode == "ansi":
+            return draw_ansi(self.world, self.sim)
+        return draw_rgb(self.world, self.sim)
+
+
+class ActionMaskObservation(gym.ObservationWrapper):
+    """Observations as a Dict of the vector and the action mask, for libraries that
+    read the mask from the observation."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        self.observation_space = spaces.Dict({
+            "observation": env.observation_space,
+            "action_mask": spaces.MultiBinary(int(env.action_space.n)),
+        })
+
+    def observation(self, observation):
+        return {"observation": observation, "action_mask": self.env.unwrapped.action_masks().astype(np.int8)}
