@@ -769,6 +769,48 @@ def demo_command(
     typer.echo(f"report: {page}")
 
 
+# ---------------- deep-RL baselines ----------------
+
+baseline_app = typer.Typer(help="Deep-RL baselines (Stable-Baselines3, the rl extra).", no_args_is_help=True)
+app.add_typer(baseline_app, name="baseline")
+
+
+@baseline_app.command("train")
+def baseline_train(
+    algo: str = typer.Option("ppo", "--algo", help="ppo or dqn."),
+    goal: str = typer.Option("find-human", "--goal", "-g", help="find-human or map-water."),
+    template: str = typer.Option("EASY", "--template", "-t", help="Template of the training worlds."),
+    sensors: str = typer.Option("elevation,water,temperature,decibel", "--sensors", help="Comma-separated sensors."),
+    timesteps: int = typer.Option(200_000, "--timesteps", min=1, help="Environment steps to train for."),
+    seed: int = typer.Option(0, "--seed", "-s", min=0, help="Seed of the envs and the learner."),
+    max_steps: int = typer.Option(300, "--max-steps", min=1, help="Episode step cap (truncation)."),
+    envs: int = typer.Option(4, "--envs", min=1, help="Parallel envs for PPO."),
+    output: Path = typer.Option(Path("policy.zip"), "--output", "-o", help="Where to save the policy."),
+) -> None:
+    """Train a PPO or DQN policy on ScoutEnv; evaluate it with --controllers sb3:PATH."""
+    from scoutsim.baselines import BaselineSettings, train_baseline
+    from scoutsim.progress import ProgressReporter
+    from scoutsim.sim.goals import get_goal
+
+    get_goal(goal)
+    from scoutsim.agent.sensors import resolve_sensors
+
+    resolve_sensors(sensors)
+    settings = BaselineSettings(algo=algo.lower(), goal=goal, template=template, sensors=sensors, timesteps=timesteps,
+                                seed=seed, max_steps=max_steps, envs=envs)
+    with _interruptible(), ProgressReporter(err, unit="step") as bar:
+        bar.start(timesteps, 0, f"{algo} on {template} {goal}")
+        last = [0]
+
+        def progress(done: int, total: int) -> None:
+            if done - last[0] >= max(1, total // 200) or done >= total:
+                bar.advance(done - last[0])
+                last[0] = done
+
+        saved = train_baseline(settings, output, progress)
+    typer.echo(f"policy {saved}; evaluate it with: scout evaluate --controllers random,heuristic,sb3:{saved}")
+
+
 # ---------------- workspace ----------------
 
 

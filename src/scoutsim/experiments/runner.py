@@ -148,6 +148,8 @@ def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[Controll
                                  "(train it first, e.g. with its train spec)")
             memory = MemoryRef.from_path(path)
             inputs[f"memory:{entry.memory}"] = _memory_fingerprint(path)
+        if entry.spec.startswith("sb3:"):
+            inputs[f"policy:{entry.label}"] = _fingerprint(Path(entry.spec[4:]))
         if entry.weights:
             path = ctx.weights_path(entry.weights)
             weights = ScoutWeights.load(path).model_dump()

@@ -1,0 +1,70 @@
+"""Deep-RL baselines: Stable-Baselines3 PPO or DQN trained on ScoutEnv (the `rl`
+extra). The saved policy runs as a controller, `sb3:PATH`, in `scout evaluate`, so
+it meets Random, the heuristics and SCOUt on identical operations.
+
+Training runs on the CPU with one torch thread; invalid actions are no-ops that
+earn nothing (the env's default), so the policy learns the mask from rewards.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+from scoutsim.errors import ScoutError
+
+ALGORITHMS = ("ppo", "dqn")
+
+
+@dataclass
+class BaselineSettings:
+    algo: str = "ppo"
+    goal: str = "find-human"
+    template: str = "EASY"
+    sensors: str = "elevation,water,temperature,decibel"
+    timesteps: int = 200_000
+    seed: int = 0
+    max_steps: int = 300
+    envs: int = 4
+
+
+def train_baseline(settings: BaselineSettings, output: Path,
+                   on_progress: Callable[[int, int], None] | None = None) -> Path:
+    if settings.algo not in ALGORITHMS:
+        raise ScoutError(f"unknown algorithm {settings.algo!r}; use {' or '.join(ALGORITHMS)}")
+    try:
+        import torch
+        from stable_baselines3 import DQN, PPO
+        from stable_baselines3.common.callbacks import BaseCallback
+        from stable_baselines3.common.env_util import make_vec_env
+    except ImportError:
+        raise ScoutError("baselines need Stable-Baselines3 and torch: pip install 'scoutsim[rl]'") from None
+    from scoutsim.gym.env import ScoutEnv
+
+    torch.set_num_threads(1)
+
+    def make_env():
+        return ScoutEnv(settings.template, settings.goal, settings.sensors, max_steps=settings.max_steps)
+
+    env = make_vec_env(make_env, n_envs=settings.envs if settings.algo == "ppo" else 1, seed=settings.seed)
+
+    class Report(BaseCallback):
+        def _on_step(self) -> bool:
+            if on_progress is not None:
+                on_progress(self.num_timesteps, settings.timesteps)
+            return True
+
+    if settings.algo == "ppo":
+        model = PPO("MlpPolicy", env, seed=settings.seed, device="cpu", verbose=0,
+                    n_steps=max(16, min(512, settings.timesteps // settings.envs)), batch_size=64)
+    else:
+        model = DQN("MlpPolicy", env, seed=settings.seed, device="cpu", verbose=0,
+                    learning_starts=min(1000, settings.timesteps // 4), buffer_size=50_000,
+                    exploration_fraction=0.3)
+    model.learn(total_timesteps=settings.timesteps, callback=Report())
+    output = Path(output)
+    output.parent.mkdir(parents=True, exist_ok=True)
+    model.save(str(output))
+    saved = output if output.suffix == ".zip" else output.with_name(output.name + ".zip")
+    return saved
