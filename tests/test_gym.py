@@ -182,3 +182,13 @@ def test_bad_policy_specs_are_clear_errors():
         make_controller("policy:no.such.module:thing")
     with pytest.raises(ScoutError, match="does not exist"):
         make_controller("sb3:/no/such/policy.zip")
+
+
+def test_step_reward_offset_and_long_term_weight_shape_the_reward():
+    plain = ScoutEnv("EASY", "find-human")
+    shaped = ScoutEnv("EASY", "find-human", step_reward_offset=1.0, long_term_weight=10.0)
+    for env in (plain, shaped):
+        env.reset(options={"world_seed": 2, "seed": 2})
+    _, r_plain, *_ = plain.step(ACTIONS.index("scan:decibel"))
+    _, r_shaped, *_ = shaped.step(ACTIONS.index("scan:decibel"))
+    assert r_shaped == pytest.approx(r_plain - 1.0)

@@ -27,6 +27,8 @@ class BaselineSettings:
     seed: int = 0
     max_steps: int = 300
     envs: int = 4
+    step_reward_offset: float = 0.0
+    long_term_weight: float = 1.0
 
 
 def train_baseline(settings: BaselineSettings, output: Path,
@@ -45,7 +47,8 @@ def train_baseline(settings: BaselineSettings, output: Path,
     torch.set_num_threads(1)
 
     def make_env():
-        return ScoutEnv(settings.template, settings.goal, settings.sensors, max_steps=settings.max_steps)
+        return ScoutEnv(settings.template, settings.goal, settings.sensors, max_steps=settings.max_steps,
+                        step_reward_offset=settings.step_reward_offset, long_term_weight=settings.long_term_weight)
 
     env = make_vec_env(make_env, n_envs=settings.envs if settings.algo == "ppo" else 1, seed=settings.seed)
 

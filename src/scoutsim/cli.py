@@ -785,6 +785,8 @@ def baseline_train(
     seed: int = typer.Option(0, "--seed", "-s", min=0, help="Seed of the envs and the learner."),
     max_steps: int = typer.Option(300, "--max-steps", min=1, help="Episode step cap (truncation)."),
     envs: int = typer.Option(4, "--envs", min=1, help="Parallel envs for PPO."),
+    step_offset: float = typer.Option(0.0, "--step-offset", help="Subtracted from each step's reward (0: the thesis's)."),
+    long_term_weight: float = typer.Option(1.0, "--long-term-weight", min=0, help="Weight of the final long-term reward."),
     output: Path = typer.Option(Path("policy.zip"), "--output", "-o", help="Where to save the policy."),
 ) -> None:
     """Train a PPO or DQN policy on ScoutEnv; evaluate it with --controllers sb3:PATH."""
@@ -797,7 +799,8 @@ def baseline_train(
 
     resolve_sensors(sensors)
     settings = BaselineSettings(algo=algo.lower(), goal=goal, template=template, sensors=sensors, timesteps=timesteps,
-                                seed=seed, max_steps=max_steps, envs=envs)
+                                seed=seed, max_steps=max_steps, envs=envs, step_reward_offset=step_offset,
+                                long_term_weight=long_term_weight)
     with _interruptible(), ProgressReporter(err, unit="step") as bar:
         bar.start(timesteps, 0, f"{algo} on {template} {goal}")
         last = [0]

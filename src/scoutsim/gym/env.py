@@ -4,8 +4,11 @@
 Each `reset` builds a new world from the template (its seed drawn from the env's
 generator, or given in `options`) and starts an operation; `step` applies one of the
 8 actions (see `scoutsim.sim.observation`). Reward: the thesis's short-term reward
-of the action, plus, when the operation ends, its long-term reward times
-`long_term_weight` (0 turns it off). `terminated` when the operation ends (goal,
+of the action minus `step_reward_offset` (0: the thesis's reward as it is), plus,
+when the operation ends, its long-term reward times `long_term_weight` (0 turns it
+off). The thesis's short-term rewards are all positive, so a return-maximising
+learner is paid for making operations last; an offset of 1 makes every step a cost
+and leaves the long-term reward as the prize. `terminated` when the operation ends (goal,
 health 0, energy 0); `truncated` at `max_steps` env steps. An invalid action
 (off the grid, unaffordable, or a sensor the agent lacks) changes nothing, earns
 `invalid_action_reward` and is reported in `info["invalid_action"]`; `info["action_mask"]`
@@ -38,7 +41,8 @@ class ScoutEnv(gym.Env):
     def __init__(self, template: str = "EASY", goal: str = "find-human",
                  sensors: str = "elevation,water,temperature,decibel", max_steps: int = 500,
                  long_term_weight: float = 1.0, invalid_action_reward: float = 0.0,
-                 render_mode: str | None = None, rewards: RewardConfig | None = None) -> None:
+                 render_mode: str | None = None, rewards: RewardConfig | None = None,
+                 step_reward_offset: float = 0.0) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ScoutError(f"render_mode must be one of {self.metadata['render_modes']}, not {render_mode!r}")
         if max_steps < 1:
@@ -50,6 +54,7 @@ class ScoutEnv(gym.Env):
         self.max_steps = max_steps
         self.long_term_weight = long_term_weight
         self.invalid_action_reward = invalid_action_reward
+        self.step_reward_offset = step_reward_offset
         self.rewards = rewards or RewardConfig()
         self.render_mode = render_mode
         self.observation_space = spaces.Box(low=-CLIP, high=CLIP, shape=(OBSERVATION_SIZE,), dtype=np.float32)
@@ -84,7 +89,7 @@ class ScoutEnv(gym.Env):
             reward = float(self.invalid_action_reward)
         else:
             event = self.sim.step(name)
-            reward = float(event.short_term_reward)
+            reward = float(event.short_term_reward) - self.step_reward_offset
             if self.sim.done:
                 reward += self.long_term_weight * float(self.sim.end.long_term_reward)
         terminated = self.sim.done
