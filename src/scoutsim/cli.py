@@ -94,6 +94,14 @@ def _load_world(ctx: typer.Context, file: Optional[Path], template: Optional[str
     return build_world(_resolve_template(ctx, template), seed if seed is not None else 0)
 
 
+def _emit(text: str, output: Optional[Path]) -> None:
+    """Text to stdout, or atomically to `output`."""
+    if output is None:
+        typer.echo(text, nl=False)
+    else:
+        _write_json(output, text)
+
+
 def _write_json(path: Path, text: str) -> None:
     from scoutsim.store.files import atomic_write_text
 
@@ -703,10 +711,7 @@ def results_export(
             text = buffer.getvalue()
         else:
             text = json.dumps(data) + "\n"
-    if output is None:
-        typer.echo(text, nl=False)
-    else:
-        _write_json(output, text)
+    _emit(text, output)
 
 
 @app.command("report")
@@ -852,11 +857,7 @@ def workspace_export(
     output: Optional[Path] = typer.Option(None, "--output", "-o", help="Write here instead of stdout."),
 ) -> None:
     """Write a saved template, world or operation log out as JSON."""
-    text = json.dumps(_workspace(ctx).load(kind, name), separators=(",", ":")) + "\n"
-    if output is None:
-        typer.echo(text, nl=False)
-    else:
-        _write_json(output, text)
+    _emit(json.dumps(_workspace(ctx).load(kind, name), separators=(",", ":")) + "\n", output)
 
 
 @workspace_app.command("rm")
