@@ -24,7 +24,6 @@ from scoutsim.errors import ScoutError
 from scoutsim.sim.events import Event, LongTermEvent
 from scoutsim.sim.goals import Goal
 from scoutsim.sim.rewards import RewardConfig, long_term_reward, propagate
-from scoutsim.world.layers import neighbours8
 from scoutsim.world.world import World
 
 START_CLEARANCE_CELLS = 3
@@ -64,7 +63,7 @@ class Simulation:
         self.rewards = rewards or RewardConfig()
         self.max_actions = max_actions
         self.seed = seed
-        self._start_rng, self.controller_rng = operation_streams(seed)
+        self._start_rng, _ = operation_streams(seed)  # reset() makes the controller's stream
         self._prepare_tables()
         goal.attach(self)
         self._start = start if start is not None else self._draw_start()
@@ -158,9 +157,11 @@ class Simulation:
         world has none, the clearance and then the hazard rule are dropped."""
         world = self.world
         anomaly = world.anomaly_mask()
-        near = anomaly.copy()
-        for _ in range(START_CLEARANCE_CELLS):
-            near |= neighbours8(near)
+        near = np.zeros_like(anomaly)
+        rows = np.arange(world.height)[:, None]
+        cols = np.arange(world.width)[None, :]
+        for r, c in zip(*np.nonzero(anomaly)):
+            near |= np.maximum(np.abs(rows - r), np.abs(cols - c)) <= START_CLEARANCE_CELLS
         safe = ~self.hazard_cells.reshape(world.height, world.width)
         for candidates in (safe & ~near, safe & ~anomaly, ~anomaly):
             flat = np.flatnonzero(candidates)
