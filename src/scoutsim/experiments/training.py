@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Sequence
@@ -227,7 +226,3 @@ def plot_curves(curves: Sequence[dict], title: str = "SCOUt training: iteration 
     figure.savefig(buffer, format="png", dpi=110)
     plt.close(figure)
     return buffer.getvalue()
-
-
-def curves_summary(curves: Sequence[dict]) -> str:
-    return json.dumps(curves[-1]) if curves else "{}"

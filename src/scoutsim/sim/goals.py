@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, ClassVar
 
-import numpy as np
 
 from scoutsim.errors import ScoutError
 from scoutsim.world.layers import neighbours8

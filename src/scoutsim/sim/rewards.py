@@ -1,4 +1,7 @@
-"""Rewards (thesis 3.4.2: algorithms 1 and 2, equation 4.3; SPEC "Goals, ending, rewards")."""
+"""Rewards (thesis 3.4.2: algorithms 1 and 2, equation 4.3; SPEC "Goals, ending, rewards").
+
+Algorithm 1 (the short-term reward) is applied inside `Simulation.step`, on its hot
+path, with the weights of this config."""
 
 from __future__ import annotations
 
@@ -41,24 +44,6 @@ def variation(number: int) -> RewardConfig:
     if number == 2:
         return RewardConfig()
     raise ValueError(f"the thesis has training set-ups 0 (original), 1 and 2, not {number!r}")
-
-
-def short_term_reward(config: RewardConfig, *, is_move: bool, visited_before: bool, scanned: int,
-                      newly_known: int, remaining_health: float, damage: float, energy_used: float) -> float:
-    """Algorithm 1. Health, damage and energy are fractions of their maxima.
-    A failed move is passed as a move into a visited cell."""
-    if remaining_health <= 0.0:
-        return 0.0
-    health_reward = (1.0 - damage) * config.short_health_weight
-    energy_reward = (1.0 - energy_used) * config.short_energy_weight
-    if is_move:
-        action_reward = 0.0 if visited_before else config.short_action_weight
-    else:
-        action_reward = (newly_known / scanned) * config.short_action_weight if scanned else 0.0
-    total_weight = config.short_health_weight + config.short_energy_weight + config.short_action_weight
-    if total_weight == 0.0:
-        return 0.0
-    return (health_reward + energy_reward + action_reward) / total_weight
 
 
 def long_term_reward(config: RewardConfig, *, goal_completion: float, remaining_health: float,

@@ -12,13 +12,12 @@ for the state (see GridGeometry.projection).
 
 from __future__ import annotations
 
-import math
 from typing import Sequence
 
 import numpy as np
 
 from scoutsim.agent.body import AgentSpec
-from scoutsim.agent.geometry import MOVES, STEP, disc_radius_cells, grid_geometry
+from scoutsim.agent.geometry import MOVES, disc_radius_cells, grid_geometry
 from scoutsim.agent.state import AgentState
 from scoutsim.errors import ScoutError
 from scoutsim.sim.events import Event, LongTermEvent
