@@ -22,6 +22,9 @@ COMMANDS = [
     [], ["run"], ["template"], ["template", "schema"], ["template", "check"], ["template", "list"],
     ["template", "show"], ["template", "save"], ["world"], ["world", "build"], ["world", "show"],
     ["workspace"], ["workspace", "ls"], ["workspace", "path"], ["workspace", "export"], ["workspace", "rm"],
+    ["train"], ["evaluate"], ["memory"], ["memory", "info"], ["tune"], ["experiment"], ["experiment", "list"],
+    ["experiment", "show"], ["experiment", "run"], ["results"], ["results", "ls"], ["results", "show"],
+    ["results", "export"], ["report"], ["reproduce"], ["demo"], ["baseline"], ["baseline", "train"],
 ]
 
 
