@@ -277,6 +277,14 @@ class _Heuristic:
     def _move_scores(self, plan: _Plan, state: AgentState) -> list[float]:
         raise NotImplementedError
 
+    def _water_safety(self, plan: _Plan, immediate: list[list[float]]) -> list[float]:
+        """Per quadrant: 0 if the neighbour is known to be deeper than here, 1 if known
+        not to be, neutral if unknown or the agent has no water sensor."""
+        neutral = self._neutral
+        if plan.water is None:
+            return [neutral] * 4
+        return [neutral if d != d else (0.0 if d > 0.0 else 1.0) for d in immediate[plan.water]]
+
 
 class HeuristicFH(_Heuristic):
     """Find Human (algorithm 5): elevation, water, decibel and temperature sub-scores,
@@ -318,12 +326,8 @@ class HeuristicFH(_Heuristic):
         immediate = state.immediate_differential.tolist()
         average = state.average_differential.tolist() if (plan.decibel is not None
                                                            or plan.temperature is not None) else None
-        neutral = self._neutral
         elevation = self._elevation_scores(plan, immediate)
-        if plan.water is None:
-            water = [neutral] * 4
-        else:
-            water = [neutral if d != d else (0.0 if d > 0.0 else 1.0) for d in immediate[plan.water]]
+        water = self._water_safety(plan, immediate)
         decibel = self._gradient_scores(plan.decibel, immediate, average, self._inv_db)
         temperature = self._gradient_scores(plan.temperature, immediate, average, self._inv_f)
         we, ww, wd, wt = self._w
@@ -346,13 +350,11 @@ class HeuristicMW(_Heuristic):
     def _move_scores(self, plan: _Plan, state: AgentState) -> list[float]:
         immediate = state.immediate_differential.tolist()
         elevation = self._elevation_scores(plan, immediate)
+        safety = self._water_safety(plan, immediate)
         if plan.water is None:
-            water = [self._neutral] * 4
+            water = safety
         else:
-            known = state.percent_known[plan.water].tolist()
-            neutral = self._neutral
-            water = [(1.0 - k) * (neutral if d != d else (0.0 if d > 0.0 else 1.0))
-                     for d, k in zip(immediate[plan.water], known)]
+            water = [(1.0 - k) * s for s, k in zip(safety, state.percent_known[plan.water].tolist())]
         we, ww = self._w
         return [we * elevation[q] + ww * water[q] for q in range(4)]
 
