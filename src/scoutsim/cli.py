@@ -871,6 +871,41 @@ def workspace_rm(
     typer.echo(f"deleted {kind} {name!r}")
 
 
+# ---------------- web platform ----------------
+
+
+@app.command("serve")
+def serve_command(
+    ctx: typer.Context,
+    host: str = typer.Option("127.0.0.1", "--host", help="Address to listen on (loopback by default; the API has "
+                                                          "no authentication, so think before widening it)."),
+    port: int = typer.Option(8080, "--port", min=1, max=65535, help="TCP port."),
+    memories: Optional[Path] = typer.Option(None, "--memories", help="Folder of NAME.scoutmem memories and "
+                                            "NAME.weights.json files the scout controller may use "
+                                            "(default: memories/ beside the workspace)."),
+    max_actions: int = typer.Option(5000, "--max-actions", min=1, help="Most actions one operation may take."),
+    log_level: str = typer.Option("info", "--log-level", help="uvicorn log level: critical, error, warning, "
+                                                              "info, debug."),
+) -> None:
+    """Serve the web platform: the browser UI at http://HOST:PORT/ and the JSON API under /api
+    (OpenAPI document at /openapi.json)."""
+    import uvicorn
+
+    from scoutsim.server import ServerSettings, create_app
+
+    workspace = _workspace(ctx)
+    settings = ServerSettings(workspace=workspace.path, memories=memories, max_operation_actions=max_actions)
+    application = create_app(settings)
+    if host not in ("127.0.0.1", "localhost", "::1"):
+        err.print(f"[yellow]warning:[/] listening on {host}: anyone who can reach it can use this workspace")
+    err.print(f"SCOUt at http://{'[' + host + ']' if ':' in host else host}:{port}/  (workspace {workspace.path}; "
+              "Ctrl-C stops)", highlight=False)
+    try:
+        uvicorn.run(application, host=host, port=port, log_level=log_level.lower())
+    except OSError as exc:
+        raise ScoutError(f"cannot listen on {host}:{port}: {exc.strerror or exc}") from None
+
+
 def main() -> None:
     try:
         app()

@@ -213,6 +213,12 @@ class Simulation:
         shape = (self.world.height, self.world.width)
         return {element: self._internal[e, :-1].reshape(shape).copy() for e, element in enumerate(self.element_types)}
 
+    def known_mask(self) -> np.ndarray:
+        """Cells the agent has scanned, one (height, width) bool plane per element type
+        in `element_types` order."""
+        shape = (len(self.element_types), self.world.height, self.world.width)
+        return ~np.isnan(self._internal[:, :-1]).reshape(shape)
+
     def known_fraction(self, element: str) -> float:
         e = self._element_row.get(element)
         return 0.0 if e is None else self._known_count[e] / self.cells

@@ -88,6 +88,11 @@ class World:
             raise ScoutError(f"unsupported world file version {data.get('version')!r}; this is version {WORLD_VERSION}")
         try:
             height, width = int(data["height"]), int(data["width"])
+            from scoutsim.world.template import MAX_CELLS, MAX_SIDE
+
+            if not (1 <= height <= MAX_SIDE and 1 <= width <= MAX_SIDE) or height * width > MAX_CELLS:
+                raise ScoutError(f"world size {height}x{width} is outside 1-{MAX_SIDE} per side "
+                                 f"and {MAX_CELLS} cells in all")
             layers = {}
             for name, values in data["layers"].items():
                 if name not in ELEMENTS:
@@ -95,6 +100,8 @@ class World:
                 array = np.asarray(values, dtype=float)
                 if array.shape != (height, width):
                     raise ScoutError(f"world layer {name!r} has shape {array.shape}, expected {(height, width)}")
+                if not np.isfinite(array).all():
+                    raise ScoutError(f"world layer {name!r} has values that are not finite numbers")
                 layers[name] = array
             anomalies = [
                 Anomaly(item["anomaly"], tuple((int(r), int(c)) for r, c in item["cells"]), dict(item.get("parameters", {})))

@@ -1,0 +1,74 @@
+"""Replaying an operation log: what the agent knew at every event.
+
+A log keeps the actions and positions, not the internal map at each event (it would
+multiply the log's size by the grid's). Because a simulation is pure given its
+inputs, re-applying the logged actions in the logged world rebuilds the internal
+map exactly. `knowledge` returns, per sensed element, the index of the event whose
+scan first revealed each cell (-1: never known), so a viewer can draw the map as it
+stood at any event with one comparison. Replaying also checks the log: a log whose
+positions the world and actions do not reproduce is refused.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from scoutsim.agent import default_agent, resolve_sensors
+from scoutsim.errors import ScoutError
+from scoutsim.sim.goals import get_goal
+from scoutsim.sim.rewards import variation as reward_variation
+from scoutsim.sim.simulation import Simulation
+from scoutsim.world.world import World
+
+
+def _field(log: dict[str, Any], key: str) -> Any:
+    if key not in log:
+        raise ScoutError(f"operation log has no {key!r}; it cannot be replayed")
+    return log[key]
+
+
+def knowledge(log: dict[str, Any], world: World | None = None) -> dict[str, Any]:
+    """First-known event index per cell for every sensed element of `log`.
+
+    The world is `world`, else the log's own `"world"`. Returns
+    `{"elements": [...], "first_known": {element: [[int, ...], ...]}, "events": n}`.
+    """
+    if world is None:
+        world = World.from_dict(_field(log, "world"))
+    sensors = _field(log, "sensors")
+    if not isinstance(sensors, list) or not all(isinstance(s, str) for s in sensors):
+        raise ScoutError("operation log: 'sensors' must be a list of sensor names")
+    start = _field(log, "start")
+    if not (isinstance(start, list) and len(start) == 2 and all(isinstance(v, int) for v in start)):
+        raise ScoutError("operation log: 'start' must be [row, col]")
+    events = _field(log, "events")
+    if not isinstance(events, list):
+        raise ScoutError("operation log: 'events' must be a list")
+    try:
+        rewards = reward_variation(int(log.get("variation", 2)))
+    except (TypeError, ValueError) as exc:
+        raise ScoutError(f"operation log: {exc}") from None
+    sim = Simulation(world, default_agent(resolve_sensors(",".join(sensors))), get_goal(str(_field(log, "goal"))),
+                     seed=int(_field(log, "seed")), rewards=rewards, start=(start[0], start[1]))
+    first = np.full((len(sim.element_types), world.height, world.width), -1, dtype=np.int64)
+    known = sim.known_mask()
+    first[known] = 0
+    for number, logged in enumerate(events):
+        if sim.done:
+            raise ScoutError(f"operation log has events after the operation ended (event {number})")
+        if not isinstance(logged, dict) or not isinstance(logged.get("action"), str):
+            raise ScoutError(f"operation log: event {number} has no action")
+        event = sim.step(logged["action"])
+        if (event.row, event.col) != (logged.get("row"), logged.get("col")):
+            raise ScoutError(f"operation log does not replay in its world: event {number} ends at "
+                             f"{(event.row, event.col)}, the log says {(logged.get('row'), logged.get('col'))}")
+        now = sim.known_mask()
+        first[now & ~known] = number
+        known = now
+    return {
+        "elements": list(sim.element_types),
+        "first_known": {element: first[e].tolist() for e, element in enumerate(sim.element_types)},
+        "events": len(events),
+    }
