@@ -1,0 +1,255 @@
+"""Click-through tests of the web UI in Debian's Chromium (Playwright), against a live
+server. Expected values come from the kernel (build_world, the saved log), never
+from the page itself."""
+
+from __future__ import annotations
+
+import httpx
+import numpy as np
+import pytest
+
+from scoutsim.world import build_world, load_builtin_template, parse_template
+from tests.web.conftest import shot
+
+pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
+
+
+def fmt(value: float, digits: int = 2) -> str:
+    """The page's number format (api.js fmt)."""
+    return str(int(value)) if float(value).is_integer() else f"{value:.{digits}f}"
+
+
+def traces(page, plot: str = "display") -> list[dict]:
+    return page.evaluate(f"""() => document.getElementById('{plot}').data.map(t => ({{
+        name: t.name, type: t.type, x: t.x ? Array.from(t.x) : null, y: t.y ? Array.from(t.y) : null,
+        z: t.z ? t.z.map(row => Array.from(row)) : null }}))""")
+
+
+def click_cell(page, row: int, col: int, plot: str = "display") -> None:
+    """A real mouse click on the centre of grid cell (row, col)."""
+    x, y = page.evaluate(f"""() => {{
+        const gd = document.getElementById('{plot}');
+        const xa = gd._fullLayout.xaxis, ya = gd._fullLayout.yaxis;
+        return [xa._offset + xa.l2p({col}), ya._offset + ya.l2p({row})];
+    }}""")
+    box = page.locator(f"#{plot}").bounding_box()
+    page.mouse.click(box["x"] + x, box["y"] + y)
+
+
+def test_build_easy_switch_layers_and_read_a_cell(server, page):
+    expected = build_world(load_builtin_template("EASY"), 0)
+    page.goto(server.url + "/")
+    page.wait_for_selector("#home")
+    shot(page, "home")
+    page.click("#open-load")
+    page.click("[data-build=EASY]")
+    page.wait_for_selector("#display .nsewdrag")
+    assert page.inner_text("#legend-name") == "EASY"
+    assert page.inner_text("#legend-size").startswith("8 × 8 cells")
+    elevation = expected.layers["Elevation"]
+    assert page.inner_text("#legend-elevation") == f"min {fmt(elevation.min())} ft, max {fmt(elevation.max())} ft"
+    assert [t["name"] for t in traces(page)] == ["Elevation"]
+
+    page.check("#layer-Temperature")
+    temperature = expected.layers["Temperature"]
+    assert page.inner_text("#legend-layer h3") == "Layer: Temperature"
+    assert page.inner_text("#legend-layer-min") == f"{fmt(temperature.min())} degrees F"
+    assert page.inner_text("#legend-layer-max") == f"{fmt(temperature.max())} degrees F"
+    overlay = traces(page)
+    assert [t["name"] for t in overlay] == ["Elevation", "Temperature"]
+    assert np.allclose(np.array(overlay[1]["z"]), temperature)
+
+    page.uncheck("#toggle-elevation")
+    assert [t["name"] for t in traces(page)] == ["Temperature"]
+    page.check("#toggle-elevation")
+
+    page.check("#anomaly-Human")
+    human = next(t for t in traces(page) if t["name"] == "Human")
+    red = {(r, c) for r, row in enumerate(human["z"]) for c, v in enumerate(row) if v is not None}
+    assert red == set(expected.anomalies[0].cells)
+
+    row, col = 5, 2
+    click_cell(page, row, col)
+    page.wait_for_selector("#legend-cell-position")
+    assert page.inner_text("#legend-cell-position") == f"(row {row}, col {col})"
+    for name, layer in expected.layers.items():
+        unit = {"Elevation": "ft", "Water Depth": "ft", "Temperature": "degrees F", "Decibel": "dB"}[name]
+        assert page.inner_text(f"#legend-cell-values dd[data-element='{name}']") == f"{fmt(layer[row, col], 3)} {unit}"
+    assert page.inner_text("#legend-layer-value") == f"{fmt(temperature[row, col], 3)} degrees F"
+
+    page.check("#layer-Decibel")
+    assert page.inner_text("#legend-layer-value") == f"{fmt(expected.layers['Decibel'][row, col], 3)} dB"
+    shot(page, "visualization-easy")
+    assert page.errors == []
+
+
+def _next(page, expected_step: str) -> None:
+    page.click("#form-next")
+    page.wait_for_selector(f"#form-page[data-step='{expected_step}']")
+
+
+def test_template_forms_field_error_then_world(server, page):
+    page.goto(server.url + "/#/custom/basics")
+    page.wait_for_selector("#form-page[data-step='basics']")
+    page.fill("#basics-name", "FormWorld")
+    page.fill("#basics-height", "300")
+    assert "at most 256" in page.inner_text("#basics-height-error")
+    page.click("#form-next")
+    assert page.get_attribute("#form-page", "data-step") == "basics"
+    page.fill("#basics-height", "12")
+    assert page.inner_text("#basics-height-error") == ""
+    page.fill("#basics-width", "10")
+    _next(page, "elements")
+    page.check("#element-water_depth")
+    page.check("#element-temperature")
+    _next(page, "modifications")
+    page.click("[data-add='Water Pool Modification']")
+    assert page.inner_text("#modifications-chosen").startswith("Water Pool Modification")
+    _next(page, "anomalies")
+    page.click("[data-add='Human']")
+    _next(page, "seed:Elevation")
+    _next(page, "seed:Temperature")
+    _next(page, "modification:0")
+
+    page.fill("#modification-0-Coverage", "150")
+    assert page.inner_text("#modification-0-Coverage-error") == "must be at most 100"
+    assert page.get_attribute("#modification-0-Coverage", "aria-invalid") == "true"
+    page.click("#form-next")
+    assert page.get_attribute("#form-page", "data-step") == "modification:0"
+    shot(page, "forms-field-error")
+    page.fill("#modification-0-Coverage", "12")
+    assert page.inner_text("#modification-0-Coverage-error") == ""
+    _next(page, "anomaly:0")
+    _next(page, "review")
+
+    page.click("#form-back")
+    page.wait_for_selector("#form-page[data-step='anomaly:0']")
+    page.click("#form-back")
+    page.wait_for_selector("#form-page[data-step='modification:0']")
+    assert page.input_value("#modification-0-Coverage") == "12"
+    page.click("button.step[data-step='review']")
+    page.wait_for_selector("#review-table")
+    assert "FormWorld" in page.inner_text("#review-table")
+    shot(page, "forms-review")
+
+    page.fill("#review-seed", "4")
+    page.click("#build-world")
+    page.wait_for_selector("#display .nsewdrag")
+    expected = build_world(parse_template({
+        "name": "FormWorld", "height": 12, "width": 10, "scale": 10,
+        "elements": ["Elevation", "Water Depth", "Temperature"],
+        "terrain-modifications": [{"terrain-modification": "Water Pool Modification", "Coverage": 12}],
+        "anomalies": [{"anomaly": "Human"}]}), 4)
+    assert page.inner_text("#legend-name") == "FormWorld"
+    assert page.inner_text("#legend-size").startswith("12 × 10 cells")
+    elevation = expected.layers["Elevation"]
+    assert page.inner_text("#legend-elevation") == f"min {fmt(elevation.min())} ft, max {fmt(elevation.max())} ft"
+    page.check("#layer-Water_Depth")
+    water = expected.layers["Water Depth"]
+    assert (water > 0).any()
+    assert page.inner_text("#legend-layer-max") == f"{fmt(water.max())} ft"
+    shot(page, "forms-world")
+
+    # back home and into the forms again: every value is still there
+    page.click("#menu-home")
+    page.click("#open-custom")
+    page.wait_for_selector("#review-table")
+    assert "FormWorld" in page.inner_text("#review-table")
+    page.click("button.step[data-step='modification:0']")
+    page.wait_for_selector("#form-page[data-step='modification:0']")
+    assert page.input_value("#modification-0-Coverage") == "12"
+    assert page.errors == []
+
+
+def test_replay_an_operation_by_one_and_ten(server, page):
+    reply = httpx.post(server.url + "/api/operations/run",
+                       json={"template": "EASY", "seed": 0, "controller": "random", "save": "replay-op"}, timeout=60)
+    assert reply.status_code == 200, reply.text
+    log = reply.json()["log"]
+    events = log["events"]
+    assert len(events) > 25
+    knowledge = httpx.get(server.url + "/api/operations/replay-op/knowledge", timeout=60).json()
+    first = np.array(knowledge["first_known"]["Elevation"])
+
+    page.goto(server.url + "/#/operations")
+    page.click("[data-open='replay-op']")
+    page.wait_for_selector("#event-panel")
+
+    def check(index: int) -> None:
+        event = events[index]
+        assert page.inner_text("#event-index") == f"{index} of {len(events) - 1}"
+        assert page.inner_text("#event-action").startswith(event["action"])
+        assert page.inner_text("#event-health") == fmt(event["state"]["health"] + event["healthChange"])
+        assert page.inner_text("#event-energy") == fmt(event["state"]["energyLevel"] + event["energyChange"])
+        assert page.inner_text("#event-short") == fmt(event["shortTermReward"], 4)
+        assert page.inner_text("#event-long") == fmt(event["longTermReward"], 4)
+        assert page.inner_text("#legend-cell-position") == f"(row {event['row']}, col {event['col']})"
+        path = next(t for t in traces(page) if t["name"] == "path")
+        expected_path = [log["start"]] + [[e["row"], e["col"]] for e in events[:index + 1]]
+        assert list(zip(path["y"], path["x"])) == [tuple(p) for p in expected_path]
+        known = int(((first >= 0) & (first <= index)).sum())
+        assert page.get_attribute("#internal-map", "data-known-cells") == str(known)
+
+    check(0)
+    shot(page, "replay-event-0")
+    page.click("#event-forward-1")
+    check(1)
+    page.click("#event-forward-10")
+    check(11)
+    shot(page, "replay-event-11")
+    page.click("#event-back-1")
+    check(10)
+    page.click("#event-back-10")
+    check(0)
+    page.click("#event-back-1")
+    check(0)
+    for _ in range(len(events) // 10 + 1):
+        page.click("#event-forward-10")
+    check(len(events) - 1)
+    shot(page, "replay-last-event")
+    assert page.errors == []
+
+
+def test_run_an_operation_from_the_browser(server, page):
+    page.goto(server.url + "/#/run")
+    page.wait_for_selector("#run-button")
+    page.select_option("#run-source", "template:MEDIUM")
+    page.fill("#run-seed", "3")
+    page.select_option("#run-controller", "heuristic")
+    page.uncheck("#run-sensor-temperature")
+    page.fill("#run-save", "browser-run")
+    page.click("#run-button")
+    page.wait_for_selector("#event-panel")
+    saved = httpx.get(server.url + "/api/operations/browser-run", timeout=30).json()
+    assert saved["controller"] == "heuristic" and saved["sensors"] == ["elevation", "water", "decibel"]
+    assert page.inner_text("#event-index") == f"0 of {len(saved['events']) - 1}"
+    assert page.inner_text("#legend-name") == "MEDIUM"
+    shot(page, "run-operation")
+    assert page.errors == []
+
+
+def test_experiment_results_in_the_browser(server, page):
+    from typer.testing import CliRunner
+
+    from scoutsim.cli import app
+
+    result = CliRunner().invoke(app, ["--workspace", str(server.workspace), "evaluate", "--templates", "EASY",
+                                      "--worlds", "4", "--per-world", "1", "--workers", "1", "--name", "tiny-eval"])
+    assert result.exit_code == 0, result.output
+    table = httpx.get(server.url + "/api/experiments/tiny-eval", timeout=30).json()["table"]
+    page.goto(server.url + "/#/experiments")
+    page.click("[data-open='tiny-eval']")
+    page.wait_for_selector("#experiment-table")
+    rows = page.locator("#experiment-table tbody tr")
+    assert rows.count() == len(table) == 2
+    for i, row in enumerate(table):
+        cells = rows.nth(i).locator("td").all_inner_texts()
+        assert cells[:3] == [row["controller"], row["template"], str(row["operations"])]
+        assert cells[3] == fmt(row["goal_completion"])
+    page.wait_for_selector("#experiment-bars-goal_completion .main-svg")
+    bars = page.evaluate("() => document.getElementById('experiment-bars-goal_completion').data.map(t => t.name)")
+    assert bars == [row["controller"] for row in table]
+    shot(page, "experiment-results")
+    report = httpx.get(server.url + "/api/experiments/tiny-eval/report", timeout=120)
+    assert report.status_code == 200 and "tiny-eval" in report.text and "<img" in report.text
+    assert page.errors == []
