@@ -153,6 +153,19 @@ def template_show(ctx: typer.Context, name: str = typer.Argument(..., help="Buil
     typer.echo(json.dumps(_resolve_template(ctx, name).to_json_dict(), indent=2))
 
 
+@template_app.command("random")
+def template_random(
+    name: str = typer.Option("Random", "--name", help="Name of the environment."),
+    height: int = typer.Option(16, "--height", min=1, help="Rows of cells."),
+    width: int = typer.Option(16, "--width", min=1, help="Columns of cells."),
+    seed: int = typer.Option(0, "--seed", "-s", min=0, help="The template is a pure function of (name, size, seed)."),
+) -> None:
+    """Print a random template of the given size (what the web UI's Random environment uses)."""
+    from scoutsim.world.random_template import random_template
+
+    typer.echo(json.dumps(random_template(name, height, width, seed).to_json_dict(), indent=2))
+
+
 @template_app.command("save")
 def template_save(
     ctx: typer.Context,

@@ -253,3 +253,53 @@ def test_experiment_results_in_the_browser(server, page):
     report = httpx.get(server.url + "/api/experiments/tiny-eval/report", timeout=120)
     assert report.status_code == 200 and "tiny-eval" in report.text and "<img" in report.text
     assert page.errors == []
+
+
+def test_a_newly_registered_modification_appears_in_the_forms(server, page):
+    from typing import ClassVar, Literal
+
+    from pydantic import Field
+
+    from scoutsim.world.components import MODIFICATIONS
+    from scoutsim.world.modifications import TerrainModification
+
+    name = "Browser Crater Modification"
+
+    @MODIFICATIONS.register(name)
+    class Crater(TerrainModification):
+        """A one-cell crater in the north-west corner."""
+
+        elements: ClassVar[tuple[str, ...]] = ("Elevation",)
+        kind: Literal["Browser Crater Modification"] = Field(name, alias="terrain-modification")
+        depth: float = Field(5.0, alias="Depth", gt=0, le=40, description="How deep the crater is")
+
+        def modify(self, layers, modified, scale, rng) -> None:
+            layers["Elevation"][0, 0] -= self.depth
+            modified[0, 0] = True
+
+    try:
+        page.goto(server.url + "/#/custom/basics")
+        page.wait_for_selector("#form-page[data-step='basics']")
+        page.click("button.step[data-step='modifications']")
+        page.click(f"[data-add='{name}']")
+        page.click("button.step[data-step='modification:0']")
+        page.wait_for_selector("#form-page[data-step='modification:0']")
+        assert page.input_value("#modification-0-Depth") == "5"
+        assert "≤ 40" in page.inner_text("[data-field='Depth'] .help")
+        page.fill("#modification-0-Depth", "41")
+        assert page.inner_text("#modification-0-Depth-error") == "must be at most 40"
+        page.fill("#modification-0-Depth", "30")
+        page.click("button.step[data-step='review']")
+        page.fill("#review-seed", "1")
+        page.click("#build-world")
+        page.wait_for_selector("#display .nsewdrag")
+        click_cell(page, 0, 0)
+        expected = build_world(parse_template({
+            "name": "Custom", "height": 16, "width": 16, "scale": 10, "elements": ["Elevation"],
+            "terrain-modifications": [{"terrain-modification": name, "Depth": 30}]}), 1)
+        assert page.inner_text("#legend-cell-values dd[data-element='Elevation']") == \
+            f"{fmt(expected.layers['Elevation'][0, 0], 3)} ft"
+        shot(page, "forms-registered-modification")
+    finally:
+        MODIFICATIONS.unregister(name)
+    assert page.errors == []
