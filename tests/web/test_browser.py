@@ -303,3 +303,28 @@ def test_a_newly_registered_modification_appears_in_the_forms(server, page):
     finally:
         MODIFICATIONS.unregister(name)
     assert page.errors == []
+
+
+def test_save_a_world_and_load_it_back(server, page):
+    expected = build_world(load_builtin_template("HARD"), 2).to_dict()
+    page.goto(server.url + "/#/load")
+    page.fill("#load-seed", "2")
+    page.click("[data-build=HARD]")
+    page.wait_for_selector("#display .nsewdrag")
+    page.fill("#save-name", "hard-2")
+    page.click("#menu-save-world")
+    page.wait_for_function("document.getElementById('status').textContent.includes('saved world hard-2')")
+    assert httpx.get(server.url + "/api/worlds/hard-2", timeout=30).json() == expected
+    page.click("#menu-save-world")
+    page.wait_for_function("document.getElementById('status').className === 'error'")
+    assert "already exists" in page.inner_text("#status")
+    assert httpx.get(server.url + "/api/worlds/hard-2", timeout=30).json() == expected
+
+    page.click("#menu-home")
+    page.click("#open-load")
+    page.click("[data-open='hard-2']")
+    page.wait_for_selector("#display .nsewdrag")
+    assert page.inner_text("#legend-name") == "HARD"
+    assert page.inner_text("#legend-size").startswith(f"{expected['height']} × {expected['width']} cells")
+    shot(page, "loaded-world")
+    assert page.errors == []

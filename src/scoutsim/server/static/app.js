@@ -246,6 +246,8 @@ async function route() {
   const [page, ...rest] = hash.split("/");
   const arg = rest.join("/");
   document.body.dataset.page = page || "home";
+  const status = document.getElementById("status");
+  if (status.className === "error") { status.textContent = ""; status.className = ""; }
   try {
     if (!page) await homePage();
     else if (page === "custom") await formsPage(root, arg || undefined);

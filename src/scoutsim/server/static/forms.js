@@ -170,7 +170,7 @@ async function steps() {
     const seed = reg.seeds.find((s) => s.name === element);
     if (seed && parameterProps(seed.schema).length) list.push({ id: `seed:${element}`, title: `Seed: ${element}` });
   }
-  form.modifications.forEach((m, i) => list.push({ id: `modification:${i}`, title: `${i + 1}. ${m.kind}` }));
+  form.modifications.forEach((m, i) => list.push({ id: `modification:${i}`, title: `Modification ${i + 1}: ${m.kind}` }));
   form.anomalies.forEach((a, i) => list.push({ id: `anomaly:${i}`, title: `Anomaly ${i + 1}: ${a.kind}` }));
   list.push({ id: "review", title: "Review" });
   return list;
