@@ -25,7 +25,21 @@ COMMANDS = [
     ["train"], ["evaluate"], ["memory"], ["memory", "info"], ["tune"], ["experiment"], ["experiment", "list"],
     ["experiment", "show"], ["experiment", "run"], ["results"], ["results", "ls"], ["results", "show"],
     ["results", "export"], ["report"], ["reproduce"], ["demo"], ["baseline"], ["baseline", "train"],
+    ["serve"], ["template", "random"],
 ]
+
+
+def test_the_help_list_covers_every_command():
+    import typer.main
+
+    from scoutsim.cli import app
+
+    def walk(command, path):
+        yield path
+        for name, sub in getattr(command, "commands", {}).items():
+            yield from walk(sub, [*path, name])
+
+    assert sorted(map(tuple, walk(typer.main.get_command(app), []))) == sorted(map(tuple, COMMANDS))
 
 
 @pytest.mark.parametrize("command", COMMANDS, ids=lambda c: " ".join(c) or "scout")
@@ -185,6 +199,28 @@ def test_unknown_goal_controller_and_template_are_clear_errors():
         assert result.returncode == 2, args
         assert word in result.stderr
         assert "Traceback" not in result.stderr
+
+
+def test_a_template_cannot_be_saved_under_a_built_in_name(tmp_path):
+    env = {"SCOUT_WORKSPACE": str(tmp_path / "ws.sqlite")}
+    template = tmp_path / "t.json"
+    template.write_text(json.dumps(_easy_with(name="easy")))
+    result = scout("template", "save", str(template), env=env)
+    assert result.returncode == 2 and "built-in" in result.stderr
+    assert scout("template", "save", str(template), "--name", "my-easy", env=env).returncode == 0
+
+
+def test_template_random_prints_a_valid_template_fixed_by_its_seed():
+    from scoutsim.world import parse_template
+
+    first = scout("template", "random", "--name", "R1", "--height", "20", "--width", "12", "--seed", "4")
+    assert first.returncode == 0, first.stderr
+    template = parse_template(first.stdout)
+    assert (template.name, template.height, template.width) == ("R1", 20, 12)
+    assert scout("template", "random", "--name", "R1", "--height", "20", "--width", "12", "--seed", "4").stdout \
+        == first.stdout
+    too_big = scout("template", "random", "--height", "300")
+    assert too_big.returncode == 2 and "height" in too_big.stderr
 
 
 def test_workspace_keeps_templates_worlds_and_operations(tmp_path):

@@ -176,8 +176,12 @@ def template_save(
     """Validate a template file and save it in the workspace."""
     from scoutsim.world.template import load_template
 
+    from scoutsim.world.template import BUILTIN_TEMPLATES
+
     template = load_template(file)
     key = name or template.name
+    if key.upper() in BUILTIN_TEMPLATES:
+        raise ScoutError(f"{key!r} is the name of a built-in template; save it with --name OTHER")
     summary = {"size": f"{template.height}x{template.width}",
                "modifications": [m.kind for m in template.terrain_modifications]}
     _workspace(ctx).save("template", key, template.to_json_dict(), summary, overwrite=force)

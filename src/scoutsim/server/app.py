@@ -146,13 +146,24 @@ def _workspace_error(exc: WorkspaceError) -> ApiError:
     return ApiError(400, text)
 
 
-def _template_errors(data: Any) -> list[dict[str, str]]:
+def _template_errors(data: Any, field: str = "template") -> list[dict[str, str]]:
+    """Validation errors of a template, each with the path of its field under `field`
+    (the discriminated unions' tag names are left out of the path)."""
+    from scoutsim.world.components import ANOMALIES, MODIFICATIONS
     from scoutsim.world.template import template_model
 
     try:
         template_model().model_validate(data)
     except ValidationError as exc:
-        return [{"field": _field(e["loc"]), "message": _clean(e["msg"])} for e in exc.errors()]
+        errors = []
+        for error in exc.errors():
+            parts = [str(p) for p in error["loc"] if not (isinstance(p, str) and (p in MODIFICATIONS or p in ANOMALIES))]
+            message = _clean(error["msg"])
+            if not parts and ": " in message:  # a check on the whole template names its field first
+                where, message = message.split(": ", 1)
+                parts = [where]
+            errors.append({"field": ".".join([field, *parts]), "message": message})
+        return errors
     return []
 
 
@@ -160,11 +171,12 @@ def _parse_template(data: Any, field: str = "template"):
     from scoutsim.world.template import parse_template
 
     if not isinstance(data, dict):
-        raise ApiError(422, f"{field}: a template must be a JSON object")
+        raise ApiError(422, f"{field}: a template must be a JSON object",
+                       [{"field": field, "message": "a template must be a JSON object"}])
     try:
         return parse_template(data)
     except TemplateError as exc:
-        errors = _template_errors(data) or [{"field": field, "message": str(exc)}]
+        errors = _template_errors(data, field) or [{"field": field, "message": str(exc)}]
         raise ApiError(422, f"invalid template: {exc}", errors) from None
 
 
@@ -196,6 +208,11 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
     @app.exception_handler(ApiError)
     async def _api_error(_: Request, exc: ApiError) -> JSONResponse:
         return JSONResponse({"detail": exc.message, "errors": exc.errors}, status_code=exc.status)
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http_error(_: Request, exc: StarletteHTTPException) -> JSONResponse:
+        return JSONResponse({"detail": str(exc.detail), "errors": []}, status_code=exc.status_code,
+                            headers=getattr(exc, "headers", None))
 
     @app.exception_handler(RequestValidationError)
     async def _invalid_request(_: Request, exc: RequestValidationError) -> JSONResponse:
@@ -317,14 +334,18 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
         errors = _template_errors(request.template)
         if errors:
             text = "; ".join(f"{e['field']}: {e['message']}" for e in errors)
-            raise ApiError(422, f"invalid template: {text}", [{**e, "field": f"template.{e['field']}"}
-                                                               for e in errors])
+            raise ApiError(422, f"invalid template: {text}", errors)
         return _json({"valid": True, "template": _parse_template(request.template).to_json_dict()})
 
     @app.post("/api/templates", status_code=201, summary="Save a template in the workspace")
     def save_template(request: SaveTemplateRequest) -> Response:
+        from scoutsim.world.template import BUILTIN_TEMPLATES
+
         template = _parse_template(request.template)
         name = _name(request.name if request.name is not None else template.name)
+        if name.upper() in BUILTIN_TEMPLATES:
+            raise ApiError(409, f"{name!r} is the name of a built-in template; save it under another name",
+                           [{"field": "name", "message": "the name of a built-in template"}])
         summary = {"size": f"{template.height}x{template.width}",
                    "modifications": [m.kind for m in template.terrain_modifications]}
         try:
@@ -367,7 +388,7 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
     @app.get("/api/worlds/{name}", summary="A saved world")
     def get_world(name: str) -> Response:
         try:
-            return _json(workspace.load("world", _name(name)))
+            return Response(workspace.load_text("world", _name(name)), media_type="application/json")
         except WorkspaceError as exc:
             raise _workspace_error(exc) from None
 
@@ -489,7 +510,10 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
 
     @app.get("/api/operations/{name}", summary="A saved operation's log (with its world)")
     def get_operation(name: str) -> Response:
-        return _json(load_log(name))
+        try:
+            return Response(workspace.load_text("operation", _name(name)), media_type="application/json")
+        except WorkspaceError as exc:
+            raise _workspace_error(exc) from None
 
     @app.get("/api/operations/{name}/knowledge",
              summary="What the agent knew at each event: per element, the event that first revealed each cell")

@@ -118,13 +118,17 @@ class Workspace:
             )
 
     def load(self, kind: str, name: str) -> dict[str, Any]:
+        return json.loads(self.load_text(kind, name))
+
+    def load_text(self, kind: str, name: str) -> str:
+        """The saved JSON text as stored (for serving it without a parse)."""
         _check_kind(kind)
         check_name(name)
         with closing(self._connect()) as db:
             row = db.execute("SELECT body FROM entries WHERE kind = ? AND name = ?", (kind, name)).fetchone()
         if row is None:
             raise WorkspaceError(f"no {kind} named {name!r} in the workspace {self.path}")
-        return json.loads(row[0])
+        return row[0]
 
     def exists(self, kind: str, name: str) -> bool:
         _check_kind(kind)

@@ -111,11 +111,14 @@ class World:
                 for r, c in anomaly.cells:
                     if not (0 <= r < height and 0 <= c < width):
                         raise ScoutError(f"anomaly {anomaly.kind!r} cell {(r, c)} lies outside the grid")
+            scale = float(data["scale"])
+            if not (np.isfinite(scale) and scale > 0):
+                raise ScoutError(f"world scale must be a positive number of feet per cell, got {data['scale']!r}")
             return cls(
-                name=str(data["name"]), height=height, width=width, scale=float(data["scale"]),
+                name=str(data["name"]), height=height, width=width, scale=scale,
                 layers=layers, anomalies=anomalies, template=data.get("template"), seed=data.get("seed"),
             )
-        except (KeyError, TypeError, ValueError) as exc:
+        except (AttributeError, KeyError, TypeError, ValueError) as exc:
             raise ScoutError(f"malformed world file: {exc!r}") from None
 
     @classmethod
