@@ -354,6 +354,13 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
             raise _workspace_error(exc) from None
         return _json({"saved": name, "kind": "template"}, 201)
 
+    def stored(kind: str, name: str) -> Response:
+        """A saved entry's JSON exactly as stored (no parse: logs run to megabytes)."""
+        try:
+            return Response(workspace.load_text(kind, _name(name)), media_type="application/json")
+        except WorkspaceError as exc:
+            raise _workspace_error(exc) from None
+
     # ----- worlds -----
 
     def world_reply(template, seed: int) -> Response:
@@ -387,10 +394,7 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
 
     @app.get("/api/worlds/{name}", summary="A saved world")
     def get_world(name: str) -> Response:
-        try:
-            return Response(workspace.load_text("world", _name(name)), media_type="application/json")
-        except WorkspaceError as exc:
-            raise _workspace_error(exc) from None
+        return stored("world", name)
 
     @app.post("/api/worlds", status_code=201, summary="Save a world in the workspace")
     def save_world(request: SaveWorldRequest) -> Response:
@@ -510,10 +514,7 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
 
     @app.get("/api/operations/{name}", summary="A saved operation's log (with its world)")
     def get_operation(name: str) -> Response:
-        try:
-            return Response(workspace.load_text("operation", _name(name)), media_type="application/json")
-        except WorkspaceError as exc:
-            raise _workspace_error(exc) from None
+        return stored("operation", name)
 
     @app.get("/api/operations/{name}/knowledge",
              summary="What the agent knew at each event: per element, the event that first revealed each cell")
