@@ -158,6 +158,14 @@ def test_template_forms_field_error_then_world(server, page):
     page.click("button.step[data-step='modification:0']")
     page.wait_for_selector("#form-page[data-step='modification:0']")
     assert page.input_value("#modification-0-Coverage") == "12"
+
+    # a pool without the Water Depth element cannot be submitted
+    page.click("button.step[data-step='elements']")
+    page.uncheck("#element-water_depth")
+    page.click("button.step[data-step='review']")
+    page.wait_for_selector("#review-table")
+    assert "Terrain modifications" in page.inner_text("#review-invalid")
+    assert page.is_disabled("#build-world")
     assert page.errors == []
 
 

@@ -393,6 +393,8 @@ function pagesWithErrors(reg, template) {
     const seed = reg.seeds.find((s) => s.name === element);
     if (seed) check(`Seed: ${element}`, seed.schema, template.seeds[element] || {});
   }
+  if (form.modifications.some((m) => (reg.modifications.find((r) => r.name === m.kind).elements || [])
+    .some((e) => !template.elements.includes(e)))) bad.push("Terrain modifications");
   form.modifications.forEach((m, i) =>
     check(`Modification ${i + 1}`, reg.modifications.find((r) => r.name === m.kind).schema, m.params));
   form.anomalies.forEach((a, i) =>
