@@ -302,44 +302,25 @@ def run(
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of a table."),
 ) -> None:
     """Run one operation and print goal completion (%), actions, remaining health and energy."""
-    from scoutsim.agent import default_agent, resolve_sensors
-    from scoutsim.controllers import make_controller
-    from scoutsim.sim import Simulation, get_goal, run_operation
-    from scoutsim.sim.rewards import variation as reward_variation
+    from scoutsim.sim import record_operation
 
     if template is None and world_file is None and saved_world is None:
         template = "EASY"
     world = _load_world(ctx, world_file, template, seed, saved_world)
-    agent = default_agent(resolve_sensors(sensors))
-    the_goal = get_goal(goal)
-    from scoutsim.controllers import ControllerContext
-
-    the_controller = make_controller(controller, ControllerContext(the_goal.name, tuple(s.name for s in agent.sensors)))
-    sim = Simulation(world, agent, the_goal, seed=seed, rewards=reward_variation(variation), max_actions=max_actions)
-    metadata = {
-        "template": world.template,
-        "world_seed": world.seed,
-        "seed": seed,
-        "goal": the_goal.name,
-        "controller": controller,
-        "sensors": [s.name for s in agent.sensors],
-        "variation": variation,
-        "start": list(sim.start),
-    }
-    result = run_operation(sim, the_controller, metadata)
+    result = record_operation(world, controller, goal=goal, sensors=sensors, seed=seed, variation=variation,
+                              max_actions=max_actions)
     if log is not None or save is not None:
-        body = result.to_log()
-        body["world"] = world.to_dict()
+        body = result.to_log(world)
         if log is not None:
             _write_json(log, json.dumps(body, separators=(",", ":")) + "\n")
         if save is not None:
-            summary = {**{k: metadata[k] for k in ("template", "seed", "goal", "controller")}, **result.summary}
-            _workspace(ctx).save("operation", save, body, summary, overwrite=force)
+            _workspace(ctx).save("operation", save, body, result.entry_summary, overwrite=force)
+    metadata = result.metadata
     summary = {**result.summary, **{k: metadata[k] for k in ("template", "seed", "goal", "controller", "sensors")}}
     if as_json:
         typer.echo(json.dumps(summary))
         return
-    table = Table(title=f"{the_goal.name} on {world.name} (seed {seed}) with {controller}", show_header=False)
+    table = Table(title=f"{metadata['goal']} on {world.name} (seed {seed}) with {controller}", show_header=False)
     table.add_row("goal completion", f"{summary['goal_completion']:.1f} %")
     table.add_row("actions", str(summary["actions"]))
     table.add_row("remaining health", f"{summary['remaining_health']:.2f}")

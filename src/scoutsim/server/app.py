@@ -29,6 +29,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from scoutsim import __version__
 from scoutsim.errors import ScoutError, TemplateError, WorkspaceError
 from scoutsim.store.workspace import Workspace, check_name
+from scoutsim.world.template import MAX_SIDE
 
 DEFAULT_MAX_OPERATION_ACTIONS = 5000
 """Most actions one API operation may take; the thesis's operations end long before."""
@@ -73,8 +74,8 @@ TemplateRef = Union[str, dict[str, Any]]
 
 class RandomWorldRequest(_Request):
     name: str = Field("Random", min_length=1, max_length=64, description="Name of the environment")
-    height: int = Field(16, ge=1, description="Rows of cells (the template caps apply)")
-    width: int = Field(16, ge=1, description="Columns of cells (the template caps apply)")
+    height: int = Field(16, ge=1, le=MAX_SIDE, description="Rows of cells")
+    width: int = Field(16, ge=1, le=MAX_SIDE, description="Columns of cells")
     seed: int = Field(0, ge=0, le=MAX_SEED, description="Seed of the random template and of the world")
 
 
@@ -146,38 +147,35 @@ def _workspace_error(exc: WorkspaceError) -> ApiError:
     return ApiError(400, text)
 
 
-def _template_errors(data: Any, field: str = "template") -> list[dict[str, str]]:
-    """Validation errors of a template, each with the path of its field under `field`
-    (the discriminated unions' tag names are left out of the path)."""
+def _field_errors(exc: ValidationError, field: str) -> list[dict[str, str]]:
+    """Each template error with the path of its field under `field` (the discriminated
+    unions' tag names are left out of the path)."""
     from scoutsim.world.components import ANOMALIES, MODIFICATIONS
-    from scoutsim.world.template import template_model
 
-    try:
-        template_model().model_validate(data)
-    except ValidationError as exc:
-        errors = []
-        for error in exc.errors():
-            parts = [str(p) for p in error["loc"] if not (isinstance(p, str) and (p in MODIFICATIONS or p in ANOMALIES))]
-            message = _clean(error["msg"])
-            if not parts and ": " in message:  # a check on the whole template names its field first
-                where, message = message.split(": ", 1)
-                parts = [where]
-            errors.append({"field": ".".join([field, *parts]), "message": message})
-        return errors
-    return []
+    errors = []
+    for error in exc.errors():
+        parts = [str(p) for p in error["loc"] if not (isinstance(p, str) and (p in MODIFICATIONS or p in ANOMALIES))]
+        message = _clean(error["msg"])
+        if not parts and ": " in message:  # a check on the whole template names its field first
+            where, message = message.split(": ", 1)
+            parts = [where]
+        errors.append({"field": ".".join([field, *parts]), "message": message})
+    return errors
 
 
 def _parse_template(data: Any, field: str = "template"):
-    from scoutsim.world.template import parse_template
+    """The validated template, or a 422 naming every bad field (one validation pass)."""
+    from scoutsim.world.template import template_model
 
     if not isinstance(data, dict):
         raise ApiError(422, f"{field}: a template must be a JSON object",
                        [{"field": field, "message": "a template must be a JSON object"}])
     try:
-        return parse_template(data)
-    except TemplateError as exc:
-        errors = _template_errors(data, field) or [{"field": field, "message": str(exc)}]
-        raise ApiError(422, f"invalid template: {exc}", errors) from None
+        return template_model().model_validate(data)
+    except ValidationError as exc:
+        errors = _field_errors(exc, field)
+        raise ApiError(422, "invalid template: " + "; ".join(f"{e['field']}: {e['message']}" for e in errors),
+                       errors) from None
 
 
 def _component(kind: str, name: str, cls: type[BaseModel], **extra: Any) -> dict[str, Any]:
@@ -331,10 +329,6 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
 
     @app.post("/api/templates/validate", summary="Check a template; errors name their field")
     def validate_template(request: ValidateTemplateRequest) -> Response:
-        errors = _template_errors(request.template)
-        if errors:
-            text = "; ".join(f"{e['field']}: {e['message']}" for e in errors)
-            raise ApiError(422, f"invalid template: {text}", errors)
         return _json({"valid": True, "template": _parse_template(request.template).to_json_dict()})
 
     @app.post("/api/templates", status_code=201, summary="Save a template in the workspace")
@@ -379,9 +373,7 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
         try:
             template = random_template(request.name, request.height, request.width, request.seed)
         except TemplateError as exc:
-            raise ApiError(422, f"invalid random world: {exc}", [{"field": f"body.{line.split(':')[0]}",
-                                                                   "message": line.split(': ', 1)[-1]}
-                                                                  for line in str(exc).splitlines()]) from None
+            raise ApiError(422, f"invalid random world: {exc}") from None
         return world_reply(template, request.seed)
 
     @app.post("/api/worlds/build", summary="Build a world from a template (name or object) and a seed")
@@ -433,11 +425,8 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
 
     @app.post("/api/operations/run", summary="Run one operation; returns its log and what the agent knew")
     def run_operation_route(request: RunOperationRequest) -> Response:
-        from scoutsim.agent import default_agent, resolve_sensors
-        from scoutsim.controllers import ControllerContext, make_controller
-        from scoutsim.sim import Simulation, get_goal, run_operation
+        from scoutsim.sim import record_operation
         from scoutsim.sim.replay import knowledge
-        from scoutsim.sim.rewards import variation as reward_variation
         from scoutsim.world import World, build_world
 
         if (request.template is None) == (request.world is None):
@@ -478,25 +467,17 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
         if request.max_actions is not None and request.max_actions > cap:
             raise ApiError(422, f"max_actions {request.max_actions} is over this server's cap of {cap}",
                            [{"field": "body.max_actions", "message": f"at most {cap}"}])
+        label = controller if controller != "scout" else f"scout:{request.memory}"
         try:
-            agent = default_agent(resolve_sensors(",".join(request.sensors)))
-            goal = get_goal(request.goal)
-            sensors = tuple(s.name for s in agent.sensors)
-            the_controller = make_controller(spec, ControllerContext(goal.name, sensors))
-            sim = Simulation(world, agent, goal, seed=request.seed, rewards=reward_variation(request.variation),
-                             max_actions=request.max_actions or cap)
+            result = record_operation(world, spec, goal=request.goal, sensors=",".join(request.sensors),
+                                      seed=request.seed, variation=request.variation,
+                                      max_actions=request.max_actions or cap, label=label)
         except (ScoutError, ValueError) as exc:
             raise ApiError(422, str(exc)) from None
-        metadata = {"template": world.template, "world_seed": world.seed, "seed": request.seed, "goal": goal.name,
-                    "controller": controller if controller != "scout" else f"scout:{request.memory}",
-                    "sensors": list(sensors), "variation": request.variation, "start": list(sim.start)}
-        result = run_operation(sim, the_controller, metadata)
-        body = result.to_log()
-        body["world"] = world.to_dict()
+        body = result.to_log(world)
         if request.save is not None:
-            summary = {**{k: metadata[k] for k in ("template", "seed", "goal", "controller")}, **result.summary}
             try:
-                workspace.save("operation", request.save, body, summary, overwrite=request.force)
+                workspace.save("operation", request.save, body, result.entry_summary, overwrite=request.force)
             except WorkspaceError as exc:
                 raise _workspace_error(exc) from None
         return _json({"name": request.save, "summary": result.summary, "log": body,

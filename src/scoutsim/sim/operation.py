@@ -11,6 +11,7 @@ from scoutsim.sim.simulation import Simulation
 
 if TYPE_CHECKING:
     from scoutsim.controllers.base import Controller
+    from scoutsim.world.world import World
 
 LOG_FORMAT = "scoutsim.operation"
 LOG_VERSION = 1
@@ -48,8 +49,10 @@ class OperationResult:
     def state_action_rewards(self) -> list[StateActionReward]:
         return [StateActionReward(e.state, e.action, e.short_term_reward, e.long_term_reward) for e in self.events]
 
-    def to_log(self) -> dict[str, Any]:
-        return {
+    def to_log(self, world: "World | None" = None) -> dict[str, Any]:
+        """The event log; with `world`, the world too, so the log can be viewed and
+        replayed on its own."""
+        log = {
             "format": LOG_FORMAT,
             "version": LOG_VERSION,
             **self.metadata,
@@ -57,6 +60,14 @@ class OperationResult:
             "events": [event.to_dict() for event in self.events],
             "end": self.end.to_dict(),
         }
+        if world is not None:
+            log["world"] = world.to_dict()
+        return log
+
+    @property
+    def entry_summary(self) -> dict[str, Any]:
+        """What a workspace listing shows of a recorded operation."""
+        return {**{k: self.metadata[k] for k in ("template", "seed", "goal", "controller")}, **self.summary}
 
 
 def run_operation(sim: Simulation, controller: "Controller", metadata: dict[str, Any] | None = None) -> OperationResult:
@@ -71,3 +82,26 @@ def run_operation(sim: Simulation, controller: "Controller", metadata: dict[str,
     result = OperationResult(sim.events, sim.end, dict(metadata or {}))
     controller.shutdown(result.state_action_rewards())
     return result
+
+
+def record_operation(world: "World", controller_spec: str, *, goal: str = "find-human",
+                     sensors: str | list[str] = "elevation,water,temperature,decibel", seed: int = 0,
+                     variation: int = 2, max_actions: int | None = None,
+                     label: str | None = None) -> OperationResult:
+    """One operation as `scout run` and the web server run it: the default agent with
+    `sensors`, the controller built from its spec, and the metadata a log needs to be
+    replayed (template, seeds, goal, controller `label`, sensors, variation, start)."""
+    from scoutsim.agent import default_agent, resolve_sensors
+    from scoutsim.controllers import ControllerContext, make_controller
+    from scoutsim.sim.goals import get_goal
+    from scoutsim.sim.rewards import variation as reward_variation
+
+    agent = default_agent(resolve_sensors(sensors))
+    the_goal = get_goal(goal)
+    names = tuple(s.name for s in agent.sensors)
+    controller = make_controller(controller_spec, ControllerContext(the_goal.name, names))
+    sim = Simulation(world, agent, the_goal, seed=seed, rewards=reward_variation(variation), max_actions=max_actions)
+    metadata = {"template": world.template, "world_seed": world.seed, "seed": seed, "goal": the_goal.name,
+                "controller": label or controller_spec, "sensors": list(names), "variation": variation,
+                "start": list(sim.start)}
+    return run_operation(sim, controller, metadata)
