@@ -128,9 +128,18 @@ def main() -> None:
     print(f"  {'controller':<20}" + "".join(f"{t:>10}" for t in TEMPLATES))
     for label, row in ops_per_s.items():
         print(f"  {label:<20}" + "".join(f"{row[t]:>10.1f}" for t in TEMPLATES))
-    print(json.dumps({"benchmark": "decision", "select_action_ms": select_ms, "heuristic_select_action_ms": heuristic_ms,
-                      "memory_load_s": {str(loaded.size): load_s}, "memory_normalize_s": prepare_s,
-                      "operations_per_s": ops_per_s}))
+    print(
+        json.dumps(
+            {
+                "benchmark": "decision",
+                "select_action_ms": select_ms,
+                "heuristic_select_action_ms": heuristic_ms,
+                "memory_load_s": {str(loaded.size): load_s},
+                "memory_normalize_s": prepare_s,
+                "operations_per_s": ops_per_s,
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

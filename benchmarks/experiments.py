@@ -25,8 +25,9 @@ from scoutsim.store.workspace import Workspace
 
 def trained(cache: Path, goal: str, iterations: int, name: str) -> Path:
     path = cache / f"{name}.scoutmem"
-    spec = parse_spec({"kind": "train", "name": f"bench-{name}", "goal": goal, "iterations": iterations,
-                       "memory": name})
+    spec = parse_spec(
+        {"kind": "train", "name": f"bench-{name}", "goal": goal, "iterations": iterations, "memory": name}
+    )
     with make_backend("local") as backend:
         run_train(spec, RunContext(Workspace(cache / "bench.sqlite"), backend, cache))
     return path
@@ -51,8 +52,12 @@ def main() -> None:
         start = time.perf_counter()
         rows = run_evaluate(experiment, RunContext(workspace, backend, args.cache))
         elapsed = time.perf_counter() - start
-        figures["experiment_1"] = {"operations": len(rows), "seconds": elapsed, "operations_per_s": len(rows) / elapsed,
-                                   "workers": backend.workers}
+        figures["experiment_1"] = {
+            "operations": len(rows),
+            "seconds": elapsed,
+            "operations_per_s": len(rows) / elapsed,
+            "workers": backend.workers,
+        }
 
     scaling = {}
     small = experiment.model_copy(update={"worlds": args.scaling_worlds, "per_world": 1})
@@ -63,12 +68,23 @@ def main() -> None:
             start = time.perf_counter()
             rows = run_evaluate(small.model_copy(update={"name": name}), RunContext(workspace, backend, args.cache))
             scaling[workers] = len(rows) / (time.perf_counter() - start)
-    figures["scaling"] = {"one_worker_ops_per_s": scaling[1], "two_workers_ops_per_s": scaling[2],
-                          "speedup": scaling[2] / scaling[1]}
+    figures["scaling"] = {
+        "one_worker_ops_per_s": scaling[1],
+        "two_workers_ops_per_s": scaling[2],
+        "speedup": scaling[2] / scaling[1],
+    }
 
     big = trained(args.cache, args.goal, 60, f"scout-{short}-60")
-    tune = parse_spec({"kind": "tune", "name": "bench-generation", "goal": args.goal, "memory": str(big),
-                       "output": str(args.cache / "bench.weights.json"), "generations": 1})
+    tune = parse_spec(
+        {
+            "kind": "tune",
+            "name": "bench-generation",
+            "goal": args.goal,
+            "memory": str(big),
+            "output": str(args.cache / "bench.weights.json"),
+            "generations": 1,
+        }
+    )
     workspace = Workspace(Path(tempfile.mkdtemp()) / "ws.sqlite")
     timings = []
     with make_backend("local", args.workers) as backend:
@@ -78,21 +94,30 @@ def main() -> None:
         total = time.perf_counter() - start
     generation_0 = state["history"][0]["evaluated"]
     generation_1 = state["history"][1]["evaluated"]
-    timings = {"memory_sars": MemoryFile(big).info()["sars"], "seconds_for_generations_0_and_1": total,
-               "individuals": [generation_0, generation_1],
-               "seconds_per_20_individual_generation": total * generation_1 / (generation_0 + generation_1)}
+    timings = {
+        "memory_sars": MemoryFile(big).info()["sars"],
+        "seconds_for_generations_0_and_1": total,
+        "individuals": [generation_0, generation_1],
+        "seconds_per_20_individual_generation": total * generation_1 / (generation_0 + generation_1),
+    }
     figures["ga_generation"] = timings
 
     e1 = figures["experiment_1"]
-    print(f"Experiment 1 ({args.goal}, full budget): {e1['operations']} operations in {e1['seconds']:.1f} s "
-          f"= {e1['operations_per_s']:.0f} operations/s with {e1['workers']} workers "
-          f"(SCOUt memory {figures['memory_sars']} SARs)")
+    print(
+        f"Experiment 1 ({args.goal}, full budget): {e1['operations']} operations in {e1['seconds']:.1f} s "
+        f"= {e1['operations_per_s']:.0f} operations/s with {e1['workers']} workers "
+        f"(SCOUt memory {figures['memory_sars']} SARs)"
+    )
     sc = figures["scaling"]
-    print(f"throughput: 1 worker {sc['one_worker_ops_per_s']:.0f} ops/s, 2 workers {sc['two_workers_ops_per_s']:.0f} "
-          f"ops/s, speed-up {sc['speedup']:.2f}x")
-    print(f"GA: generations 0 and 1 ({generation_0} + {generation_1} individuals × 50 operations, cap 75, memory "
-          f"{timings['memory_sars']} SARs) in {total:.1f} s; about "
-          f"{timings['seconds_per_20_individual_generation']:.1f} s per 20-individual generation")
+    print(
+        f"throughput: 1 worker {sc['one_worker_ops_per_s']:.0f} ops/s, 2 workers {sc['two_workers_ops_per_s']:.0f} "
+        f"ops/s, speed-up {sc['speedup']:.2f}x"
+    )
+    print(
+        f"GA: generations 0 and 1 ({generation_0} + {generation_1} individuals × 50 operations, cap 75, memory "
+        f"{timings['memory_sars']} SARs) in {total:.1f} s; about "
+        f"{timings['seconds_per_20_individual_generation']:.1f} s per 20-individual generation"
+    )
     print(json.dumps({"benchmark": "experiments", **figures}))
 
 

@@ -56,15 +56,18 @@ def main() -> None:
     args = parser.parse_args()
     figures = {}
     for env_id in ("SCOUt/FindHuman-EASY-v0", "SCOUt/FindHuman-HARD-v0", "SCOUt/MapWater-HARD-v0"):
-        figures[env_id] = {"single_sps": single(env_id, args.steps, args.repeats),
-                           "sync_vector_sps": vector(env_id, args.steps, args.envs, args.repeats)}
+        figures[env_id] = {
+            "single_sps": single(env_id, args.steps, args.repeats),
+            "sync_vector_sps": vector(env_id, args.steps, args.envs, args.repeats),
+        }
     try:
-        import minigrid  # noqa: F401
+        import minigrid
 
         minigrid.register_minigrid_envs() if hasattr(minigrid, "register_minigrid_envs") else None
         figures["MiniGrid-Empty-8x8-v0"] = {
             "single_sps": single("MiniGrid-Empty-8x8-v0", args.steps, args.repeats),
-            "sync_vector_sps": vector("MiniGrid-Empty-8x8-v0", args.steps, args.envs, args.repeats)}
+            "sync_vector_sps": vector("MiniGrid-Empty-8x8-v0", args.steps, args.envs, args.repeats),
+        }
     except ImportError:
         print("(minigrid is not installed: pip install minigrid to measure it beside SCOUt)")
     print(f"random-policy steps per second (best of {args.repeats}, {args.steps} steps; vector: {args.envs} envs)")

@@ -74,8 +74,10 @@ def main() -> None:
     print(f"scoutsim kernel benchmark (python {platform.python_version()}, single process, best of {args.repeats})")
     print(f"{'template':<9}{'worlds/s':>11}{'ms/world':>10}{'actions/s':>12}{'us/action':>11}")
     for name, f in figures.items():
-        print(f"{name:<9}{f['worlds_per_s']:>11.0f}{f['ms_per_world']:>10.3f}"
-              f"{f['actions_per_s']:>12.0f}{f['us_per_action']:>11.2f}")
+        print(
+            f"{name:<9}{f['worlds_per_s']:>11.0f}{f['ms_per_world']:>10.3f}"
+            f"{f['actions_per_s']:>12.0f}{f['us_per_action']:>11.2f}"
+        )
     print("(us/action covers a whole random operation: simulation set-up, valid actions, state, step, rewards)")
     print(json.dumps({"benchmark": "kernel", "templates": figures}))
 

@@ -48,11 +48,27 @@ def free_port() -> int:
 
 def start_server(port: int, folder: Path) -> tuple[subprocess.Popen, Path]:
     log = folder / "server.log"
-    command = [sys.executable, "-m", "scoutsim.cli", "--workspace", str(folder / "ws.sqlite"), "serve",
-               "--port", str(port), "--memories", str(folder / "memories"), "--log-level", "warning"]
+    command = [
+        sys.executable,
+        "-m",
+        "scoutsim.cli",
+        "--workspace",
+        str(folder / "ws.sqlite"),
+        "serve",
+        "--port",
+        str(port),
+        "--memories",
+        str(folder / "memories"),
+        "--log-level",
+        "warning",
+    ]
     with open(log, "wb") as out:
-        process = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT,
-                                   env={**os.environ, "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "1")})
+        process = subprocess.Popen(
+            command,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            env={**os.environ, "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "1")},
+        )
     return process, log
 
 
@@ -101,10 +117,18 @@ class Recorder:
 def client_loop(index: int, base: str, stop_at: float, recorder: Recorder, size: int) -> None:
     rng = random.Random(index)  # each client's seeds are fixed; the interleaving is not
     requests = (
-        ("POST /api/worlds/build", "POST", "/api/worlds/build", lambda: {"template": "EASY",
-                                                                        "seed": rng.randrange(2**31)}),
-        ("POST /api/worlds/random", "POST", "/api/worlds/random", lambda: {"height": size, "width": size,
-                                                                          "seed": rng.randrange(2**31)}),
+        (
+            "POST /api/worlds/build",
+            "POST",
+            "/api/worlds/build",
+            lambda: {"template": "EASY", "seed": rng.randrange(2**31)},
+        ),
+        (
+            "POST /api/worlds/random",
+            "POST",
+            "/api/worlds/random",
+            lambda: {"height": size, "width": size, "seed": rng.randrange(2**31)},
+        ),
         ("GET /api/operations/{name}", "GET", f"/api/operations/{SAVED_OPERATION}", None),
         ("GET /api/operations", "GET", "/api/operations", None),
     )
@@ -136,7 +160,9 @@ def percentile(ordered: list[float], q: float) -> float:
 def figures(latencies: list[float], errors: int, elapsed: float) -> dict:
     ordered = sorted(latencies)
     return {
-        "requests": len(ordered), "errors": errors, "throughput_rps": len(ordered) / elapsed if elapsed else 0.0,
+        "requests": len(ordered),
+        "errors": errors,
+        "throughput_rps": len(ordered) / elapsed if elapsed else 0.0,
         **{f"p{q}_ms": percentile(ordered, q) * 1e3 for q in (50, 90, 99)},
         "max_ms": (ordered[-1] * 1e3) if ordered else float("nan"),
     }
@@ -158,15 +184,23 @@ def main() -> None:
         process, log = start_server(port, Path(folder))
         try:
             wait_until_up(base, process, log)
-            saved = httpx.post(f"{base}/api/operations/run", json={"template": "EASY", "seed": 1,
-                                                                   "save": SAVED_OPERATION}, timeout=60)
+            saved = httpx.post(
+                f"{base}/api/operations/run", json={"template": "EASY", "seed": 1, "save": SAVED_OPERATION}, timeout=60
+            )
             if saved.status_code != 200:
                 raise SystemExit(f"could not save the operation: {saved.status_code} {saved.text[:500]}")
             recorder = Recorder()
             start = time.monotonic()
             stop_at = start + args.seconds
-            threads = [threading.Thread(target=client_loop, args=(i, base, stop_at, recorder, args.random_size),
-                                        name=f"client-{i}", daemon=True) for i in range(args.clients)]
+            threads = [
+                threading.Thread(
+                    target=client_loop,
+                    args=(i, base, stop_at, recorder, args.random_size),
+                    name=f"client-{i}",
+                    daemon=True,
+                )
+                for i in range(args.clients)
+            ]
             for thread in threads:
                 thread.start()
             for thread in threads:
@@ -175,32 +209,51 @@ def main() -> None:
         finally:
             returncode = stop_server(process)
 
-    per_route = {route: figures(recorder.latencies[route], sum(recorder.errors[route].values()), elapsed)
-                 for route in ROUTES}
+    per_route = {
+        route: figures(recorder.latencies[route], sum(recorder.errors[route].values()), elapsed) for route in ROUTES
+    }
     everything = [t for route in ROUTES for t in recorder.latencies[route]]
     overall = figures(everything, sum(sum(c.values()) for c in recorder.errors.values()), elapsed)
     error_kinds = Counter()
     for counts in recorder.errors.values():
         error_kinds.update(counts)
 
-    print(f"scoutsim server load (python {platform.python_version()}, {os.cpu_count()} CPUs, uvicorn, one process): "
-          f"{args.clients} clients for {args.seconds:g} s (measured {elapsed:.1f} s), random worlds "
-          f"{args.random_size}x{args.random_size}")
-    header = f"{'route':<30}{'requests':>9}{'errors':>8}{'req/s':>9}{'p50 ms':>9}{'p90 ms':>9}{'p99 ms':>9}{'max ms':>9}"
+    print(
+        f"scoutsim server load (python {platform.python_version()}, {os.cpu_count()} CPUs, uvicorn, one process): "
+        f"{args.clients} clients for {args.seconds:g} s (measured {elapsed:.1f} s), random worlds "
+        f"{args.random_size}x{args.random_size}"
+    )
+    header = (
+        f"{'route':<30}{'requests':>9}{'errors':>8}{'req/s':>9}{'p50 ms':>9}{'p90 ms':>9}{'p99 ms':>9}{'max ms':>9}"
+    )
     print(header)
     print("-" * len(header))
     for name, f in [*per_route.items(), ("overall", overall)]:
         if name == "overall":
             print("-" * len(header))
-        print(f"{name:<30}{f['requests']:>9}{f['errors']:>8}{f['throughput_rps']:>9.1f}{f['p50_ms']:>9.1f}"
-              f"{f['p90_ms']:>9.1f}{f['p99_ms']:>9.1f}{f['max_ms']:>9.1f}")
+        print(
+            f"{name:<30}{f['requests']:>9}{f['errors']:>8}{f['throughput_rps']:>9.1f}{f['p50_ms']:>9.1f}"
+            f"{f['p90_ms']:>9.1f}{f['p99_ms']:>9.1f}{f['max_ms']:>9.1f}"
+        )
     if error_kinds:
         print("errors: " + ", ".join(f"{kind} x{n}" for kind, n in error_kinds.most_common()))
     print(f"server exit code after SIGINT: {returncode}")
-    print(json.dumps({"benchmark": "server_load", "clients": args.clients, "seconds": args.seconds,
-                      "elapsed_s": elapsed, "random_size": args.random_size, "cpus": os.cpu_count(),
-                      "overall": overall, "routes": per_route, "error_kinds": dict(error_kinds),
-                      "server_exit_code": returncode}))
+    print(
+        json.dumps(
+            {
+                "benchmark": "server_load",
+                "clients": args.clients,
+                "seconds": args.seconds,
+                "elapsed_s": elapsed,
+                "random_size": args.random_size,
+                "cpus": os.cpu_count(),
+                "overall": overall,
+                "routes": per_route,
+                "error_kinds": dict(error_kinds),
+                "server_exit_code": returncode,
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -53,15 +53,24 @@ def sar_records(memory):
             if not memory.present[m, v]:
                 continue
             elements[name] = {
-                "indicator": bool(memory.indicator[m, v]), "hazard": bool(memory.hazard[m, v]),
-                "in_range": float(memory.in_range[m, v]), "immediates": float(memory.immediates[m, v]),
+                "indicator": bool(memory.indicator[m, v]),
+                "hazard": bool(memory.hazard[m, v]),
+                "in_range": float(memory.in_range[m, v]),
+                "immediates": float(memory.immediates[m, v]),
                 "known": [float(x) for x in memory.known[m, v]],
                 "average": [float(x) for x in memory.average[m, v]],
                 "immediate": [float(x) for x in memory.immediate[m, v]],
             }
-        records.append({"health": float(memory.health[m]), "energy": float(memory.energy[m]),
-                        "action": int(memory.action[m]), "short": float(memory.short[m]),
-                        "long": float(memory.long[m]), "elements": elements})
+        records.append(
+            {
+                "health": float(memory.health[m]),
+                "energy": float(memory.energy[m]),
+                "action": int(memory.action[m]),
+                "short": float(memory.short[m]),
+                "long": float(memory.long[m]),
+                "elements": elements,
+            }
+        )
     return records
 
 
@@ -80,16 +89,21 @@ def statistics_of(records, element_names):
 
 
 def normalize_record(record, stats):
-    out = {"health": normal(record["health"], stats["health"]), "energy": normal(record["energy"], stats["energy"]),
-           "elements": {}}
+    out = {
+        "health": normal(record["health"], stats["health"]),
+        "energy": normal(record["energy"], stats["energy"]),
+        "elements": {},
+    }
     for name, e in record["elements"].items():
         if name not in stats:
             out["elements"][name] = None
             continue
         s = stats[name]
         out["elements"][name] = {
-            "indicator": e["indicator"], "hazard": e["hazard"],
-            "in_range": normal(e["in_range"], s["in_range"]), "immediates": normal(e["immediates"], s["immediates"]),
+            "indicator": e["indicator"],
+            "hazard": e["hazard"],
+            "in_range": normal(e["in_range"], s["in_range"]),
+            "immediates": normal(e["immediates"], s["immediates"]),
             "known": [normal(x, s["known"]) for x in e["known"]],
             "average": [normal(x, s["average"]) for x in e["average"]],
             "immediate": [normal(x, s["immediate"]) for x in e["immediate"]],
@@ -101,8 +115,10 @@ def state_record(state):
     elements = {}
     for i, name in enumerate(state.element_types):
         elements[name] = {
-            "indicator": bool(state.indicator[i]), "hazard": bool(state.hazard[i]),
-            "in_range": float(state.percent_known_in_range[i]), "immediates": float(state.immediates_known[i]),
+            "indicator": bool(state.indicator[i]),
+            "hazard": bool(state.hazard[i]),
+            "in_range": float(state.percent_known_in_range[i]),
+            "immediates": float(state.immediates_known[i]),
             "known": [float(x) for x in state.percent_known[i]],
             "average": [float(x) for x in state.average_differential[i]],
             "immediate": [float(x) for x in state.immediate_differential[i]],
@@ -112,19 +128,33 @@ def state_record(state):
 
 def element_difference(cur, sar, w):
     return weighted_average(
-        [boolean_difference(cur["indicator"], sar["indicator"]), boolean_difference(cur["hazard"], sar["hazard"]),
-         abs(cur["in_range"] - sar["in_range"]), abs(cur["immediates"] - sar["immediates"])],
-        [w.element_indicator, w.element_hazard, w.element_percent_known_in_range, w.element_immediates_known])
+        [
+            boolean_difference(cur["indicator"], sar["indicator"]),
+            boolean_difference(cur["hazard"], sar["hazard"]),
+            abs(cur["in_range"] - sar["in_range"]),
+            abs(cur["immediates"] - sar["immediates"]),
+        ],
+        [w.element_indicator, w.element_hazard, w.element_percent_known_in_range, w.element_immediates_known],
+    )
 
 
 def quadrant_element_difference(cur, sar, q_cur, q_sar, w):
     return weighted_average(
-        [boolean_difference(cur["indicator"], sar["indicator"]), boolean_difference(cur["hazard"], sar["hazard"]),
-         abs(cur["known"][q_cur] - sar["known"][q_sar]),
-         option_difference(cur["average"][q_cur], sar["average"][q_sar]),
-         option_difference(cur["immediate"][q_cur], sar["immediate"][q_sar])],
-        [w.quadrant_indicator, w.quadrant_hazard, w.quadrant_percent_known, w.quadrant_average_value,
-         w.quadrant_immediate_value])
+        [
+            boolean_difference(cur["indicator"], sar["indicator"]),
+            boolean_difference(cur["hazard"], sar["hazard"]),
+            abs(cur["known"][q_cur] - sar["known"][q_sar]),
+            option_difference(cur["average"][q_cur], sar["average"][q_sar]),
+            option_difference(cur["immediate"][q_cur], sar["immediate"][q_sar]),
+        ],
+        [
+            w.quadrant_indicator,
+            w.quadrant_hazard,
+            w.quadrant_percent_known,
+            w.quadrant_average_value,
+            w.quadrant_immediate_value,
+        ],
+    )
 
 
 def overall_difference(cur, sar, is_move, w):
@@ -137,8 +167,10 @@ def overall_difference(cur, sar, is_move, w):
         per_element.append(1.0 if other is None else element_difference(cur["elements"][name], other, w))
     elements = sum(per_element) / len(per_element) if per_element else 0.0
     if not is_move:
-        return weighted_average([abs(cur["health"] - sar["health"]), abs(cur["energy"] - sar["energy"]), elements],
-                                [w.health, w.energy, w.element_states]), None
+        return weighted_average(
+            [abs(cur["health"] - sar["health"]), abs(cur["energy"] - sar["energy"]), elements],
+            [w.health, w.energy, w.element_states],
+        ), None
     best, best_k = None, None
     for k in range(4):
         pair_differences = []
@@ -149,15 +181,17 @@ def overall_difference(cur, sar, is_move, w):
             values = []
             for name in names:
                 other = sar["elements"].get(name)
-                values.append(1.0 if other is None else
-                              quadrant_element_difference(cur["elements"][name], other, q_cur, q_sar, w))
+                values.append(
+                    1.0 if other is None else quadrant_element_difference(cur["elements"][name], other, q_cur, q_sar, w)
+                )
             pair_differences.append(sum(values) / len(values) if values else 0.0)
         orientation_difference = sum(pair_differences) / 4
         if best is None or orientation_difference < best:
             best, best_k = orientation_difference, k
     return weighted_average(
         [abs(cur["health"] - sar["health"]), abs(cur["energy"] - sar["energy"]), elements, best],
-        [w.health, w.energy, w.element_states, w.quadrant_states]), best_k
+        [w.health, w.energy, w.element_states, w.quadrant_states],
+    ), best_k
 
 
 def rotate_move(side, k):
@@ -201,10 +235,12 @@ def reference_decision(memory, state, actions, sensor_elements, w):
         else:
             confidence = similarity / n
         if is_move:
-            score = weighted_average([short, long, confidence],
-                                     [w.movement_short_term, w.movement_long_term, w.movement_confidence])
+            score = weighted_average(
+                [short, long, confidence], [w.movement_short_term, w.movement_long_term, w.movement_confidence]
+            )
         else:
-            score = weighted_average([short, long, confidence],
-                                     [w.scan_short_term, w.scan_long_term, w.scan_confidence])
+            score = weighted_average(
+                [short, long, confidence], [w.scan_short_term, w.scan_long_term, w.scan_confidence]
+            )
         result[action] = (n, short, long, confidence, score)
     return result, qualifying

@@ -17,20 +17,35 @@ from scoutsim.store.workspace import Workspace
 @pytest.fixture(scope="module")
 def memory(tmp_path_factory):
     path = tmp_path_factory.mktemp("memory") / "fh.scoutmem"
-    train(TrainingSettings(goal="find-human", iterations=2, templates=("EASY", "MEDIUM"), test_operations=2, seed=1),
-          path)
+    train(
+        TrainingSettings(goal="find-human", iterations=2, templates=("EASY", "MEDIUM"), test_operations=2, seed=1), path
+    )
     return path
 
 
 def evaluation(memory, name):
-    return parse_spec({
-        "kind": "evaluate", "name": name, "goal": "find-human", "templates": ["EASY", "HARD"], "worlds": 20,
-        "per_world": 5, "seed": 3,
-        "controllers": [{"label": "Random", "spec": "random"}, {"label": "Heuristic", "spec": "heuristic"},
-                        {"label": "SCOUt", "spec": "scout", "memory": str(memory)},
-                        {"label": "SCOUt-NoDecibel", "spec": "scout", "memory": str(memory),
-                         "sensors": "elevation,water,temperature"}],
-    })
+    return parse_spec(
+        {
+            "kind": "evaluate",
+            "name": name,
+            "goal": "find-human",
+            "templates": ["EASY", "HARD"],
+            "worlds": 20,
+            "per_world": 5,
+            "seed": 3,
+            "controllers": [
+                {"label": "Random", "spec": "random"},
+                {"label": "Heuristic", "spec": "heuristic"},
+                {"label": "SCOUt", "spec": "scout", "memory": str(memory)},
+                {
+                    "label": "SCOUt-NoDecibel",
+                    "spec": "scout",
+                    "memory": str(memory),
+                    "sensors": "elevation,water,temperature",
+                },
+            ],
+        }
+    )
 
 
 def rows_with(backend, memory, tmp_path, name):
@@ -66,8 +81,13 @@ def test_rows_are_identical_for_one_worker_the_pool_and_ray(memory, tmp_path):
     import ray
 
     before = ray_listeners()
-    ray.init(num_cpus=2, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False,
-             runtime_env={"env_vars": {"OMP_NUM_THREADS": "1"}})
+    ray.init(
+        num_cpus=2,
+        include_dashboard=False,
+        _node_ip_address="127.0.0.1",
+        log_to_driver=False,
+        runtime_env={"env_vars": {"OMP_NUM_THREADS": "1"}},
+    )
     try:
         backend = RayBackend()
         assert backend.workers == 2

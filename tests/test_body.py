@@ -23,8 +23,12 @@ def make_world(h, w, *, scale=10.0, elevation=0.0, water=0.0, temperature=60.0, 
         a = np.asarray(v, dtype=float)
         return np.full((h, w), float(a)) if a.shape == () else a.copy()
 
-    layers = {"Elevation": layer(elevation), "Water Depth": layer(water), "Temperature": layer(temperature),
-              "Decibel": layer(decibel)}
+    layers = {
+        "Elevation": layer(elevation),
+        "Water Depth": layer(water),
+        "Temperature": layer(temperature),
+        "Decibel": layer(decibel),
+    }
     return World("hand", h, w, scale, layers=layers, anomalies=[])
 
 
@@ -35,11 +39,12 @@ def sim_on(world, start, agent=None, **kwargs):
 def move_cost(rise_ft, scale=10.0, movement_cost=0.5, slope_cost=0.2):
     """SPEC: movementCost × (1 + slopeCost × slope) × distance_ft × 0.2."""
     slope = rise_ft / scale
-    distance = math.sqrt(scale ** 2 + rise_ft ** 2)
+    distance = math.sqrt(scale**2 + rise_ft**2)
     return movement_cost * (1 + slope_cost * slope) * distance * 0.2
 
 
 # ---------- start ----------
+
 
 def test_agent_starts_with_full_health_and_energy():
     sim = sim_on(make_world(5, 5), (2, 2))
@@ -48,6 +53,7 @@ def test_agent_starts_with_full_health_and_energy():
 
 
 # ---------- energy ----------
+
 
 @pytest.mark.parametrize("sensor", sorted(SCAN_EXPENSE))
 def test_scan_costs_energy_expense_times_0_2_and_no_health(sensor):
@@ -113,6 +119,7 @@ def test_move_cost_uses_mobility_parameters():
 
 # ---------- mobility ----------
 
+
 def test_move_up_a_slope_over_one_fails_agent_stays_energy_spent():
     elevation = np.zeros((3, 3))
     elevation[1, 2] = 15.0  # slope 1.5
@@ -177,12 +184,13 @@ def test_custom_slope_thresholds_are_respected():
     sim = sim_on(make_world(1, 3, elevation=elevation), (0, 0), agent=agent)
     assert not sim.step("east").success  # slope 0.5 > 0.3
     sim2 = sim_on(make_world(1, 3, elevation=elevation), (0, 1), agent=agent)
-    event = sim2.step("east")            # slope -0.5 < -0.3: falls
+    event = sim2.step("east")  # slope -0.5 < -0.3: falls
     assert event.success
     assert event.health_change == pytest.approx(-0.5 * math.sqrt(125) * 0.2)
 
 
 # ---------- durability ----------
+
 
 def test_half_foot_of_water_costs_50_health_per_action():
     water = np.zeros((3, 3))
@@ -220,8 +228,10 @@ def test_water_damage_applies_to_scans_on_a_wet_start_cell():
     assert event.health_change == pytest.approx(-0.1 * 200)
 
 
-@pytest.mark.parametrize("temperature,damage", [(160.0, 1.0), (150.0, 0.0), (250.0, 10.0), (-60.0, 1.0),
-                                                (-50.0, 0.0), (-150.0, 10.0), (100.0, 0.0)])
+@pytest.mark.parametrize(
+    "temperature,damage",
+    [(160.0, 1.0), (150.0, 0.0), (250.0, 10.0), (-60.0, 1.0), (-50.0, 0.0), (-150.0, 10.0), (100.0, 0.0)],
+)
 def test_temperature_beyond_150_or_minus_50_costs_0_1_per_degree(temperature, damage):
     sim = sim_on(make_world(5, 5, temperature=temperature), (2, 2))
     assert sim.step("scan:decibel").health_change == pytest.approx(-damage)
@@ -244,16 +254,24 @@ def test_durability_damage_uses_the_destination_cell_after_a_move():
 
 
 def test_durability_resistance_scales_damage():
-    durabilities = [Durability(element_type="Water Depth", damage_upper_threshold=0.25, damage_per_unit=200.0,
-                               damage_resistance=0.75)]
+    durabilities = [
+        Durability(
+            element_type="Water Depth", damage_upper_threshold=0.25, damage_per_unit=200.0, damage_resistance=0.75
+        )
+    ]
     agent = AgentSpec(durabilities=durabilities)
     sim = sim_on(make_world(3, 3, water=np.full((3, 3), 0.5)), (1, 1), agent=agent)
     assert sim.step("scan:decibel").health_change == pytest.approx(-0.25 * 200 * 0.25)
 
 
 def test_durability_equation_3_2():
-    durability = Durability(element_type="Temperature", damage_upper_threshold=150.0,
-                            damage_lower_threshold=-50.0, damage_resistance=0.2, damage_per_unit=0.1)
+    durability = Durability(
+        element_type="Temperature",
+        damage_upper_threshold=150.0,
+        damage_lower_threshold=-50.0,
+        damage_resistance=0.2,
+        damage_per_unit=0.1,
+    )
     assert durability.damage(170.0) == pytest.approx(20 * 0.8 * 0.1)
     assert durability.damage(-70.0) == pytest.approx(20 * 0.8 * 0.1)
     assert durability.damage(20.0) == 0.0
@@ -269,14 +287,23 @@ def test_fall_damage_and_water_damage_add_up():
 
 # ---------- valid actions and the grid ----------
 
+
 def test_interior_cell_with_full_energy_allows_every_move_and_scan():
     sim = sim_on(make_world(5, 5), (2, 2))
     assert set(sim.valid_actions()) == ALL_MOVES | ALL_SCANS
 
 
-@pytest.mark.parametrize("start,missing", [((0, 0), {"north", "west"}), ((0, 4), {"north", "east"}),
-                                           ((4, 0), {"south", "west"}), ((4, 4), {"south", "east"}),
-                                           ((0, 2), {"north"}), ((2, 4), {"east"})])
+@pytest.mark.parametrize(
+    "start,missing",
+    [
+        ((0, 0), {"north", "west"}),
+        ((0, 4), {"north", "east"}),
+        ((4, 0), {"south", "west"}),
+        ((4, 4), {"south", "east"}),
+        ((0, 2), {"north"}),
+        ((2, 4), {"east"}),
+    ],
+)
 def test_moves_off_the_grid_are_not_valid_and_raise(start, missing):
     sim = sim_on(make_world(5, 5), start)
     assert set(sim.valid_actions()) == (ALL_MOVES - missing) | ALL_SCANS
@@ -399,8 +426,12 @@ def test_events_are_numbered_in_order_and_record_health_and_energy_changes():
 def test_default_agent_matches_appendix_e1():
     agent = default_agent()
     sensors = {s.element_type: (s.range, s.energy_expense, s.hazard) for s in agent.sensors}
-    assert sensors == {"Elevation": (30.0, 0.5, True), "Water Depth": (1.0, 1.0, True),
-                       "Temperature": (60.0, 1.0, True), "Decibel": (15.0, 0.1, False)}
+    assert sensors == {
+        "Elevation": (30.0, 0.5, True),
+        "Water Depth": (1.0, 1.0, True),
+        "Temperature": (60.0, 1.0, True),
+        "Decibel": (15.0, 0.1, False),
+    }
     m = agent.mobility
     assert (m.movement_slope_upper_threshold, m.movement_slope_lower_threshold) == (1.0, -1.0)
     assert (m.movement_damage_resistance, m.movement_cost, m.slope_cost) == (0.0, 0.5, 0.2)

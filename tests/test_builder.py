@@ -23,11 +23,19 @@ def human_template(*, size=7, ambient_db=20.0, sound=80.0, ambient_f=50.0, heat=
         "elements": ["Decibel", "Temperature", "Water Depth"],
         "seeds": {
             "Decibel": {"Average": {"value": ambient_db, "unit": "dB"}, "Deviation": {"value": 0, "unit": "dB"}},
-            "Temperature": {"Average": {"value": ambient_f, "unit": "degrees F"},
-                            "Deviation": {"value": 0, "unit": "degrees F"}},
+            "Temperature": {
+                "Average": {"value": ambient_f, "unit": "degrees F"},
+                "Deviation": {"value": 0, "unit": "degrees F"},
+            },
         },
-        "anomalies": [{"anomaly": "Human", "Area": {"value": area, "unit": "ft"},
-                       "Sound": {"value": sound, "unit": "dB"}, "Heat": {"value": heat, "unit": "degrees F"}}],
+        "anomalies": [
+            {
+                "anomaly": "Human",
+                "Area": {"value": area, "unit": "ft"},
+                "Sound": {"value": sound, "unit": "dB"},
+                "Heat": {"value": heat, "unit": "degrees F"},
+            }
+        ],
     }
     if scale is not None:
         data["scale"] = scale
@@ -35,18 +43,37 @@ def human_template(*, size=7, ambient_db=20.0, sound=80.0, ambient_f=50.0, heat=
 
 
 def hill_template(slope, *, modification=100.0, coverage=20.0, size=12, pool=False):
-    mods = [{"terrain-modification": "Elevation Modification", "Modification": modification, "Deviation": 0,
-             "Coverage": coverage, "Slope": slope}]
+    mods = [
+        {
+            "terrain-modification": "Elevation Modification",
+            "Modification": modification,
+            "Deviation": 0,
+            "Coverage": coverage,
+            "Slope": slope,
+        }
+    ]
     elements = ["Elevation"]
     if pool:
         elements.append("Water Depth")
-        mods.append({"terrain-modification": "Water Pool Modification", "Max Depth": 10, "Deviation": 1,
-                     "Coverage": coverage, "Slope": 50})
-    return parse_template({
-        "name": "HILL", "height": size, "width": size, "elements": elements,
-        "seeds": {"Elevation": {"Average": 0, "Deviation": 0}},
-        "terrain-modifications": mods,
-    })
+        mods.append(
+            {
+                "terrain-modification": "Water Pool Modification",
+                "Max Depth": 10,
+                "Deviation": 1,
+                "Coverage": coverage,
+                "Slope": 50,
+            }
+        )
+    return parse_template(
+        {
+            "name": "HILL",
+            "height": size,
+            "width": size,
+            "elements": elements,
+            "seeds": {"Elevation": {"Average": 0, "Deviation": 0}},
+            "terrain-modifications": mods,
+        }
+    )
 
 
 def human_cell(world):
@@ -57,6 +84,7 @@ def human_cell(world):
 
 
 # ---------- determinism ----------
+
 
 @pytest.mark.parametrize("name", BUILTINS)
 def test_same_template_and_seed_give_identical_world_json(name):
@@ -94,6 +122,7 @@ def test_world_json_round_trips(name):
 
 # ---------- shapes and bounds ----------
 
+
 @pytest.mark.parametrize("name", BUILTINS)
 def test_built_layers_have_template_shape_and_stay_within_element_bounds(name):
     template = load_builtin_template(name)
@@ -112,8 +141,16 @@ def test_built_layers_have_template_shape_and_stay_within_element_bounds(name):
 
 def test_elevation_seed_stays_within_average_plus_minus_deviation_times_scale():
     # SPEC: each cell uniform in average ± deviation × scale, then smoothed (a weighted mean)
-    template = parse_template({"name": "E", "height": 9, "width": 9, "scale": 5, "elements": ["Elevation"],
-                               "seeds": {"Elevation": {"Average": 7, "Deviation": 2}}})
+    template = parse_template(
+        {
+            "name": "E",
+            "height": 9,
+            "width": 9,
+            "scale": 5,
+            "elements": ["Elevation"],
+            "seeds": {"Elevation": {"Average": 7, "Deviation": 2}},
+        }
+    )
     for seed in range(5):
         elevation = build_world(template, seed).layers["Elevation"]
         assert elevation.min() >= 7 - 2 * 5
@@ -122,8 +159,15 @@ def test_elevation_seed_stays_within_average_plus_minus_deviation_times_scale():
 
 
 def test_temperature_seed_stays_within_average_plus_minus_deviation():
-    template = parse_template({"name": "T", "height": 9, "width": 9, "elements": ["Temperature"],
-                               "seeds": {"Temperature": {"Average": 40, "Deviation": 3}}})
+    template = parse_template(
+        {
+            "name": "T",
+            "height": 9,
+            "width": 9,
+            "elements": ["Temperature"],
+            "seeds": {"Temperature": {"Average": 40, "Deviation": 3}},
+        }
+    )
     temperature = build_world(template, 3).layers["Temperature"]
     assert temperature.min() >= 37 and temperature.max() <= 43
     assert temperature.std() > 0
@@ -131,8 +175,15 @@ def test_temperature_seed_stays_within_average_plus_minus_deviation():
 
 def test_decibel_average_is_the_ambient_level_everywhere():
     # the thesis author's code ignored the decibel average; SPEC: it is the ambient level
-    template = parse_template({"name": "D", "height": 6, "width": 4, "elements": ["Decibel"],
-                               "seeds": {"Decibel": {"Average": {"value": 33, "unit": "dB"}}}})
+    template = parse_template(
+        {
+            "name": "D",
+            "height": 6,
+            "width": 4,
+            "elements": ["Decibel"],
+            "seeds": {"Decibel": {"Average": {"value": 33, "unit": "dB"}}},
+        }
+    )
     np.testing.assert_array_equal(build_world(template, 0).layers["Decibel"], np.full((6, 4), 33.0))
 
 
@@ -172,6 +223,7 @@ def test_smoothing_radius_three_uses_every_cell_within_three():
 
 # ---------- anomalies ----------
 
+
 @pytest.mark.parametrize("name", BUILTINS)
 def test_human_is_placed_on_a_water_free_cell(name):
     template = load_builtin_template(name)
@@ -202,12 +254,18 @@ def test_human_occupies_ceil_area_over_scale_cells():
 
 
 def test_no_free_cell_for_the_human_raises_template_error():
-    template = parse_template({
-        "name": "FULL", "height": 2, "width": 2, "elements": ["Water Depth"],
-        "terrain-modifications": [{"terrain-modification": "Water Pool Modification", "Coverage": 100,
-                                   "Deviation": 0, "Slope": 0}],
-        "anomalies": [{"anomaly": "Human"}],
-    })
+    template = parse_template(
+        {
+            "name": "FULL",
+            "height": 2,
+            "width": 2,
+            "elements": ["Water Depth"],
+            "terrain-modifications": [
+                {"terrain-modification": "Water Pool Modification", "Coverage": 100, "Deviation": 0, "Slope": 0}
+            ],
+            "anomalies": [{"anomaly": "Human"}],
+        }
+    )
     with pytest.raises(TemplateError):
         build_world(template, 0)
 
@@ -267,6 +325,7 @@ def test_heat_one_cell_away_is_ambient_plus_nine_percent_of_excess():
 
 # ---------- modifications ----------
 
+
 def test_modifications_do_not_overlap_hill_and_pool():
     template = hill_template(0, modification=400.0, coverage=30.0, size=10, pool=True)
     for seed in range(20):
@@ -321,11 +380,23 @@ def test_larger_slope_gives_gentler_hill_edges():
 
 
 def test_pool_depth_never_exceeds_max_depth_plus_deviation():
-    template = parse_template({
-        "name": "P", "height": 10, "width": 10, "elements": ["Water Depth"],
-        "terrain-modifications": [{"terrain-modification": "Water Pool Modification", "Max Depth": 12,
-                                   "Deviation": 2, "Coverage": 30, "Slope": 70}],
-    })
+    template = parse_template(
+        {
+            "name": "P",
+            "height": 10,
+            "width": 10,
+            "elements": ["Water Depth"],
+            "terrain-modifications": [
+                {
+                    "terrain-modification": "Water Pool Modification",
+                    "Max Depth": 12,
+                    "Deviation": 2,
+                    "Coverage": 30,
+                    "Slope": 70,
+                }
+            ],
+        }
+    )
     for seed in range(10):
         water = build_world(template, seed).layers["Water Depth"]
         assert water.min() >= 0.0
@@ -334,11 +405,23 @@ def test_pool_depth_never_exceeds_max_depth_plus_deviation():
 
 
 def test_stream_adds_water_and_stays_within_depth_plus_deviation():
-    template = parse_template({
-        "name": "S", "height": 12, "width": 12, "elements": ["Water Depth"],
-        "terrain-modifications": [{"terrain-modification": "Water Stream Modification", "Depth": 20,
-                                   "Deviation": 5, "Width": 10, "Length": 80}],
-    })
+    template = parse_template(
+        {
+            "name": "S",
+            "height": 12,
+            "width": 12,
+            "elements": ["Water Depth"],
+            "terrain-modifications": [
+                {
+                    "terrain-modification": "Water Stream Modification",
+                    "Depth": 20,
+                    "Deviation": 5,
+                    "Width": 10,
+                    "Length": 80,
+                }
+            ],
+        }
+    )
     for seed in range(10):
         water = build_world(template, seed).layers["Water Depth"]
         assert (water > 0).any()
@@ -347,11 +430,23 @@ def test_stream_adds_water_and_stays_within_depth_plus_deviation():
 
 
 def test_pool_with_zero_slope_is_max_depth_plus_minus_deviation_everywhere():
-    template = parse_template({
-        "name": "P0", "height": 10, "width": 10, "elements": ["Water Depth"],
-        "terrain-modifications": [{"terrain-modification": "Water Pool Modification", "Max Depth": 30,
-                                   "Deviation": 3, "Coverage": 20, "Slope": 0}],
-    })
+    template = parse_template(
+        {
+            "name": "P0",
+            "height": 10,
+            "width": 10,
+            "elements": ["Water Depth"],
+            "terrain-modifications": [
+                {
+                    "terrain-modification": "Water Pool Modification",
+                    "Max Depth": 30,
+                    "Deviation": 3,
+                    "Coverage": 20,
+                    "Slope": 0,
+                }
+            ],
+        }
+    )
     for seed in range(10):
         water = build_world(template, seed).layers["Water Depth"]
         pool = water[water > 0]
@@ -360,11 +455,23 @@ def test_pool_with_zero_slope_is_max_depth_plus_minus_deviation_everywhere():
 
 
 def test_sloped_pool_is_shallower_at_its_rim_than_at_its_core():
-    template = parse_template({
-        "name": "P1", "height": 14, "width": 14, "elements": ["Water Depth"],
-        "terrain-modifications": [{"terrain-modification": "Water Pool Modification", "Max Depth": 30,
-                                   "Deviation": 0, "Coverage": 40, "Slope": 100}],
-    })
+    template = parse_template(
+        {
+            "name": "P1",
+            "height": 14,
+            "width": 14,
+            "elements": ["Water Depth"],
+            "terrain-modifications": [
+                {
+                    "terrain-modification": "Water Pool Modification",
+                    "Max Depth": 30,
+                    "Deviation": 0,
+                    "Coverage": 40,
+                    "Slope": 100,
+                }
+            ],
+        }
+    )
     shallower = 0
     for seed in range(10):
         water = build_world(template, seed).layers["Water Depth"]
@@ -373,7 +480,7 @@ def test_sloped_pool_is_shallower_at_its_rim_than_at_its_core():
         interior = pool.copy()
         for dr in (-1, 0, 1):
             for dc in (-1, 0, 1):
-                interior &= padded[1 + dr:1 + dr + 14, 1 + dc:1 + dc + 14]
+                interior &= padded[1 + dr : 1 + dr + 14, 1 + dc : 1 + dc + 14]
         rim = pool & ~interior
         assert water[pool].max() <= 30.0 + 1e-9
         if interior.any() and rim.any() and water[rim].mean() < water[interior].mean():
@@ -383,15 +490,30 @@ def test_sloped_pool_is_shallower_at_its_rim_than_at_its_core():
 
 def test_stream_never_overlaps_an_earlier_pool():
     # pool cells are exactly 100 ft, stream cells 5 ft (or shallower banks): a sum would show
-    template = parse_template({
-        "name": "PS", "height": 12, "width": 12, "elements": ["Water Depth"],
-        "terrain-modifications": [
-            {"terrain-modification": "Water Pool Modification", "Max Depth": 100, "Deviation": 0,
-             "Coverage": 30, "Slope": 0},
-            {"terrain-modification": "Water Stream Modification", "Depth": 5, "Deviation": 0,
-             "Width": 20, "Length": 200},
-        ],
-    })
+    template = parse_template(
+        {
+            "name": "PS",
+            "height": 12,
+            "width": 12,
+            "elements": ["Water Depth"],
+            "terrain-modifications": [
+                {
+                    "terrain-modification": "Water Pool Modification",
+                    "Max Depth": 100,
+                    "Deviation": 0,
+                    "Coverage": 30,
+                    "Slope": 0,
+                },
+                {
+                    "terrain-modification": "Water Stream Modification",
+                    "Depth": 5,
+                    "Deviation": 0,
+                    "Width": 20,
+                    "Length": 200,
+                },
+            ],
+        }
+    )
     for seed in range(20):
         water = build_world(template, seed).layers["Water Depth"]
         assert (water == 100.0).sum() == round(0.3 * 144)
@@ -402,16 +524,31 @@ def test_stream_never_overlaps_an_earlier_pool():
 
 
 def test_stream_never_runs_over_an_earlier_hill():
-    template = parse_template({
-        "name": "HS", "height": 12, "width": 12, "elements": ["Elevation", "Water Depth"],
-        "seeds": {"Elevation": {"Average": 0, "Deviation": 0}},
-        "terrain-modifications": [
-            {"terrain-modification": "Elevation Modification", "Modification": 400, "Deviation": 0,
-             "Coverage": 30, "Slope": 0},
-            {"terrain-modification": "Water Stream Modification", "Depth": 5, "Deviation": 1,
-             "Width": 20, "Length": 200},
-        ],
-    })
+    template = parse_template(
+        {
+            "name": "HS",
+            "height": 12,
+            "width": 12,
+            "elements": ["Elevation", "Water Depth"],
+            "seeds": {"Elevation": {"Average": 0, "Deviation": 0}},
+            "terrain-modifications": [
+                {
+                    "terrain-modification": "Elevation Modification",
+                    "Modification": 400,
+                    "Deviation": 0,
+                    "Coverage": 30,
+                    "Slope": 0,
+                },
+                {
+                    "terrain-modification": "Water Stream Modification",
+                    "Depth": 5,
+                    "Deviation": 1,
+                    "Width": 20,
+                    "Length": 200,
+                },
+            ],
+        }
+    )
     for seed in range(20):
         world = build_world(template, seed)
         hill = world.layers["Elevation"] > 100
@@ -422,11 +559,23 @@ def test_stream_never_runs_over_an_earlier_hill():
 
 def test_stream_covers_at_most_length_by_width_cells():
     # 50 ft long, 10 ft wide at 10 ft per cell: at most 5 cells
-    template = parse_template({
-        "name": "S5", "height": 12, "width": 12, "elements": ["Water Depth"],
-        "terrain-modifications": [{"terrain-modification": "Water Stream Modification", "Depth": 5,
-                                   "Deviation": 0, "Width": 10, "Length": 50}],
-    })
+    template = parse_template(
+        {
+            "name": "S5",
+            "height": 12,
+            "width": 12,
+            "elements": ["Water Depth"],
+            "terrain-modifications": [
+                {
+                    "terrain-modification": "Water Stream Modification",
+                    "Depth": 5,
+                    "Deviation": 0,
+                    "Width": 10,
+                    "Length": 50,
+                }
+            ],
+        }
+    )
     for seed in range(20):
         cells = int((build_world(template, seed).layers["Water Depth"] > 0).sum())
         assert 1 <= cells <= 5

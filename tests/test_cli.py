@@ -14,18 +14,53 @@ from scoutsim.world.template import MAX_SIDE
 
 
 def scout(*args: str, cwd=None, env=None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "scoutsim.cli", *args], capture_output=True, text=True,
-                          cwd=cwd, env={**os.environ, **(env or {})}, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "scoutsim.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env={**os.environ, **(env or {})},
+        timeout=120,
+    )
 
 
 COMMANDS = [
-    [], ["run"], ["template"], ["template", "schema"], ["template", "check"], ["template", "list"],
-    ["template", "show"], ["template", "save"], ["world"], ["world", "build"], ["world", "show"],
-    ["workspace"], ["workspace", "ls"], ["workspace", "path"], ["workspace", "export"], ["workspace", "rm"],
-    ["train"], ["evaluate"], ["memory"], ["memory", "info"], ["tune"], ["experiment"], ["experiment", "list"],
-    ["experiment", "show"], ["experiment", "run"], ["results"], ["results", "ls"], ["results", "show"],
-    ["results", "export"], ["report"], ["reproduce"], ["demo"], ["baseline"], ["baseline", "train"],
-    ["serve"], ["template", "random"],
+    [],
+    ["run"],
+    ["template"],
+    ["template", "schema"],
+    ["template", "check"],
+    ["template", "list"],
+    ["template", "show"],
+    ["template", "save"],
+    ["world"],
+    ["world", "build"],
+    ["world", "show"],
+    ["workspace"],
+    ["workspace", "ls"],
+    ["workspace", "path"],
+    ["workspace", "export"],
+    ["workspace", "rm"],
+    ["train"],
+    ["evaluate"],
+    ["memory"],
+    ["memory", "info"],
+    ["tune"],
+    ["experiment"],
+    ["experiment", "list"],
+    ["experiment", "show"],
+    ["experiment", "run"],
+    ["results"],
+    ["results", "ls"],
+    ["results", "show"],
+    ["results", "export"],
+    ["report"],
+    ["reproduce"],
+    ["demo"],
+    ["baseline"],
+    ["baseline", "train"],
+    ["serve"],
+    ["template", "random"],
 ]
 
 
@@ -51,8 +86,9 @@ def test_every_command_has_help(command):
 
 
 def test_run_json_reports_the_four_measures():
-    result = scout("run", "--template", "EASY", "--goal", "find-human", "--controller", "random", "--seed", "7",
-                   "--json")
+    result = scout(
+        "run", "--template", "EASY", "--goal", "find-human", "--controller", "random", "--seed", "7", "--json"
+    )
     assert result.returncode == 0, result.stderr
     data = json.loads(result.stdout)
     for key in ("goal_completion", "actions", "remaining_health", "remaining_energy"):
@@ -109,7 +145,7 @@ def test_world_show_marks_anomaly_and_path(tmp_path):
     grid = result.stdout.split("\n\n")[0].splitlines()
     world = build_world(load_builtin_template("EASY"), 5)
     assert len(grid) == world.height
-    (hr, hc), = world.anomalies[0].cells
+    ((hr, hc),) = world.anomalies[0].cells
     assert grid[hr][2 * hc] in "HSE·"
     assert "S" in result.stdout
     assert "layer Decibel" in result.stdout
@@ -157,8 +193,13 @@ BAD_TEMPLATES = {
     "zero height": (_easy_with(height=0), "height"),
     "negative width": (_easy_with(width=-3), "width"),
     "coverage over 100": (
-        _easy_with(**{"terrain-modifications": [{"terrain-modification": "Water Pool Modification",
-                                                 "Coverage": {"value": 150, "unit": "%"}}]}),
+        _easy_with(
+            **{
+                "terrain-modifications": [
+                    {"terrain-modification": "Water Pool Modification", "Coverage": {"value": 150, "unit": "%"}}
+                ]
+            }
+        ),
         "Coverage",
     ),
     "grid over the cap": (_easy_with(height=MAX_SIDE + 1), "height"),
@@ -193,8 +234,11 @@ def test_unknown_sensor_is_a_clear_error():
 
 
 def test_unknown_goal_controller_and_template_are_clear_errors():
-    for args, word in ((["--goal", "find-cat"], "find-cat"), (["--controller", "genius"], "genius"),
-                       (["--template", "NIGHTMARE"], "NIGHTMARE")):
+    for args, word in (
+        (["--goal", "find-cat"], "find-cat"),
+        (["--controller", "genius"], "genius"),
+        (["--template", "NIGHTMARE"], "NIGHTMARE"),
+    ):
         result = scout("run", *args)
         assert result.returncode == 2, args
         assert word in result.stderr
@@ -217,8 +261,10 @@ def test_template_random_prints_a_valid_template_fixed_by_its_seed():
     assert first.returncode == 0, first.stderr
     template = parse_template(first.stdout)
     assert (template.name, template.height, template.width) == ("R1", 20, 12)
-    assert scout("template", "random", "--name", "R1", "--height", "20", "--width", "12", "--seed", "4").stdout \
+    assert (
+        scout("template", "random", "--name", "R1", "--height", "20", "--width", "12", "--seed", "4").stdout
         == first.stdout
+    )
     too_big = scout("template", "random", "--height", "300")
     assert too_big.returncode == 2 and "height" in too_big.stderr
 
@@ -253,8 +299,9 @@ def test_workspace_refuses_overwrite_and_bad_names(tmp_path):
 
 def test_workspace_option_overrides_environment(tmp_path):
     chosen = tmp_path / "chosen.sqlite"
-    result = scout("--workspace", str(chosen), "workspace", "path",
-                   env={"SCOUT_WORKSPACE": str(tmp_path / "other.sqlite")})
+    result = scout(
+        "--workspace", str(chosen), "workspace", "path", env={"SCOUT_WORKSPACE": str(tmp_path / "other.sqlite")}
+    )
     assert result.returncode == 0
     assert result.stdout.strip() == str(chosen)
 

@@ -11,8 +11,21 @@ from tests.test_cli import scout
 def test_train_then_evaluate_then_inspect(tmp_path):
     env = {"SCOUT_WORKSPACE": str(tmp_path / "ws.sqlite")}
     memory = tmp_path / "fh.scoutmem"
-    trained = scout("train", "--goal", "find-human", "--iterations", "2", "--templates", "EASY",
-                    "--test-operations", "3", "--memory", str(memory), "--json", env=env)
+    trained = scout(
+        "train",
+        "--goal",
+        "find-human",
+        "--iterations",
+        "2",
+        "--templates",
+        "EASY",
+        "--test-operations",
+        "3",
+        "--memory",
+        str(memory),
+        "--json",
+        env=env,
+    )
     assert trained.returncode == 0, trained.stderr
     curves = json.loads(trained.stdout)
     assert [row["iteration"] for row in curves] == [1, 2]
@@ -30,22 +43,57 @@ def test_train_then_evaluate_then_inspect(tmp_path):
     assert "SARs" in scout("memory", "info", str(memory)).stdout
 
     out_csv = tmp_path / "rows.csv"
-    evaluated = scout("evaluate", "--goal", "find-human", "--controllers", f"random,heuristic,scout:{memory}",
-                      "--templates", "EASY,MEDIUM", "--worlds", "3", "--per-world", "2", "--seed", "4",
-                      "--json", "--out", str(out_csv), "--name", "first", env=env)
+    evaluated = scout(
+        "evaluate",
+        "--goal",
+        "find-human",
+        "--controllers",
+        f"random,heuristic,scout:{memory}",
+        "--templates",
+        "EASY,MEDIUM",
+        "--worlds",
+        "3",
+        "--per-world",
+        "2",
+        "--seed",
+        "4",
+        "--json",
+        "--out",
+        str(out_csv),
+        "--name",
+        "first",
+        env=env,
+    )
     assert evaluated.returncode == 0, evaluated.stderr
     table = json.loads(evaluated.stdout)
     assert {(r["controller"], r["template"]) for r in table} == {
-        (c, t) for c in ("random", "heuristic", f"scout:{memory}") for t in ("EASY", "MEDIUM")}
+        (c, t) for c in ("random", "heuristic", f"scout:{memory}") for t in ("EASY", "MEDIUM")
+    }
     for r in table:
         assert r["operations"] == 6
-        assert set(r) == {"controller", "template", "operations", "goal_completion", "actions",
-                          "remaining_health", "remaining_energy"}
+        assert set(r) == {
+            "controller",
+            "template",
+            "operations",
+            "goal_completion",
+            "actions",
+            "remaining_health",
+            "remaining_energy",
+        }
     with open(out_csv) as handle:
         rows = list(csv.DictReader(handle))
     assert len(rows) == 3 * 2 * 3 * 2
-    for key in ("controller", "template", "world_index", "operation_index", "seed", "goal_completion", "actions",
-                "remaining_health", "remaining_energy"):
+    for key in (
+        "controller",
+        "template",
+        "world_index",
+        "operation_index",
+        "seed",
+        "goal_completion",
+        "actions",
+        "remaining_health",
+        "remaining_energy",
+    ):
         assert key in rows[0]
     # identical operations: every controller saw the same (world, start seed) list
     by_controller = {}
@@ -54,23 +102,39 @@ def test_train_then_evaluate_then_inspect(tmp_path):
     assert len({tuple(v) for v in by_controller.values()}) == 1
     # the averages are the rows' averages
     easy_random = [float(r["goal_completion"]) for r in rows if r["controller"] == "random" and r["template"] == "EASY"]
-    assert [t for t in table if t["controller"] == "random" and t["template"] == "EASY"][0]["goal_completion"] == \
-        sum(easy_random) / len(easy_random)
+    assert next(t for t in table if t["controller"] == "random" and t["template"] == "EASY")["goal_completion"] == sum(
+        easy_random
+    ) / len(easy_random)
     # stored in the workspace's results store
     from scoutsim.store.workspace import Workspace
 
     stored = Workspace(tmp_path / "ws.sqlite").experiment_rows("first")
     assert len(stored) == len(rows)
-    assert [(r["controller"], r["seed"], r["actions"]) for r in stored] == \
-        [(r["controller"], int(r["seed"]), int(r["actions"])) for r in rows]
-    again = scout("evaluate", "--controllers", "random", "--worlds", "1", "--per-world", "1", "--name", "first", env=env)
+    assert [(r["controller"], r["seed"], r["actions"]) for r in stored] == [
+        (r["controller"], int(r["seed"]), int(r["actions"])) for r in rows
+    ]
+    again = scout(
+        "evaluate", "--controllers", "random", "--worlds", "1", "--per-world", "1", "--name", "first", env=env
+    )
     assert again.returncode == 2 and "another spec" in again.stderr
 
 
 def test_evaluate_is_reproducible_and_seeded(tmp_path):
     env = {"SCOUT_WORKSPACE": str(tmp_path / "ws.sqlite")}
-    args = ["evaluate", "--goal", "map-water", "--controllers", "random,heuristic", "--templates", "HARD",
-            "--worlds", "2", "--per-world", "2", "--json"]
+    args = [
+        "evaluate",
+        "--goal",
+        "map-water",
+        "--controllers",
+        "random,heuristic",
+        "--templates",
+        "HARD",
+        "--worlds",
+        "2",
+        "--per-world",
+        "2",
+        "--json",
+    ]
     first = scout(*args, "--seed", "1", env=env)
     second = scout(*args, "--seed", "1", env=env)
     other = scout(*args, "--seed", "2", env=env)
@@ -82,10 +146,36 @@ def test_evaluate_is_reproducible_and_seeded(tmp_path):
 def test_evaluate_with_fewer_sensors_works_for_every_controller(tmp_path):
     env = {"SCOUT_WORKSPACE": str(tmp_path / "ws.sqlite")}
     memory = tmp_path / "m.scoutmem"
-    assert scout("train", "--iterations", "1", "--templates", "EASY", "--test-operations", "1",
-                 "--memory", str(memory), env=env).returncode == 0
-    result = scout("evaluate", "--controllers", f"random,heuristic,scout:{memory}", "--templates", "EASY",
-                   "--worlds", "2", "--per-world", "1", "--sensors", "elevation,decibel", "--json", env=env)
+    assert (
+        scout(
+            "train",
+            "--iterations",
+            "1",
+            "--templates",
+            "EASY",
+            "--test-operations",
+            "1",
+            "--memory",
+            str(memory),
+            env=env,
+        ).returncode
+        == 0
+    )
+    result = scout(
+        "evaluate",
+        "--controllers",
+        f"random,heuristic,scout:{memory}",
+        "--templates",
+        "EASY",
+        "--worlds",
+        "2",
+        "--per-world",
+        "1",
+        "--sensors",
+        "elevation,decibel",
+        "--json",
+        env=env,
+    )
     assert result.returncode == 0, result.stderr
     assert len(json.loads(result.stdout)) == 3
 
@@ -115,15 +205,24 @@ def test_demo_runs_the_study_end_to_end_and_reruns_from_the_store(tmp_path):
     assert first.returncode == 0, first.stderr[-2000:]
     page = out / "report" / "index.html"
     assert page.exists() and page.stat().st_size > 100_000
-    for name in ("experiment-1-find-human-demo-by-difficulty.png", "train-scout-fh-demo-curves.png",
-                 "training-variations-fh.png", "tune-scout-fh-demo-fitness.png", "tables.md"):
+    for name in (
+        "experiment-1-find-human-demo-by-difficulty.png",
+        "train-scout-fh-demo-curves.png",
+        "training-variations-fh.png",
+        "tune-scout-fh-demo-fitness.png",
+        "tables.md",
+    ):
         assert (out / "report" / name).exists(), name
     assert (out / "memories" / "scout-fh-demo.scoutmem").exists()
     assert (out / "memories" / "weights-fh-demo.weights.json").exists()
     listing = json.loads(scout("results", "ls", "--json", env=env).stdout)
     names = {e["name"] for e in listing}
-    assert {"train-scout-fh-demo", "experiment-1-find-human-demo", "experiment-2-additional-find-human-demo",
-            "tune-scout-fh-demo"} <= names
+    assert {
+        "train-scout-fh-demo",
+        "experiment-1-find-human-demo",
+        "experiment-2-additional-find-human-demo",
+        "tune-scout-fh-demo",
+    } <= names
     assert all(e["status"] == "done" for e in listing)
     again = scout("demo", "--out", str(out), env=env)
     assert again.returncode == 0
@@ -149,9 +248,11 @@ def test_experiment_commands_list_show_and_run(tmp_path):
     shown = json.loads(scout("experiment", "show", "train-scout-h", env=env).stdout)
     assert shown["goal"] == "both" and shown["iterations"] == 30
     spec = tmp_path / "mine.toml"
-    spec.write_text('kind = "evaluate"\nname = "mine"\ngoal = "map-water"\ntemplates = ["EASY"]\nworlds = 2\n'
-                    'per_world = 1\n[[controllers]]\nlabel = "R"\nspec = "random"\n'
-                    '[[controllers]]\nlabel = "H"\nspec = "heuristic-mw"\n')
+    spec.write_text(
+        'kind = "evaluate"\nname = "mine"\ngoal = "map-water"\ntemplates = ["EASY"]\nworlds = 2\n'
+        'per_world = 1\n[[controllers]]\nlabel = "R"\nspec = "random"\n'
+        '[[controllers]]\nlabel = "H"\nspec = "heuristic-mw"\n'
+    )
     ran = scout("experiment", "run", str(spec), "--workers", "1", env=env)
     assert ran.returncode == 0, ran.stderr
     assert len(json.loads(scout("results", "show", "mine", "--json", env=env).stdout)) == 2

@@ -37,8 +37,9 @@ def in_process():
     out = {}
     for name, seed in (("EASY", 3), ("HARD", 11)):
         world = build_world(load_builtin_template(name), seed)
-        log = run_operation(Simulation(world, default_agent(), get_goal("find-human"), seed=7),
-                            make_controller("random")).to_log()
+        log = run_operation(
+            Simulation(world, default_agent(), get_goal("find-human"), seed=7), make_controller("random")
+        ).to_log()
         out[name] = {"world": world.to_json(), "log": json.dumps(log)}
     return out
 
@@ -46,8 +47,9 @@ def in_process():
 @pytest.mark.parametrize("hash_seed", ["0", "12345"])
 def test_fresh_process_builds_the_same_world_and_operation_log(hash_seed):
     env = dict(os.environ, PYTHONHASHSEED=hash_seed)
-    result = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env, timeout=120,
-                            check=True)
+    result = subprocess.run(
+        [sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env, timeout=120, check=True
+    )
     theirs = json.loads(result.stdout)
     ours = in_process()
     assert theirs.keys() == ours.keys()
@@ -77,8 +79,10 @@ def test_different_operation_seeds_give_different_random_operations():
 
 def test_same_seed_gives_the_same_start_cell_for_every_simulation():
     world = build_world(load_builtin_template("HARD"), 4)
-    starts = {Simulation(world, default_agent(), get_goal(goal), seed=9).start
-              for goal in ("find-human", "map-water", "find-human")}
+    starts = {
+        Simulation(world, default_agent(), get_goal(goal), seed=9).start
+        for goal in ("find-human", "map-water", "find-human")
+    }
     assert len(starts) == 1
 
 
@@ -103,8 +107,9 @@ def test_drawn_start_cell_is_hazard_free_and_at_least_four_cells_from_the_human(
             # Chebyshev distance to the nearest human cell is more than 3
             return np.min(np.maximum(np.abs(hr - r), np.abs(hc - c))) > 3
 
-        possible = [(r, c) for r in range(world.height) for c in range(world.width)
-                    if hazard_free(world, r, c) and clear(r, c)]
+        possible = [
+            (r, c) for r in range(world.height) for c in range(world.width) if hazard_free(world, r, c) and clear(r, c)
+        ]
         if not possible:
             continue  # SPEC gives no rule for a world without such a cell
         for op_seed in range(3):

@@ -17,8 +17,7 @@ from scoutsim.store.workspace import Workspace
 
 
 def context(tmp_path, backend=None, force=False):
-    return RunContext(Workspace(tmp_path / "ws.sqlite"), backend or SerialBackend(), tmp_path / "memories",
-                      force=force)
+    return RunContext(Workspace(tmp_path / "ws.sqlite"), backend or SerialBackend(), tmp_path / "memories", force=force)
 
 
 def test_every_shipped_spec_is_valid_and_the_study_names_only_shipped_specs():
@@ -27,11 +26,20 @@ def test_every_shipped_spec_is_valid_and_the_study_names_only_shipped_specs():
     for stage, members in stages().items():
         assert set(members) <= names, stage
     exp1 = resolve_spec("experiment-1-find-human")
-    assert (exp1.worlds, exp1.per_world, [c.label for c in exp1.controllers]) == (200, 5, ["Random", "HeuristicFH",
-                                                                                           "SCOUt-FH"])
+    assert (exp1.worlds, exp1.per_world, [c.label for c in exp1.controllers]) == (
+        200,
+        5,
+        ["Random", "HeuristicFH", "SCOUt-FH"],
+    )
     tune = resolve_spec("tune-scout-fh")
-    assert (tune.population, tune.generations, tune.mutants, tune.crossovers, tune.max_actions, tune.operations) == \
-        (10, 50, 5, 5, 75, {"EASY": 25, "MEDIUM": 15, "HARD": 10})
+    assert (tune.population, tune.generations, tune.mutants, tune.crossovers, tune.max_actions, tune.operations) == (
+        10,
+        50,
+        5,
+        5,
+        75,
+        {"EASY": 25, "MEDIUM": 15, "HARD": 10},
+    )
     assert resolve_spec("train-scout-mw-plus").start_from == "scout-mw"
 
 
@@ -43,8 +51,9 @@ def test_quick_scale_shrinks_budgets_and_renames_everything():
     assert specs["experiment-1-find-human-quick"].worlds < 200
     assert {c.memory for c in specs["experiment-1-find-human-quick"].controllers} == {None, "scout-fh-quick"}
     assert specs["tune-scout-fh-quick"].output == "weights-fh-quick"
-    assert len(study_specs("full")) == len(stages()["train"]) + len(stages()["experiment-1"]) + \
-        len(stages()["experiment-2"])
+    assert len(study_specs("full")) == len(stages()["train"]) + len(stages()["experiment-1"]) + len(
+        stages()["experiment-2"]
+    )
 
 
 def test_bad_specs_name_the_field(tmp_path):
@@ -65,8 +74,15 @@ def test_bad_specs_name_the_field(tmp_path):
         resolve_spec("no-such-spec")
 
 
-SMALL_TRAIN = {"kind": "train", "name": "t", "goal": "find-human", "iterations": 2, "test_operations": 2,
-               "templates": ["EASY"], "memory": "m"}
+SMALL_TRAIN = {
+    "kind": "train",
+    "name": "t",
+    "goal": "find-human",
+    "iterations": 2,
+    "test_operations": 2,
+    "templates": ["EASY"],
+    "memory": "m",
+}
 
 
 def test_training_spec_writes_its_memory_and_is_served_from_the_store(tmp_path):
@@ -96,9 +112,21 @@ def test_additional_training_starts_from_a_copy_of_another_memory(tmp_path):
 def test_tuning_checkpoints_each_generation_and_a_killed_run_resumes(tmp_path):
     ctx = context(tmp_path)
     run_train(parse_spec(SMALL_TRAIN), ctx)
-    tune = parse_spec({"kind": "tune", "name": "g", "goal": "find-human", "memory": "m", "output": "w",
-                       "population": 4, "generations": 3, "mutants": 2, "crossovers": 2,
-                       "operations": {"EASY": 2, "MEDIUM": 1}, "templates": ["EASY", "MEDIUM"]})
+    tune = parse_spec(
+        {
+            "kind": "tune",
+            "name": "g",
+            "goal": "find-human",
+            "memory": "m",
+            "output": "w",
+            "population": 4,
+            "generations": 3,
+            "mutants": 2,
+            "crossovers": 2,
+            "operations": {"EASY": 2, "MEDIUM": 1},
+            "templates": ["EASY", "MEDIUM"],
+        }
+    )
 
     class Killing(SerialBackend):
         calls = 0
@@ -126,9 +154,16 @@ def test_tuning_checkpoints_each_generation_and_a_killed_run_resumes(tmp_path):
 def test_report_has_tables_plots_and_one_page(tmp_path):
     ctx = context(tmp_path)
     run_train(parse_spec(SMALL_TRAIN), ctx)
-    evaluation = parse_spec({"kind": "evaluate", "name": "e", "goal": "find-human", "worlds": 2, "per_world": 2,
-                             "controllers": [{"label": "Random", "spec": "random"},
-                                             {"label": "SCOUt", "spec": "scout", "memory": "m"}]})
+    evaluation = parse_spec(
+        {
+            "kind": "evaluate",
+            "name": "e",
+            "goal": "find-human",
+            "worlds": 2,
+            "per_world": 2,
+            "controllers": [{"label": "Random", "spec": "random"}, {"label": "SCOUt", "spec": "scout", "memory": "m"}],
+        }
+    )
     run_spec(evaluation, ctx)
     page = build_report(ctx.workspace, ["t", "e"], tmp_path / "report")
     html = page.read_text()

@@ -19,8 +19,12 @@ def make_world(h, w, *, water=0.0, humans=(), elevation=0.0):
         a = np.asarray(v, dtype=float)
         return np.full((h, w), float(a)) if a.shape == () else a.copy()
 
-    layers = {"Elevation": layer(elevation), "Water Depth": layer(water), "Temperature": np.full((h, w), 60.0),
-              "Decibel": np.full((h, w), 20.0)}
+    layers = {
+        "Elevation": layer(elevation),
+        "Water Depth": layer(water),
+        "Temperature": np.full((h, w), 60.0),
+        "Decibel": np.full((h, w), 20.0),
+    }
     anomalies = [Anomaly("Human", tuple(cells), {}) for cells in humans]
     return World("hand", h, w, 10.0, layers=layers, anomalies=anomalies)
 
@@ -42,6 +46,7 @@ def approach(neighbour):
 
 
 # ---------- Find Human ----------
+
 
 @pytest.mark.parametrize("neighbour", NEIGHBOURS)
 def test_find_human_completes_in_each_of_the_eight_neighbours(neighbour):
@@ -105,6 +110,7 @@ def test_find_human_drawn_start_is_far_from_the_human():
 
 # ---------- Map Water ----------
 
+
 def test_map_water_completion_is_known_fraction_of_all_cells():
     sim = sim_on(make_world(9, 9), (4, 4), "map-water")
     assert sim.goal_completion() == 0.0
@@ -115,10 +121,10 @@ def test_map_water_completion_is_known_fraction_of_all_cells():
     sim.step("east")
     sim.step("east")
     sim.step("east")
-    sim.step("scan:water")        # disjoint disc at (4,7): 5 more
+    sim.step("scan:water")  # disjoint disc at (4,7): 5 more
     assert sim.goal_completion() == pytest.approx(10 / 81)
     sim.step("west")
-    sim.step("scan:water")        # disc at (4,6): only (3,6) and (5,6) new
+    sim.step("scan:water")  # disc at (4,6): only (3,6) and (5,6) new
     assert sim.goal_completion() == pytest.approx(12 / 81)
     known = ~np.isnan(sim.internal_map["Water Depth"])
     assert sim.goal_completion() == pytest.approx(known.sum() / known.size)
@@ -134,22 +140,22 @@ def test_map_water_completes_when_every_cell_is_known():
 
 def test_map_water_completes_after_covering_a_small_world():
     sim = sim_on(make_world(3, 3), (1, 1), "map-water")
-    sim.step("scan:water")          # centre plus four sides
+    sim.step("scan:water")  # centre plus four sides
     assert sim.end is None
     sim.step("north")
     sim.step("west")
-    sim.step("scan:water")          # (0,0)
+    sim.step("scan:water")  # (0,0)
     sim.step("east")
     sim.step("east")
-    sim.step("scan:water")          # (0,2)
+    sim.step("scan:water")  # (0,2)
     sim.step("south")
     sim.step("south")
     assert sim.end is None
-    sim.step("scan:water")          # (2,2)
+    sim.step("scan:water")  # (2,2)
     assert sim.end is None
     sim.step("west")
     sim.step("west")
-    sim.step("scan:water")          # (2,0): the last cell
+    sim.step("scan:water")  # (2,0): the last cell
     assert sim.end.reason == "goal"
     assert sim.end.goal_completion == 1.0
 
@@ -182,6 +188,7 @@ def test_goal_names_accept_spaces_and_underscores():
 
 
 # ---------- ending ----------
+
 
 def test_operation_ends_at_the_action_cap():
     sim = sim_on(make_world(9, 9), (4, 4), "map-water", max_actions=4)
@@ -241,7 +248,7 @@ def test_invalid_cap_is_rejected():
 def test_long_term_event_reports_final_status():
     sim = sim_on(make_world(9, 9, water=0.3), (4, 4), "map-water", max_actions=2)
     sim.step("scan:water")  # 10 damage (0.05 ft × 200)
-    sim.step("east")        # 10 damage
+    sim.step("east")  # 10 damage
     end = sim.end
     assert end.actions == 2
     assert end.remaining_health == pytest.approx(80.0)

@@ -60,9 +60,9 @@ def test_observation_layout_matches_the_state_and_missing_sensors_are_zero():
     observation, *_ = env.step(ACTIONS.index("scan:elevation"))
     state = env.sim.state()
     assert observation[0] == pytest.approx(state.health / 100) and observation[1] == pytest.approx(state.energy / 100)
-    water = observation[2 + SLOT_SIZE: 2 + 2 * SLOT_SIZE]
+    water = observation[2 + SLOT_SIZE : 2 + 2 * SLOT_SIZE]
     assert not water.any()
-    decibel = observation[2 + 3 * SLOT_SIZE: 2 + 4 * SLOT_SIZE]
+    decibel = observation[2 + 3 * SLOT_SIZE : 2 + 4 * SLOT_SIZE]
     e = state.element_types.index("Decibel")
     assert decibel[0] == 1 and decibel[1] == 1 and decibel[2] == 0  # present, indicator for FH, not a hazard
     assert decibel[3] == pytest.approx(state.percent_known_in_range[e])

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from scoutsim.agent import default_agent, resolve_sensors
-from scoutsim.controllers import (ControllerContext, HeuristicFH, HeuristicMW, RandomController, make_controller)
+from scoutsim.controllers import ControllerContext, HeuristicFH, HeuristicMW, RandomController, make_controller
 from scoutsim.controllers.heuristic import HeuristicFHConfig, HeuristicMWConfig
 from scoutsim.errors import ScoutError
 from scoutsim.sim import Simulation, get_goal, run_operation
@@ -44,8 +44,12 @@ def world(*, elevation=None, water=None, temperature=None, decibel=None, human=(
             return np.array([[spec(r, c) for c in range(W)] for r in range(H)], dtype=float)
         return np.asarray(spec, dtype=float)
 
-    layers = {"Elevation": layer(elevation, 0.0), "Water Depth": layer(water, 0.0),
-              "Temperature": layer(temperature, 50.0), "Decibel": layer(decibel, 10.0)}
+    layers = {
+        "Elevation": layer(elevation, 0.0),
+        "Water Depth": layer(water, 0.0),
+        "Temperature": layer(temperature, 50.0),
+        "Decibel": layer(decibel, 10.0),
+    }
     return World("hand", H, W, 10.0, layers=layers, anomalies=[Anomaly("Human", (human,), {})])
 
 
@@ -62,6 +66,7 @@ def scanned(sim, scans=ALL_SCANS):
 def with_cell(value, cell, background=0.0):
     def f(r, c):
         return value if (r, c) == cell else background
+
     return f
 
 
@@ -76,6 +81,7 @@ def gradient(d, scale):
 
 
 # ---------- algorithm 4: scan scores ----------
+
 
 def test_scan_scores_follow_algorithm_4_with_the_spec_weights():
     sim = sim_at(world())
@@ -109,8 +115,9 @@ def test_scan_scores_follow_algorithm_4_with_the_spec_weights():
 
 
 def test_scan_weights_are_named_config_fields():
-    config = HeuristicFHConfig(scan_indicator_weight=1, scan_hazard_weight=2, scan_percent_known_in_range_weight=3,
-                               scan_immediates_weight=4)
+    config = HeuristicFHConfig(
+        scan_indicator_weight=1, scan_hazard_weight=2, scan_percent_known_in_range_weight=3, scan_immediates_weight=4
+    )
     sim = scanned(sim_at(world()), ("scan:decibel",))
     sim.step("east")
     scores = HeuristicFH(config).scores(sim.valid_actions(), sim.state())
@@ -131,6 +138,7 @@ def test_the_first_actions_scan_the_most_valuable_sensor():
 
 # ---------- movement: Find Human ----------
 
+
 @pytest.mark.parametrize("side", ["north", "south", "west", "east"])
 def test_fh_moves_toward_the_louder_and_hotter_quadrant(side):
     dr, dc = STEP[side]
@@ -138,8 +146,9 @@ def test_fh_moves_toward_the_louder_and_hotter_quadrant(side):
     def towards(r, c):  # how many cells toward `side` a cell lies from the centre
         return (r - CENTRE[0]) * dr + (c - CENTRE[1]) * dc
 
-    sim = scanned(sim_at(world(decibel=lambda r, c: 10 + 1.5 * towards(r, c),
-                               temperature=lambda r, c: 50 + 0.4 * towards(r, c))))
+    sim = scanned(
+        sim_at(world(decibel=lambda r, c: 10 + 1.5 * towards(r, c), temperature=lambda r, c: 50 + 0.4 * towards(r, c)))
+    )
     fh = HeuristicFH(FH_TEST)
     scores = fh.scores(sim.valid_actions(), sim.state())
     # flat and dry everywhere: elevation and water sub-scores 1
@@ -176,8 +185,13 @@ def test_fh_average_differential_decides_when_no_immediate_is_known():
     nan = math.nan
     elements = ("Elevation", "Decibel")
     state = AgentState(
-        row=3, col=3, health=100.0, energy=100.0, element_types=elements,
-        indicator=np.array([False, True]), hazard=np.array([True, False]),
+        row=3,
+        col=3,
+        health=100.0,
+        energy=100.0,
+        element_types=elements,
+        indicator=np.array([False, True]),
+        hazard=np.array([True, False]),
         percent_known_in_range=np.array([1.0, 1.0]),
         percent_known=np.full((2, 4), 0.5),
         average_differential=np.array([[0.0, 0.0, 0.0, 0.0], [1.0, -3.0, nan, 0.0]]),
@@ -193,6 +207,7 @@ def test_fh_average_differential_decides_when_no_immediate_is_known():
 
 
 # ---------- movement: hazards (both heuristics) ----------
+
 
 @pytest.mark.parametrize("kind", ["fh", "mw"])
 def test_both_avoid_a_move_into_known_deeper_water(kind):
@@ -261,6 +276,7 @@ def test_elevation_sub_score_falls_with_the_step_up_to_the_hazard_threshold():
 
 # ---------- movement: Map Water ----------
 
+
 def test_mw_prefers_the_less_known_quadrant():
     # Without extra knowledge every quadrant of the centre holds 1 known water cell
     # of 15 and north (first) wins; after scanning water at (3,4) too, the east cone
@@ -290,6 +306,7 @@ def test_mw_ignores_decibel_and_temperature():
 
 # ---------- repetition, ties, determinism ----------
 
+
 def test_repetition_halves_an_action_already_chosen_at_the_same_cell():
     sim = scanned(sim_at(world(decibel=lambda r, c: 10 + 1.5 * c)))
     fh = HeuristicFH(FH_TEST)
@@ -307,7 +324,6 @@ def test_repetition_halves_an_action_already_chosen_at_the_same_cell():
     assert fh.select_action(sim.valid_actions(), sim.state()) == "west"
     # all four halved: the best again (every scan, unchosen, scores far less)
     assert fh.select_action(sim.valid_actions(), sim.state()) == "east"
-
 
 
 def test_setup_forgets_the_history():
@@ -352,12 +368,12 @@ def test_ties_go_to_the_first_valid_action():
 def test_operations_are_deterministic():
     w = build_world(load_builtin_template("EASY"), 3)
     for goal, make in (("find-human", HeuristicFH), ("map-water", lambda: HeuristicMW(MW_TEST))):
-        runs = [run_operation(Simulation(w, default_agent(), get_goal(goal), seed=seed), make())
-                for seed in (5, 5)]
+        runs = [run_operation(Simulation(w, default_agent(), get_goal(goal), seed=seed), make()) for seed in (5, 5)]
         assert [(e.action, e.row, e.col) for e in runs[0].events] == [(e.action, e.row, e.col) for e in runs[1].events]
 
 
 # ---------- sensor subsets ----------
+
 
 def test_reduced_sensor_set_gives_neutral_sub_scores_for_missing_sensors():
     agent = default_agent(resolve_sensors("elevation,decibel"))
@@ -396,10 +412,12 @@ def test_whole_operations_run_with_any_sensor_subset(sensors, goal):
         result = run_operation(Simulation(w, agent, get_goal(goal), seed=1), controller)
         assert result.end is not None and result.end.actions == len(result.events) >= 1
         assert {e.action for e in result.events} <= {"north", "south", "west", "east"} | {
-            f"scan:{s}" for s in sensors.split(",")}
+            f"scan:{s}" for s in sensors.split(",")
+        }
 
 
 # ---------- registry and configuration ----------
+
 
 def test_registry_names_and_goal_resolution():
     assert isinstance(make_controller("heuristic-fh"), HeuristicFH)
@@ -427,9 +445,17 @@ def test_factory_argument_is_a_json_file_of_overrides(tmp_path):
     assert scores["east"] == pytest.approx((1 + 1 + 3 * gradient(1.0, 1.0) + 0.5) / 6)
 
 
-@pytest.mark.parametrize("content", ['{"no_such_weight": 1}', '{"water_weight": -1}', "[1, 2]", "not json",
-                                     '{"scan_indicator_weight": 0, "scan_hazard_weight": 0, '
-                                     '"scan_percent_known_in_range_weight": 0, "scan_immediates_weight": 0}'])
+@pytest.mark.parametrize(
+    "content",
+    [
+        '{"no_such_weight": 1}',
+        '{"water_weight": -1}',
+        "[1, 2]",
+        "not json",
+        '{"scan_indicator_weight": 0, "scan_hazard_weight": 0, '
+        '"scan_percent_known_in_range_weight": 0, "scan_immediates_weight": 0}',
+    ],
+)
 def test_bad_config_files_are_reported(tmp_path, content):
     path = tmp_path / "bad.json"
     path.write_text(content)
@@ -446,10 +472,18 @@ def test_an_argument_that_is_not_a_file_is_an_error(tmp_path):
 
 def test_defaults_are_the_specs_numbers():
     fh, mw = HeuristicFHConfig(), HeuristicMWConfig()
-    assert (fh.scan_indicator_weight, fh.scan_hazard_weight, fh.scan_percent_known_in_range_weight,
-            fh.scan_immediates_weight) == (0.5, 0.5, 3, 2)
-    assert (mw.scan_indicator_weight, mw.scan_hazard_weight, mw.scan_percent_known_in_range_weight,
-            mw.scan_immediates_weight) == (0.75, 0.5, 1, 0.75)
+    assert (
+        fh.scan_indicator_weight,
+        fh.scan_hazard_weight,
+        fh.scan_percent_known_in_range_weight,
+        fh.scan_immediates_weight,
+    ) == (0.5, 0.5, 3, 2)
+    assert (
+        mw.scan_indicator_weight,
+        mw.scan_hazard_weight,
+        mw.scan_percent_known_in_range_weight,
+        mw.scan_immediates_weight,
+    ) == (0.75, 0.5, 1, 0.75)
     assert fh.elevation_hazard_ft == mw.elevation_hazard_ft == 12
     assert fh.repetition_factor == mw.repetition_factor == 0.5
     assert (fh.elevation_weight, fh.water_weight, fh.decibel_weight, fh.temperature_weight) == (1, 1, 1, 1)
@@ -458,6 +492,7 @@ def test_defaults_are_the_specs_numbers():
 
 
 # ---------- against Random ----------
+
 
 def _mean_completion(template, goal, make, operations=200):
     tpl = load_builtin_template(template)

@@ -34,7 +34,9 @@ def test_selection_of_a_short_operation_keeps_everything():
 
 
 def test_selection_numbers_are_configurable():
-    assert select_for_memory(list(range(30)), keep_last=5, sample_fraction=0.2) == [0, 5, 10, 15, 20] + list(range(25, 30))
+    assert select_for_memory(list(range(30)), keep_last=5, sample_fraction=0.2) == [0, 5, 10, 15, 20] + list(
+        range(25, 30)
+    )
 
 
 def test_encoding_keeps_every_state_attribute_and_action():
@@ -50,8 +52,12 @@ def test_encoding_keeps_every_state_attribute_and_action():
         assert memory.short[i] == sars[i].short_term_reward and memory.long[i] == sars[i].long_term_reward
         action = sars[i].action
         if action.startswith("scan:"):
-            element = {"elevation": "Elevation", "water": "Water Depth", "temperature": "Temperature",
-                       "decibel": "Decibel"}[action[5:]]
+            element = {
+                "elevation": "Elevation",
+                "water": "Water Depth",
+                "temperature": "Temperature",
+                "decibel": "Decibel",
+            }[action[5:]]
             assert memory.action[i] == SCAN_BASE + memory.elements.index(element)
         else:
             assert memory.action[i] == ["north", "south", "west", "east"].index(action)
@@ -76,18 +82,22 @@ def test_batches_with_other_sensor_sets_share_one_vocabulary(tmp_path):
     first, s1 = operation_sars(1, "elevation,decibel")
     second, s2 = operation_sars(2, "water,temperature,decibel", goal="map-water")
     a, b = encode_sars(first, s1), encode_sars(second, s2)
-    memory_file.append([(a, {"goal": "find-human", "template": "MEDIUM", "sensors": s1}),
-                        (b, {"goal": "map-water", "template": "MEDIUM", "sensors": s2})])
+    memory_file.append(
+        [
+            (a, {"goal": "find-human", "template": "MEDIUM", "sensors": s1}),
+            (b, {"goal": "map-water", "template": "MEDIUM", "sensors": s2}),
+        ]
+    )
     loaded = memory_file.load()
     assert loaded.elements == ["Elevation", "Decibel", "Water Depth", "Temperature"]
     assert loaded.present[: a.size].tolist() == [[True, True, False, False]] * a.size
-    assert loaded.present[a.size:].tolist() == [[False, True, True, True]] * b.size
+    assert loaded.present[a.size :].tolist() == [[False, True, True, True]] * b.size
     # a scan of Decibel is the same code in both batches
     decibel = SCAN_BASE + loaded.elements.index("Decibel")
     scans_a = [s.action == "scan:decibel" for s in first]
     scans_b = [s.action == "scan:decibel" for s in second]
     assert (loaded.action[: a.size] == decibel).tolist() == scans_a
-    assert (loaded.action[a.size:] == decibel).tolist() == scans_b
+    assert (loaded.action[a.size :] == decibel).tolist() == scans_b
     info = memory_file.info()
     assert info["sars"] == a.size + b.size
     assert info["goals"] == {"find-human": a.size, "map-water": b.size}
@@ -101,8 +111,12 @@ def test_append_is_all_or_nothing(tmp_path):
     good = encode_sars(sars, sensors)
     memory_file.append([(good, {"goal": "find-human", "template": "MEDIUM", "sensors": sensors})])
     with pytest.raises(KeyError):
-        memory_file.append([(good, {"goal": "find-human", "template": "MEDIUM", "sensors": sensors}),
-                            (good, {"template": "MEDIUM", "sensors": sensors})])  # second lacks 'goal'
+        memory_file.append(
+            [
+                (good, {"goal": "find-human", "template": "MEDIUM", "sensors": sensors}),
+                (good, {"template": "MEDIUM", "sensors": sensors}),
+            ]
+        )  # second lacks 'goal'
     assert memory_file.info()["batches"] == 1
     assert memory_file.load().equals(good)
 

@@ -18,31 +18,53 @@ from scoutsim.world.world import World
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 STEP = {"north": (-1, 0), "south": (1, 0), "west": (0, -1), "east": (0, 1)}
-SCAN = {"elevation": ("Elevation", 30.0, 0.5), "water": ("Water Depth", 1.0, 1.0),
-        "temperature": ("Temperature", 60.0, 1.0), "decibel": ("Decibel", 15.0, 0.1)}
+SCAN = {
+    "elevation": ("Elevation", 30.0, 0.5),
+    "water": ("Water Depth", 1.0, 1.0),
+    "temperature": ("Temperature", 60.0, 1.0),
+    "decibel": ("Decibel", 15.0, 0.1),
+}
 
 
 def floats(lo, hi):
     return st.floats(min_value=lo, max_value=hi, allow_nan=False, allow_infinity=False)
 
 
-elevation_mod = st.fixed_dictionaries({
-    "terrain-modification": st.just("Elevation Modification"),
-    "Modification": floats(-100, 100), "Deviation": floats(0, 20),
-    "Coverage": floats(1, 40), "Slope": floats(0, 100),
-})
-pool_mod = st.fixed_dictionaries({
-    "terrain-modification": st.just("Water Pool Modification"),
-    "Max Depth": floats(0.5, 50), "Deviation": floats(0, 5),
-    "Coverage": floats(1, 40), "Slope": floats(0, 100),
-})
-stream_mod = st.fixed_dictionaries({
-    "terrain-modification": st.just("Water Stream Modification"),
-    "Depth": floats(1, 30), "Deviation": floats(0, 5), "Width": floats(1, 40), "Length": floats(1, 300),
-})
-human = st.fixed_dictionaries({
-    "anomaly": st.just("Human"), "Area": floats(1, 20), "Sound": floats(20, 100), "Heat": floats(90, 105),
-})
+elevation_mod = st.fixed_dictionaries(
+    {
+        "terrain-modification": st.just("Elevation Modification"),
+        "Modification": floats(-100, 100),
+        "Deviation": floats(0, 20),
+        "Coverage": floats(1, 40),
+        "Slope": floats(0, 100),
+    }
+)
+pool_mod = st.fixed_dictionaries(
+    {
+        "terrain-modification": st.just("Water Pool Modification"),
+        "Max Depth": floats(0.5, 50),
+        "Deviation": floats(0, 5),
+        "Coverage": floats(1, 40),
+        "Slope": floats(0, 100),
+    }
+)
+stream_mod = st.fixed_dictionaries(
+    {
+        "terrain-modification": st.just("Water Stream Modification"),
+        "Depth": floats(1, 30),
+        "Deviation": floats(0, 5),
+        "Width": floats(1, 40),
+        "Length": floats(1, 300),
+    }
+)
+human = st.fixed_dictionaries(
+    {
+        "anomaly": st.just("Human"),
+        "Area": floats(1, 20),
+        "Sound": floats(20, 100),
+        "Heat": floats(90, 105),
+    }
+)
 
 
 @st.composite
@@ -113,22 +135,31 @@ def test_random_valid_templates_build_valid_worlds(data, seed):
 
 
 @SETTINGS
-@given(height=st.integers(1, 16), width=st.integers(1, 16), scale=st.sampled_from([3.0, 5.0, 10.0, 20.0]),
-       sensor=st.sampled_from(sorted(SCAN)), where=st.tuples(st.floats(0, 1, exclude_max=True),
-                                                              st.floats(0, 1, exclude_max=True)),
-       seed=st.integers(0, 1000))
+@given(
+    height=st.integers(1, 16),
+    width=st.integers(1, 16),
+    scale=st.sampled_from([3.0, 5.0, 10.0, 20.0]),
+    sensor=st.sampled_from(sorted(SCAN)),
+    where=st.tuples(st.floats(0, 1, exclude_max=True), st.floats(0, 1, exclude_max=True)),
+    seed=st.integers(0, 1000),
+)
 def test_any_scan_reveals_exactly_its_disc(height, width, scale, sensor, where, seed):
     rng = np.random.default_rng(seed)
-    layers = {"Elevation": rng.uniform(0, 1, (height, width)), "Water Depth": rng.uniform(0, 0.2, (height, width)),
-              "Temperature": rng.uniform(40, 90, (height, width)), "Decibel": rng.uniform(0, 50, (height, width))}
+    layers = {
+        "Elevation": rng.uniform(0, 1, (height, width)),
+        "Water Depth": rng.uniform(0, 0.2, (height, width)),
+        "Temperature": rng.uniform(40, 90, (height, width)),
+        "Decibel": rng.uniform(0, 50, (height, width)),
+    }
     world = World("P", height, width, scale, layers=layers, anomalies=[])
     start = (int(where[0] * height), int(where[1] * width))
     sim = Simulation(world, default_agent(), get_goal("map-water"), seed=0, start=start)
     sim.step(f"scan:{sensor}")
     element, range_ft, _ = SCAN[sensor]
     radius = max(range_ft / scale, 1.0)
-    expected = np.array([[(r - start[0]) ** 2 + (c - start[1]) ** 2 <= radius ** 2 for c in range(width)]
-                         for r in range(height)])
+    expected = np.array(
+        [[(r - start[0]) ** 2 + (c - start[1]) ** 2 <= radius**2 for c in range(width)] for r in range(height)]
+    )
     known = ~np.isnan(sim.internal_map[element])
     np.testing.assert_array_equal(known, expected)
     np.testing.assert_array_equal(sim.internal_map[element][known], layers[element][known])
@@ -146,8 +177,12 @@ def expected_damage(world, cell):
 
 
 @SETTINGS
-@given(data=templates(min_cells=6), world_seed=st.integers(0, 10_000), op_seed=st.integers(0, 10_000),
-       cap=st.integers(1, 60))
+@given(
+    data=templates(min_cells=6),
+    world_seed=st.integers(0, 10_000),
+    op_seed=st.integers(0, 10_000),
+    cap=st.integers(1, 60),
+)
 def test_random_operations_obey_the_rules(data, world_seed, op_seed, cap):
     assume(buildable(data))
     world = build_world(parse_template(data), world_seed)
@@ -176,7 +211,7 @@ def test_random_operations_obey_the_rules(data, world_seed, op_seed, cap):
             assert 0 <= target[0] < world.height and 0 <= target[1] < world.width
             rise = elevation[target] - elevation[here]
             slope = rise / scale
-            distance = math.sqrt(scale ** 2 + rise ** 2)
+            distance = math.sqrt(scale**2 + rise**2)
             cost = max(0.0, 0.5 * (1 + 0.2 * slope) * distance * 0.2)
             if slope > 1.0:
                 assert not event.success and there == here
@@ -193,8 +228,12 @@ def test_random_operations_obey_the_rules(data, world_seed, op_seed, cap):
             cost = expense * 0.2
             assert event.success and there == here
             radius = max(range_ft / scale, 1.0)
-            disc = {(r, c) for r in range(world.height) for c in range(world.width)
-                    if (r - here[0]) ** 2 + (c - here[1]) ** 2 <= radius ** 2}
+            disc = {
+                (r, c)
+                for r in range(world.height)
+                for c in range(world.width)
+                if (r - here[0]) ** 2 + (c - here[1]) ** 2 <= radius**2
+            }
             share = len(disc - known[name]) / len(disc)
             known[name] |= disc
         damage += expected_damage(world, there)

@@ -26,16 +26,26 @@ def _operation(template: str, seed: int, controller: str, sensors: str, goal: st
     while not sim.done:
         sim.step(chooser.select_action(sim.valid_actions(), sim.state()))
         masks.append(sim.known_mask().copy())
-    log = {"sensors": [s.name for s in agent.sensors], "start": list(sim.start), "seed": seed, "goal": goal,
-           "variation": 2, "events": [e.to_dict() for e in sim.events], "world": world.to_dict()}
+    log = {
+        "sensors": [s.name for s in agent.sensors],
+        "start": list(sim.start),
+        "seed": seed,
+        "goal": goal,
+        "variation": 2,
+        "events": [e.to_dict() for e in sim.events],
+        "world": world.to_dict(),
+    }
     return log, masks, list(sim.element_types)
 
 
-@pytest.mark.parametrize("template,seed,controller,sensors", [
-    ("EASY", 0, "random", "elevation,water,temperature,decibel"),
-    ("MEDIUM", 3, "heuristic", "elevation,water,decibel"),
-    ("HARD", 1, "random", "water,temperature"),
-])
+@pytest.mark.parametrize(
+    "template,seed,controller,sensors",
+    [
+        ("EASY", 0, "random", "elevation,water,temperature,decibel"),
+        ("MEDIUM", 3, "heuristic", "elevation,water,decibel"),
+        ("HARD", 1, "random", "water,temperature"),
+    ],
+)
 def test_known_cells_at_every_event_match_the_simulation(template, seed, controller, sensors):
     log, masks, elements = _operation(template, seed, controller, sensors)
     result = knowledge(log)

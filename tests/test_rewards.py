@@ -22,8 +22,12 @@ def make_world(h, w, *, elevation=0.0, water=0.0, temperature=60.0, decibel=20.0
         a = np.asarray(v, dtype=float)
         return np.full((h, w), float(a)) if a.shape == () else a.copy()
 
-    layers = {"Elevation": layer(elevation), "Water Depth": layer(water), "Temperature": layer(temperature),
-              "Decibel": layer(decibel)}
+    layers = {
+        "Elevation": layer(elevation),
+        "Water Depth": layer(water),
+        "Temperature": layer(temperature),
+        "Decibel": layer(decibel),
+    }
     anomalies = [Anomaly("Human", (cell,), {}) for cell in humans]
     return World("hand", h, w, 10.0, layers=layers, anomalies=anomalies)
 
@@ -49,6 +53,7 @@ def sim_on(world, start, goal="map-water", **kwargs):
 
 # ---------- short-term ----------
 
+
 def test_short_term_reward_of_a_first_scan_counts_all_cells_new():
     sim = sim_on(make_world(9, 9), (4, 4))
     event = sim.step("scan:decibel")  # 9 cells, all new; energy 0.1 × 0.2 = 0.02
@@ -72,7 +77,7 @@ def test_short_term_reward_of_a_scan_with_no_new_cells():
 
 def test_short_term_reward_of_a_scan_at_a_corner_uses_the_clipped_disc():
     sim = sim_on(make_world(9, 9), (0, 0))
-    sim.step("scan:water")   # knows (0,0), (0,1), (1,0)
+    sim.step("scan:water")  # knows (0,0), (0,1), (1,0)
     sim.step("east")
     event = sim.step("scan:water")  # disc at (0,1): (0,0), (0,1), (0,2), (1,1) -> 2 of 4 new
     assert event.short_term_reward == pytest.approx(algorithm_1(damage=0, energy_used=0.2 / 100, action=2 / 4))
@@ -107,10 +112,10 @@ def test_short_term_reward_of_a_failed_move_counts_as_visited_cell():
 def test_failed_move_does_not_mark_the_target_cell_visited():
     elevation = np.array([[0.0, 15.0, 0.0], [0.0, 5.0, 0.0]])
     sim = sim_on(make_world(2, 3, elevation=elevation), (0, 0))
-    assert not sim.step("east").success     # (0,1) is 15 ft up: fails
-    sim.step("south")                       # (1,0)
-    sim.step("east")                        # (1,1), 5 ft up
-    event = sim.step("north")               # (0,1): 10 ft up, slope 1 -> succeeds; never visited
+    assert not sim.step("east").success  # (0,1) is 15 ft up: fails
+    sim.step("south")  # (1,0)
+    sim.step("east")  # (1,1), 5 ft up
+    event = sim.step("north")  # (0,1): 10 ft up, slope 1 -> succeeds; never visited
     assert event.success
     cost = 0.5 * (1 + 0.2 * 1.0) * math.sqrt(200) * 0.2
     assert event.short_term_reward == pytest.approx(algorithm_1(damage=0, energy_used=cost / 100, action=1))
@@ -123,8 +128,7 @@ def test_short_term_reward_of_a_move_with_fall_damage():
     distance = math.sqrt(500)
     damage = 2.0 * distance * 0.2
     cost = 0.5 * (1 - 0.2 * 2.0) * distance * 0.2
-    assert event.short_term_reward == pytest.approx(algorithm_1(damage=damage / 100, energy_used=cost / 100,
-                                                                action=1))
+    assert event.short_term_reward == pytest.approx(algorithm_1(damage=damage / 100, energy_used=cost / 100, action=1))
 
 
 def test_short_term_reward_of_a_move_into_shallow_water():
@@ -153,8 +157,9 @@ def test_short_term_reward_is_zero_when_a_scan_uses_the_last_health():
 
 def test_short_term_reward_uses_configured_weights():
     weights = (1.0, 3.0, 2.0)
-    config = RewardConfig(short_health_weight=weights[0], short_energy_weight=weights[1],
-                          short_action_weight=weights[2])
+    config = RewardConfig(
+        short_health_weight=weights[0], short_energy_weight=weights[1], short_action_weight=weights[2]
+    )
     water = np.zeros((9, 9))
     water[4, 5] = 0.35
     sim = sim_on(make_world(9, 9, water=water), (4, 4), rewards=config)
@@ -166,8 +171,9 @@ def test_short_term_reward_uses_configured_weights():
 
 def test_short_term_rewards_stay_in_unit_interval():
     rng = np.random.default_rng(11)
-    world = make_world(8, 8, elevation=rng.uniform(-25, 25, (8, 8)),
-                       water=np.where(rng.random((8, 8)) < 0.25, 0.4, 0.0))
+    world = make_world(
+        8, 8, elevation=rng.uniform(-25, 25, (8, 8)), water=np.where(rng.random((8, 8)) < 0.25, 0.4, 0.0)
+    )
     sim = sim_on(world, (3, 3), max_actions=150)
     pick = np.random.default_rng(0)
     while sim.end is None:
@@ -177,6 +183,7 @@ def test_short_term_rewards_stay_in_unit_interval():
 
 
 # ---------- long-term ----------
+
 
 def test_long_term_reward_at_the_action_cap_follows_algorithm_2():
     sim = sim_on(make_world(9, 9), (4, 4), max_actions=3)
@@ -224,8 +231,9 @@ def test_default_long_term_reward_keeps_the_goal_term_at_health_zero():
     assert end.long_term_reward == pytest.approx(algorithm_2(1.0, 0.0, 0.98))
 
 
-@pytest.mark.parametrize("config, goal_weight", [(RewardConfig(goal_reward_requires_health=True), 1.5),
-                                                 (variation(1), 1.0)])
+@pytest.mark.parametrize(
+    "config, goal_weight", [(RewardConfig(goal_reward_requires_health=True), 1.5), (variation(1), 1.0)]
+)
 def test_variation_1_gives_no_goal_term_at_health_zero(config, goal_weight):
     sim = dying_next_to_the_human(config)
     end = sim.end
@@ -277,6 +285,7 @@ def test_long_term_reward_uses_configured_weights():
 
 
 # ---------- propagation (equation 4.3) ----------
+
 
 @pytest.mark.parametrize("n", [1, 2, 5, 12])
 def test_action_long_term_rewards_follow_equation_4_3_with_last_action_highest(n):

@@ -13,8 +13,7 @@ from scoutsim.sim import Simulation, get_goal
 from scoutsim.world.world import World
 
 SENSOR_RANGES = {"elevation": 30.0, "water": 1.0, "temperature": 60.0, "decibel": 15.0}
-SENSOR_ELEMENT = {"elevation": "Elevation", "water": "Water Depth", "temperature": "Temperature",
-                  "decibel": "Decibel"}
+SENSOR_ELEMENT = {"elevation": "Elevation", "water": "Water Depth", "temperature": "Temperature", "decibel": "Decibel"}
 QUADRANTS = ("north", "south", "west", "east")
 
 
@@ -36,7 +35,7 @@ def simulation(world, start, agent=None, goal="map-water"):
 
 def disc(center, radius_cells, h, w):
     r0, c0 = center
-    return {(r, c) for r in range(h) for c in range(w) if (r - r0) ** 2 + (c - c0) ** 2 <= radius_cells ** 2}
+    return {(r, c) for r in range(h) for c in range(w) if (r - r0) ** 2 + (c - c0) ** 2 <= radius_cells**2}
 
 
 def known_cells(array):
@@ -44,6 +43,7 @@ def known_cells(array):
 
 
 # ---------- scans ----------
+
 
 @pytest.mark.parametrize("scale", [5.0, 10.0, 20.0])
 @pytest.mark.parametrize("sensor", ["elevation", "water", "temperature", "decibel"])
@@ -108,6 +108,7 @@ def test_agent_with_a_sensor_subset_has_only_those_scan_actions():
 
 # ---------- percentKnownInSensorRange ----------
 
+
 def test_percent_known_in_sensor_range_is_zero_before_any_scan_and_one_after():
     world = random_world(9, 9)
     sim = simulation(world, (4, 4))
@@ -126,7 +127,7 @@ def test_percent_known_in_sensor_range_after_moving_is_overlap_fraction():
     world = random_world(h, w)
     sim = simulation(world, (5, 5))
     sim.step("scan:elevation")  # radius 3 around (5, 5)
-    sim.step("scan:water")      # radius 1 around (5, 5)
+    sim.step("scan:water")  # radius 1 around (5, 5)
     sim.step("east")
     state = sim.state()
     by_element = dict(zip(state.element_types, state.percent_known_in_range))
@@ -141,13 +142,14 @@ def test_percent_known_in_sensor_range_at_a_corner_counts_only_grid_cells():
     world = random_world(6, 6)
     sim = simulation(world, (0, 0))
     sim.step("scan:water")  # knows (0,0), (0,1), (1,0): the whole clipped disc
-    sim.step("east")        # disc at (0,1): (0,0), (0,1), (0,2), (1,1) -> 2 of 4 known
+    sim.step("east")  # disc at (0,1): (0,0), (0,1), (0,2), (1,1) -> 2 of 4 known
     state = sim.state()
     by_element = dict(zip(state.element_types, state.percent_known_in_range))
     assert by_element["Water Depth"] == pytest.approx(2 / 4)
 
 
 # ---------- quadrants ----------
+
 
 def test_quadrant_cones_on_a_5x5_world_by_hand():
     # Agent at (2, 2) with every elevation known (radius 3 covers the 5x5 grid).
@@ -207,7 +209,7 @@ def test_differentials_are_none_when_the_agent_cell_is_unknown():
     sim = simulation(world, (2, 2))
     sim.step("scan:decibel")  # knows rows 1-3, cols 1-3
     sim.step("east")
-    sim.step("east")          # now at (2, 4): own cell unknown
+    sim.step("east")  # now at (2, 4): own cell unknown
     state = sim.state()
     decibel = state.element_state("Decibel")
     west = decibel.west_quadrant
@@ -223,7 +225,7 @@ def test_immediate_differential_is_none_when_only_the_neighbour_is_unknown():
     world = random_world(7, 7, seed=6)
     sim = simulation(world, (3, 3))
     sim.step("scan:water")  # knows (3,3) and its four side neighbours
-    sim.step("east")        # at (3,4): west (3,3) known, east (3,5) unknown
+    sim.step("east")  # at (3,4): west (3,3) known, east (3,5) unknown
     state = sim.state().element_state("Water Depth")
     water = world.layers["Water Depth"]
     assert state.west_quadrant.immediate_value_differential == pytest.approx(water[3, 3] - water[3, 4])
@@ -260,7 +262,7 @@ def test_quadrant_state_matches_cone_definition_everywhere_on_a_rectangle():
     sim.step("scan:decibel")  # partial knowledge of another element must not matter
     sim.step("scan:temperature")  # radius 6 around (2, 6)
     sim.step("west")
-    sim.step("south")         # now at (3, 5)
+    sim.step("south")  # now at (3, 5)
     r0, c0 = 3, 5
     known = disc(start, 6, h, w)
     assert (r0, c0) in known
@@ -299,8 +301,12 @@ def test_state_reports_position_health_energy_and_flags():
     assert state.health == 100.0 and state.energy == 100.0
     flags = {s.element_type: (s.indicator, s.hazard) for s in state.element_states}
     # map water: water depth is the indicator; elevation, water, temperature are hazards (appendix E-1)
-    assert flags == {"Elevation": (False, True), "Water Depth": (True, True), "Temperature": (False, True),
-                     "Decibel": (False, False)}
+    assert flags == {
+        "Elevation": (False, True),
+        "Water Depth": (True, True),
+        "Temperature": (False, True),
+        "Decibel": (False, False),
+    }
 
 
 def test_find_human_marks_temperature_and_decibel_as_indicators():
@@ -348,7 +354,7 @@ def test_immediates_known_counts_known_neighbour_values_even_if_own_cell_is_unkn
     sim = simulation(world, (2, 2))
     sim.step("scan:decibel")  # knows rows 1-3, cols 1-3
     sim.step("east")
-    sim.step("east")          # at (2, 4): own cell unknown, west neighbour (2, 3) known
+    sim.step("east")  # at (2, 4): own cell unknown, west neighbour (2, 3) known
     assert np.isnan(sim.internal_map["Decibel"][2, 4])
     assert not np.isnan(sim.internal_map["Decibel"][2, 3])
     assert sim.state().element_state("Decibel").immediates_known == 1
@@ -359,5 +365,5 @@ def test_immediates_known_counts_each_known_neighbour():
     sim = simulation(world, (3, 3))
     sim.step("scan:water")  # (3,3) and its four side neighbours
     assert sim.state().element_state("Water Depth").immediates_known == 4
-    sim.step("north")       # at (2,3): only south (3,3) is a known neighbour
+    sim.step("north")  # at (2,3): only south (3,3) is a known neighbour
     assert sim.state().element_state("Water Depth").immediates_known == 1

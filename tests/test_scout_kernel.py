@@ -26,9 +26,18 @@ def random_state(rng, elements, unknown_share=0.3):
     immediate = differentials()
     neighbour_values = np.where(np.isnan(immediate), np.nan, 1.0)
     return AgentState(
-        int(rng.integers(0, 10)), int(rng.integers(0, 10)), float(rng.uniform(0, 100)), float(rng.uniform(0, 100)),
-        tuple(elements), rng.random(e) < 0.5, rng.random(e) < 0.5, rng.random(e), rng.random((e, 4)),
-        differentials(), immediate, neighbour_values,
+        int(rng.integers(0, 10)),
+        int(rng.integers(0, 10)),
+        float(rng.uniform(0, 100)),
+        float(rng.uniform(0, 100)),
+        tuple(elements),
+        rng.random(e) < 0.5,
+        rng.random(e) < 0.5,
+        rng.random(e),
+        rng.random((e, 4)),
+        differentials(),
+        immediate,
+        neighbour_values,
     )
 
 
@@ -40,10 +49,22 @@ def random_memory(rng, size, sensor_sets):
         state = random_state(rng, elements)
         v = len(elements)
         action = int(rng.integers(0, 4 + v))
-        row = np.concatenate([[state.health, state.energy, float(action), rng.random(), rng.random()],
-                              np.column_stack([state.indicator, state.hazard, state.percent_known_in_range,
-                                               state.immediates_known, state.percent_known,
-                                               state.average_differential, state.immediate_differential]).ravel()])
+        row = np.concatenate(
+            [
+                [state.health, state.energy, float(action), rng.random(), rng.random()],
+                np.column_stack(
+                    [
+                        state.indicator,
+                        state.hazard,
+                        state.percent_known_in_range,
+                        state.immediates_known,
+                        state.percent_known,
+                        state.average_differential,
+                        state.immediate_differential,
+                    ]
+                ).ravel(),
+            ]
+        )
         parts.append(Memory.from_rows(list(elements), row[None, :]))
     return Memory.concatenate(parts)
 
@@ -68,8 +89,9 @@ def test_kernel_matches_reference(case, seed):
     _, sensor_sets, current = case
     rng = np.random.default_rng(seed)
     memory = random_memory(rng, 150, sensor_sets)
-    weights = ScoutWeights(similarity_threshold=float(rng.uniform(0.3, 0.9)),
-                           minimum_similar_states=float(rng.integers(0, 15)))
+    weights = ScoutWeights(
+        similarity_threshold=float(rng.uniform(0.3, 0.9)), minimum_similar_states=float(rng.integers(0, 15))
+    )
     actions = tuple(MOVES + [f"scan:{SENSOR_OF[e]}" for e in current])
     sensor_elements = {SENSOR_OF[e]: e for e in current}
     for _ in range(5):
@@ -106,17 +128,41 @@ def test_moves_are_rotated_by_the_best_orientation():
     east votes for moving west."""
     rng = np.random.default_rng(3)
     state = random_state(rng, ["Decibel"], unknown_share=0.0)
-    turned = AgentState(state.row, state.col, state.health, state.energy, state.element_types, state.indicator,
-                        state.hazard, state.percent_known_in_range,
-                        state.percent_known[:, [1, 0, 3, 2]], state.average_differential[:, [1, 0, 3, 2]],
-                        state.immediate_differential[:, [1, 0, 3, 2]], state.immediate_values[:, [1, 0, 3, 2]])
+    turned = AgentState(
+        state.row,
+        state.col,
+        state.health,
+        state.energy,
+        state.element_types,
+        state.indicator,
+        state.hazard,
+        state.percent_known_in_range,
+        state.percent_known[:, [1, 0, 3, 2]],
+        state.average_differential[:, [1, 0, 3, 2]],
+        state.immediate_differential[:, [1, 0, 3, 2]],
+        state.immediate_values[:, [1, 0, 3, 2]],
+    )
     other = random_state(rng, ["Decibel"], unknown_share=0.0)
     rows = []
     for s, action in ((turned, 3), (other, 0)):
-        rows.append(np.concatenate([[s.health, s.energy, float(action), 0.9, 0.8],
-                                    np.column_stack([s.indicator, s.hazard, s.percent_known_in_range,
-                                                     s.immediates_known, s.percent_known, s.average_differential,
-                                                     s.immediate_differential]).ravel()]))
+        rows.append(
+            np.concatenate(
+                [
+                    [s.health, s.energy, float(action), 0.9, 0.8],
+                    np.column_stack(
+                        [
+                            s.indicator,
+                            s.hazard,
+                            s.percent_known_in_range,
+                            s.immediates_known,
+                            s.percent_known,
+                            s.average_differential,
+                            s.immediate_differential,
+                        ]
+                    ).ravel(),
+                ]
+            )
+        )
     memory = Memory.from_rows(["Decibel"], np.array(rows))
     comparison, prediction = kernel_decision(memory, state, tuple(MOVES), ScoutWeights(similarity_threshold=0.05))
     assert comparison.index.tolist() == [0]
@@ -142,10 +188,21 @@ def test_repetition_penalty_compounds_per_earlier_choice_at_the_same_cell():
     assert sum(controller._history.values()) == 2
     for i, action in enumerate(actions):
         times = controller._history.get((state.row, state.col, action), 0)
-        assert penalized[i] == pytest.approx(raw[i] * 0.75 ** times)
-    moved = AgentState(state.row + 1, state.col, state.health, state.energy, state.element_types, state.indicator,
-                       state.hazard, state.percent_known_in_range, state.percent_known, state.average_differential,
-                       state.immediate_differential, state.immediate_values)
+        assert penalized[i] == pytest.approx(raw[i] * 0.75**times)
+    moved = AgentState(
+        state.row + 1,
+        state.col,
+        state.health,
+        state.energy,
+        state.element_types,
+        state.indicator,
+        state.hazard,
+        state.percent_known_in_range,
+        state.percent_known,
+        state.average_differential,
+        state.immediate_differential,
+        state.immediate_values,
+    )
     assert np.array_equal(controller.penalized(prediction, moved), raw)  # another cell: no penalty
     controller.setup(10, 10, np.random.default_rng(0))
     assert np.array_equal(controller.penalized(prediction, state), raw)  # a new operation forgets

@@ -31,8 +31,11 @@ def test_rerunning_one_simulation_repeats_its_log():
 def test_different_operation_seeds_give_different_operations():
     world = build_world(load_builtin_template("MEDIUM"), 2)
     logs = {
-        json.dumps(run_operation(Simulation(world, default_agent(), get_goal("map-water"), seed=s),
-                                 make_controller("random")).to_log())
+        json.dumps(
+            run_operation(
+                Simulation(world, default_agent(), get_goal("map-water"), seed=s), make_controller("random")
+            ).to_log()
+        )
         for s in range(5)
     }
     assert len(logs) == 5

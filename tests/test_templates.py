@@ -39,15 +39,35 @@ STREAM_APPENDIX = {"Depth": 20.0, "Deviation": 5.0, "Width": 25.0, "Length": 250
 
 APPENDIX = {
     # name: (size, elements, elevation seed (avg, dev), decibel avg, temperature (avg, dev), modifications)
-    "EASY": (8, ["Elevation", "Decibel", "Water Depth", "Temperature"], (0.0, 1.0), 10.0, (50.0, 0.5),
-             [("Water Pool Modification", POOL_APPENDIX)]),
-    "MEDIUM": (10, ["Elevation", "Decibel", "Latitude", "Water Depth", "Longitude", "Temperature"], (0.0, 3.0),
-               15.0, (60.0, 1.0),
-               [("Elevation Modification", HILL_APPENDIX), ("Water Pool Modification", POOL_APPENDIX)]),
-    "HARD": (12, ["Elevation", "Decibel", "Latitude", "Water Depth", "Longitude", "Temperature"], (0.0, 3.0),
-             20.0, (70.0, 2.0),
-             [("Elevation Modification", HILL_APPENDIX), ("Elevation Modification", VALLEY_APPENDIX),
-              ("Water Pool Modification", POOL_APPENDIX), ("Water Stream Modification", STREAM_APPENDIX)]),
+    "EASY": (
+        8,
+        ["Elevation", "Decibel", "Water Depth", "Temperature"],
+        (0.0, 1.0),
+        10.0,
+        (50.0, 0.5),
+        [("Water Pool Modification", POOL_APPENDIX)],
+    ),
+    "MEDIUM": (
+        10,
+        ["Elevation", "Decibel", "Latitude", "Water Depth", "Longitude", "Temperature"],
+        (0.0, 3.0),
+        15.0,
+        (60.0, 1.0),
+        [("Elevation Modification", HILL_APPENDIX), ("Water Pool Modification", POOL_APPENDIX)],
+    ),
+    "HARD": (
+        12,
+        ["Elevation", "Decibel", "Latitude", "Water Depth", "Longitude", "Temperature"],
+        (0.0, 3.0),
+        20.0,
+        (70.0, 2.0),
+        [
+            ("Elevation Modification", HILL_APPENDIX),
+            ("Elevation Modification", VALLEY_APPENDIX),
+            ("Water Pool Modification", POOL_APPENDIX),
+            ("Water Stream Modification", STREAM_APPENDIX),
+        ],
+    ),
 }
 
 
@@ -100,9 +120,13 @@ def test_builtin_template_name_is_case_insensitive_and_unknown_name_rejected():
 
 
 def test_quantities_accept_bare_numbers_numeric_strings_and_unit_objects():
-    hill = {"terrain-modification": "Elevation Modification", "Modification": 12,
-            "Deviation": {"value": "2", "unit": "ft"}, "Coverage": {"value": 30, "unit": "% of the environment"},
-            "Slope": 0}
+    hill = {
+        "terrain-modification": "Elevation Modification",
+        "Modification": 12,
+        "Deviation": {"value": "2", "unit": "ft"},
+        "Coverage": {"value": 30, "unit": "% of the environment"},
+        "Slope": 0,
+    }
     template = parse_template(base_template(**{"terrain-modifications": [hill]}))
     given = template.to_json_dict()["terrain-modifications"][0]
     assert value(given["Modification"]) == 12.0
@@ -152,16 +176,22 @@ def test_fractional_size_is_rejected():
 
 @pytest.mark.parametrize("kind", ["Water Pool Modification", "Elevation Modification"])
 def test_coverage_over_100_percent_is_rejected_naming_coverage(kind):
-    data = base_template(**{"terrain-modifications": [
-        {"terrain-modification": kind, "Coverage": {"value": 150, "unit": "%"}}]})
+    data = base_template(
+        **{"terrain-modifications": [{"terrain-modification": kind, "Coverage": {"value": 150, "unit": "%"}}]}
+    )
     with pytest.raises(TemplateError) as info:
         parse_template(data)
     assert "Coverage" in str(info.value)
 
 
 def test_coverage_of_exactly_100_percent_is_accepted():
-    data = base_template(**{"terrain-modifications": [
-        {"terrain-modification": "Water Pool Modification", "Coverage": {"value": 100, "unit": "%"}}]})
+    data = base_template(
+        **{
+            "terrain-modifications": [
+                {"terrain-modification": "Water Pool Modification", "Coverage": {"value": 100, "unit": "%"}}
+            ]
+        }
+    )
     assert value(parse_template(data).to_json_dict()["terrain-modifications"][0]["Coverage"]) == 100.0
 
 
@@ -199,8 +229,13 @@ def test_non_object_template_is_rejected():
 
 
 def test_wrong_unit_is_rejected_naming_field_and_unit():
-    data = base_template(**{"terrain-modifications": [
-        {"terrain-modification": "Water Pool Modification", "Max Depth": {"value": 3, "unit": "m"}}]})
+    data = base_template(
+        **{
+            "terrain-modifications": [
+                {"terrain-modification": "Water Pool Modification", "Max Depth": {"value": 3, "unit": "m"}}
+            ]
+        }
+    )
     with pytest.raises(TemplateError) as info:
         parse_template(data)
     assert "Max Depth" in str(info.value)
@@ -222,8 +257,9 @@ def test_seed_for_an_unlisted_element_is_rejected():
 
 
 def test_modification_needing_an_unlisted_element_is_rejected():
-    data = base_template(elements=["Elevation"], **{"terrain-modifications": [
-        {"terrain-modification": "Water Pool Modification"}]})
+    data = base_template(
+        elements=["Elevation"], **{"terrain-modifications": [{"terrain-modification": "Water Pool Modification"}]}
+    )
     with pytest.raises(TemplateError, match="Water Depth"):
         parse_template(data)
 

@@ -40,11 +40,26 @@ def test_other_settings_cannot_continue_a_memory(tmp_path):
 def test_memory_survives_kill_9_and_training_carries_on(tmp_path):
     path = tmp_path / "killed.scoutmem"
     reference = tmp_path / "reference.scoutmem"
-    args = ["train", "--goal", "find-human", "--templates", "EASY,MEDIUM", "--test-operations", "2",
-            "--seed", "3", "--iterations", "4"]
+    args = [
+        "train",
+        "--goal",
+        "find-human",
+        "--templates",
+        "EASY,MEDIUM",
+        "--test-operations",
+        "2",
+        "--seed",
+        "3",
+        "--iterations",
+        "4",
+    ]
     env = {**os.environ, "SCOUT_WORKSPACE": str(tmp_path / "ws.sqlite")}
-    process = subprocess.Popen([sys.executable, "-m", "scoutsim.cli", *args, "--memory", str(path)],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    process = subprocess.Popen(
+        [sys.executable, "-m", "scoutsim.cli", *args, "--memory", str(path)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=env,
+    )
     deadline = time.time() + 120
     batches = 0
     while time.time() < deadline and process.poll() is None:
@@ -64,10 +79,20 @@ def test_memory_survives_kill_9_and_training_carries_on(tmp_path):
     progress = killed.progress()["training"]
     assert memory.size == killed.info()["sars"] > 0
     assert progress["iterations_done"] < 4
-    finished = subprocess.run([sys.executable, "-m", "scoutsim.cli", *args, "--memory", str(path), "--json"],
-                              capture_output=True, text=True, env=env, timeout=300)
+    finished = subprocess.run(
+        [sys.executable, "-m", "scoutsim.cli", *args, "--memory", str(path), "--json"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
     assert finished.returncode == 0, finished.stderr
-    uninterrupted = subprocess.run([sys.executable, "-m", "scoutsim.cli", *args, "--memory", str(reference), "--json"],
-                                   capture_output=True, text=True, env=env, timeout=300)
+    uninterrupted = subprocess.run(
+        [sys.executable, "-m", "scoutsim.cli", *args, "--memory", str(reference), "--json"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
     assert json.loads(finished.stdout) == json.loads(uninterrupted.stdout)
     assert MemoryFile(path).load().equals(MemoryFile(reference).load())

@@ -2,12 +2,25 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
 from scoutsim.controllers.scout.weights import GENOME, ScoutWeights
-from scoutsim.experiments.tuning import (GASettings, UPPER, crossover, fitness, genome_weights, mutate,
-                                         mutation_rate, roulette, run_ga, survivors, weights_genome)
+from scoutsim.experiments.tuning import (
+    UPPER,
+    GASettings,
+    crossover,
+    fitness,
+    genome_weights,
+    mutate,
+    mutation_rate,
+    roulette,
+    run_ga,
+    survivors,
+    weights_genome,
+)
 
 
 def test_genome_is_the_22_weights_of_table_4_1_in_spec_order():
@@ -54,8 +67,10 @@ def test_crossover_takes_the_genes_between_two_cuts_from_the_second_parent():
 
 
 def test_fitness_is_specs_formula():
-    rows = [{"actions": 30, "remaining_health": 80.0, "remaining_energy": 60.0, "goal_completion": 100.0},
-            {"actions": 75, "remaining_health": 0.0, "remaining_energy": 40.0, "goal_completion": 0.0}]
+    rows = [
+        {"actions": 30, "remaining_health": 80.0, "remaining_energy": 60.0, "goal_completion": 100.0},
+        {"actions": 75, "remaining_health": 0.0, "remaining_energy": 40.0, "goal_completion": 0.0},
+    ]
     expected = ((75 - 52.5) / 75 + 40 / 100 + 50 / 100 + 7 * 50 / 100) / 10
     assert fitness(rows) == pytest.approx(expected)
 
@@ -85,6 +100,6 @@ def test_ga_improves_a_toy_fitness_and_resumes_exactly():
     assert len(checkpoints) == 9
     history = whole["history"]
     assert history[-1]["best_fitness"] > history[0]["best_fitness"]
-    assert all(later["best_fitness"] >= earlier["best_fitness"] for earlier, later in zip(history, history[1:]))
+    assert all(later["best_fitness"] >= earlier["best_fitness"] for earlier, later in itertools.pairwise(history))
     resumed = run_ga(settings, toy_evaluate, state=checkpoints[3])
     assert resumed == whole

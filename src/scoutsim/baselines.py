@@ -8,9 +8,9 @@ earn nothing (the env's default), so the policy learns the mask from rewards.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 from scoutsim.errors import ScoutError
 
@@ -31,8 +31,9 @@ class BaselineSettings:
     long_term_weight: float = 1.0
 
 
-def train_baseline(settings: BaselineSettings, output: Path,
-                   on_progress: Callable[[int, int], None] | None = None) -> Path:
+def train_baseline(
+    settings: BaselineSettings, output: Path, on_progress: Callable[[int, int], None] | None = None
+) -> Path:
     if settings.algo not in ALGORITHMS:
         raise ScoutError(f"unknown algorithm {settings.algo!r}; use {' or '.join(ALGORITHMS)}")
     try:
@@ -47,8 +48,14 @@ def train_baseline(settings: BaselineSettings, output: Path,
     torch.set_num_threads(1)
 
     def make_env():
-        return ScoutEnv(settings.template, settings.goal, settings.sensors, max_steps=settings.max_steps,
-                        step_reward_offset=settings.step_reward_offset, long_term_weight=settings.long_term_weight)
+        return ScoutEnv(
+            settings.template,
+            settings.goal,
+            settings.sensors,
+            max_steps=settings.max_steps,
+            step_reward_offset=settings.step_reward_offset,
+            long_term_weight=settings.long_term_weight,
+        )
 
     env = make_vec_env(make_env, n_envs=settings.envs if settings.algo == "ppo" else 1, seed=settings.seed)
 
@@ -59,12 +66,26 @@ def train_baseline(settings: BaselineSettings, output: Path,
             return True
 
     if settings.algo == "ppo":
-        model = PPO("MlpPolicy", env, seed=settings.seed, device="cpu", verbose=0,
-                    n_steps=max(16, min(512, settings.timesteps // settings.envs)), batch_size=64)
+        model = PPO(
+            "MlpPolicy",
+            env,
+            seed=settings.seed,
+            device="cpu",
+            verbose=0,
+            n_steps=max(16, min(512, settings.timesteps // settings.envs)),
+            batch_size=64,
+        )
     else:
-        model = DQN("MlpPolicy", env, seed=settings.seed, device="cpu", verbose=0,
-                    learning_starts=min(1000, settings.timesteps // 4), buffer_size=50_000,
-                    exploration_fraction=0.3)
+        model = DQN(
+            "MlpPolicy",
+            env,
+            seed=settings.seed,
+            device="cpu",
+            verbose=0,
+            learning_starts=min(1000, settings.timesteps // 4),
+            buffer_size=50_000,
+            exploration_fraction=0.3,
+        )
     model.learn(total_timesteps=settings.timesteps, callback=Report())
     output = Path(output)
     output.parent.mkdir(parents=True, exist_ok=True)

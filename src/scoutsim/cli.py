@@ -10,7 +10,7 @@ import json
 import sys
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any
 
 import typer
 from rich.console import Console
@@ -29,8 +29,9 @@ app = typer.Typer(
 )
 template_app = typer.Typer(help="Inspect and validate environment templates.", no_args_is_help=True)
 world_app = typer.Typer(help="Build and draw worlds.", no_args_is_help=True)
-workspace_app = typer.Typer(help="The SQLite workspace of saved templates, worlds and operations.",
-                            no_args_is_help=True)
+workspace_app = typer.Typer(
+    help="The SQLite workspace of saved templates, worlds and operations.", no_args_is_help=True
+)
 app.add_typer(template_app, name="template")
 app.add_typer(world_app, name="world")
 app.add_typer(workspace_app, name="workspace")
@@ -55,7 +56,7 @@ def _workspace(ctx: typer.Context):
 @app.callback()
 def _main(
     ctx: typer.Context,
-    workspace: Optional[Path] = typer.Option(None, "--workspace", help=WORKSPACE_HELP, envvar="SCOUT_WORKSPACE"),
+    workspace: Path | None = typer.Option(None, "--workspace", help=WORKSPACE_HELP, envvar="SCOUT_WORKSPACE"),
     version: bool = typer.Option(False, "--version", help="Print the version and exit.", is_eager=True),
 ) -> None:
     if version:
@@ -66,8 +67,8 @@ def _main(
 
 def _resolve_template(ctx: typer.Context, name: str):
     """A built-in template, a template file, or a template saved in the workspace."""
-    from scoutsim.world.template import BUILTIN_TEMPLATES, parse_template, resolve_template
     from scoutsim.store.workspace import NAME_PATTERN
+    from scoutsim.world.template import BUILTIN_TEMPLATES, parse_template, resolve_template
 
     if name.upper() in BUILTIN_TEMPLATES or Path(name).is_file():
         return resolve_template(name)
@@ -80,8 +81,9 @@ def _resolve_template(ctx: typer.Context, name: str):
     )
 
 
-def _load_world(ctx: typer.Context, file: Optional[Path], template: Optional[str], seed: Optional[int],
-                saved: Optional[str] = None):
+def _load_world(
+    ctx: typer.Context, file: Path | None, template: str | None, seed: int | None, saved: str | None = None
+):
     from scoutsim.world import World, build_world
 
     given = sum(x is not None for x in (file, template, saved))
@@ -94,7 +96,7 @@ def _load_world(ctx: typer.Context, file: Optional[Path], template: Optional[str
     return build_world(_resolve_template(ctx, template), seed if seed is not None else 0)
 
 
-def _emit(text: str, output: Optional[Path]) -> None:
+def _emit(text: str, output: Path | None) -> None:
     """Text to stdout, or atomically to `output`."""
     if output is None:
         typer.echo(text, nl=False)
@@ -128,8 +130,10 @@ def template_check(file: Path = typer.Argument(..., help="Template JSON file to 
     from scoutsim.world.template import load_template
 
     template = load_template(file)
-    typer.echo(f"{file}: valid template {template.name!r} ({template.height}x{template.width}, "
-              f"{len(template.terrain_modifications)} modification(s), {len(template.anomalies)} anomaly(ies))")
+    typer.echo(
+        f"{file}: valid template {template.name!r} ({template.height}x{template.width}, "
+        f"{len(template.terrain_modifications)} modification(s), {len(template.anomalies)} anomaly(ies))"
+    )
 
 
 @template_app.command("list")
@@ -148,7 +152,9 @@ def template_list(ctx: typer.Context) -> None:
 
 
 @template_app.command("show")
-def template_show(ctx: typer.Context, name: str = typer.Argument(..., help="Built-in, file or saved template.")) -> None:
+def template_show(
+    ctx: typer.Context, name: str = typer.Argument(..., help="Built-in, file or saved template.")
+) -> None:
     """Print a template as JSON (with every default filled in)."""
     typer.echo(json.dumps(_resolve_template(ctx, name).to_json_dict(), indent=2))
 
@@ -170,20 +176,20 @@ def template_random(
 def template_save(
     ctx: typer.Context,
     file: Path = typer.Argument(..., help="Template JSON file."),
-    name: Optional[str] = typer.Option(None, "--name", help="Name in the workspace (default: the template's name)."),
+    name: str | None = typer.Option(None, "--name", help="Name in the workspace (default: the template's name)."),
     force: bool = typer.Option(False, "--force", help="Replace a saved template of the same name."),
 ) -> None:
     """Validate a template file and save it in the workspace."""
-    from scoutsim.world.template import load_template
-
-    from scoutsim.world.template import BUILTIN_TEMPLATES
+    from scoutsim.world.template import BUILTIN_TEMPLATES, load_template
 
     template = load_template(file)
     key = name or template.name
     if key.upper() in BUILTIN_TEMPLATES:
         raise ScoutError(f"{key!r} is the name of a built-in template; save it with --name OTHER")
-    summary = {"size": f"{template.height}x{template.width}",
-               "modifications": [m.kind for m in template.terrain_modifications]}
+    summary = {
+        "size": f"{template.height}x{template.width}",
+        "modifications": [m.kind for m in template.terrain_modifications],
+    }
     _workspace(ctx).save("template", key, template.to_json_dict(), summary, overwrite=force)
     typer.echo(f"saved template {key!r}")
 
@@ -194,10 +200,14 @@ def template_save(
 @world_app.command("build")
 def world_build(
     ctx: typer.Context,
-    template: str = typer.Option(..., "--template", "-t", help="EASY, MEDIUM, HARD, a template file or a saved template."),
-    seed: int = typer.Option(0, "--seed", "-s", min=0, help="Random seed; the world is a pure function of (template, seed)."),
-    output: Optional[Path] = typer.Option(None, "--output", "-o", help="Write the world JSON here."),
-    save: Optional[str] = typer.Option(None, "--save", help="Save the world in the workspace under this name."),
+    template: str = typer.Option(
+        ..., "--template", "-t", help="EASY, MEDIUM, HARD, a template file or a saved template."
+    ),
+    seed: int = typer.Option(
+        0, "--seed", "-s", min=0, help="Random seed; the world is a pure function of (template, seed)."
+    ),
+    output: Path | None = typer.Option(None, "--output", "-o", help="Write the world JSON here."),
+    save: str | None = typer.Option(None, "--save", help="Save the world in the workspace under this name."),
     force: bool = typer.Option(False, "--force", help="Replace a saved world of the same name."),
 ) -> None:
     """Build a world from a template and a seed."""
@@ -219,12 +229,14 @@ def world_build(
 @world_app.command("show")
 def world_show(
     ctx: typer.Context,
-    file: Optional[Path] = typer.Argument(None, help="World JSON file (or use --template/--seed or --saved)."),
-    template: Optional[str] = typer.Option(None, "--template", "-t", help="Build from this template instead."),
-    seed: Optional[int] = typer.Option(None, "--seed", "-s", min=0, help="Seed for --template (default 0)."),
-    saved: Optional[str] = typer.Option(None, "--saved", help="A world saved in the workspace."),
-    layer: str = typer.Option("Elevation", "--layer", "-l", help="Element layer to draw (name or key, e.g. water_depth)."),
-    log: Optional[Path] = typer.Option(None, "--log", help="Operation log whose path to draw."),
+    file: Path | None = typer.Argument(None, help="World JSON file (or use --template/--seed or --saved)."),
+    template: str | None = typer.Option(None, "--template", "-t", help="Build from this template instead."),
+    seed: int | None = typer.Option(None, "--seed", "-s", min=0, help="Seed for --template (default 0)."),
+    saved: str | None = typer.Option(None, "--saved", help="A world saved in the workspace."),
+    layer: str = typer.Option(
+        "Elevation", "--layer", "-l", help="Element layer to draw (name or key, e.g. water_depth)."
+    ),
+    log: Path | None = typer.Option(None, "--log", help="Operation log whose path to draw."),
 ) -> None:
     """Draw one layer of a world as a coloured grid, with the anomaly (and a path)."""
     from scoutsim.render import draw_layer
@@ -243,10 +255,16 @@ def world_show(
         data = _read_log(log)
         logged = data.get("world", {})
         if logged and (logged.get("height"), logged.get("width"), logged.get("template"), logged.get("seed")) != (
-                world.height, world.width, world.template, world.seed):
-            raise ScoutError(f"log {log} was recorded in world {logged.get('template')!r} seed {logged.get('seed')}, "
-                             f"not in the world given ({world.template!r} seed {world.seed}); "
-                             "give only --log to draw its own world")
+            world.height,
+            world.width,
+            world.template,
+            world.seed,
+        ):
+            raise ScoutError(
+                f"log {log} was recorded in world {logged.get('template')!r} seed {logged.get('seed')}, "
+                f"not in the world given ({world.template!r} seed {world.seed}); "
+                "give only --log to draw its own world"
+            )
         path = [tuple(data["start"])] + [(e["row"], e["col"]) for e in data["events"]]
     out.print(draw_layer(world, element, path, digits=out.no_color or not out.is_terminal))
 
@@ -274,7 +292,7 @@ def _read_log(path: Path) -> dict[str, Any]:
     except json.JSONDecodeError as exc:
         raise ScoutError(f"malformed JSON in log {str(path)!r}: {exc}") from None
     if not isinstance(data, dict) or data.get("format") != LOG_FORMAT:
-        raise ScoutError(f"{path} is not an operation log (expected \"format\": \"{LOG_FORMAT}\")")
+        raise ScoutError(f'{path} is not an operation log (expected "format": "{LOG_FORMAT}")')
     return data
 
 
@@ -284,20 +302,34 @@ def _read_log(path: Path) -> dict[str, Any]:
 @app.command("run")
 def run(
     ctx: typer.Context,
-    template: Optional[str] = typer.Option(None, "--template", "-t", help="EASY, MEDIUM, HARD, a template file or a saved template."),
-    world_file: Optional[Path] = typer.Option(None, "--world", help="Run in this world file instead of building one."),
-    saved_world: Optional[str] = typer.Option(None, "--saved-world", help="Run in a world saved in the workspace."),
+    template: str | None = typer.Option(
+        None, "--template", "-t", help="EASY, MEDIUM, HARD, a template file or a saved template."
+    ),
+    world_file: Path | None = typer.Option(None, "--world", help="Run in this world file instead of building one."),
+    saved_world: str | None = typer.Option(None, "--saved-world", help="Run in a world saved in the workspace."),
     goal: str = typer.Option("find-human", "--goal", "-g", help="find-human or map-water."),
     controller: str = typer.Option("random", "--controller", "-c", help="Controller: random."),
-    seed: int = typer.Option(0, "--seed", "-s", min=0, help="Seed of the world (with --template) and of the operation."),
-    sensors: str = typer.Option("elevation,water,temperature,decibel", "--sensors",
-                                help="Comma-separated sensors: elevation, water, temperature, decibel."),
-    max_actions: Optional[int] = typer.Option(None, "--max-actions", min=1, help="Stop after this many actions (off by default)."),
-    variation: int = typer.Option(2, "--variation", min=0, max=2,
-                                  help="Long-term reward: 2 (goal weight 1.5, default), 1 (goal weight 1, none at "
-                                       "health 0) or 0 (the thesis's original, goal weight 1)."),
-    log: Optional[Path] = typer.Option(None, "--log", help="Write the full event log (JSON) here."),
-    save: Optional[str] = typer.Option(None, "--save", help="Save the operation log in the workspace under this name."),
+    seed: int = typer.Option(
+        0, "--seed", "-s", min=0, help="Seed of the world (with --template) and of the operation."
+    ),
+    sensors: str = typer.Option(
+        "elevation,water,temperature,decibel",
+        "--sensors",
+        help="Comma-separated sensors: elevation, water, temperature, decibel.",
+    ),
+    max_actions: int | None = typer.Option(
+        None, "--max-actions", min=1, help="Stop after this many actions (off by default)."
+    ),
+    variation: int = typer.Option(
+        2,
+        "--variation",
+        min=0,
+        max=2,
+        help="Long-term reward: 2 (goal weight 1.5, default), 1 (goal weight 1, none at "
+        "health 0) or 0 (the thesis's original, goal weight 1).",
+    ),
+    log: Path | None = typer.Option(None, "--log", help="Write the full event log (JSON) here."),
+    save: str | None = typer.Option(None, "--save", help="Save the operation log in the workspace under this name."),
     force: bool = typer.Option(False, "--force", help="Replace a saved operation of the same name."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of a table."),
 ) -> None:
@@ -307,8 +339,9 @@ def run(
     if template is None and world_file is None and saved_world is None:
         template = "EASY"
     world = _load_world(ctx, world_file, template, seed, saved_world)
-    result = record_operation(world, controller, goal=goal, sensors=sensors, seed=seed, variation=variation,
-                              max_actions=max_actions)
+    result = record_operation(
+        world, controller, goal=goal, sensors=sensors, seed=seed, variation=variation, max_actions=max_actions
+    )
     if log is not None or save is not None:
         body = result.to_log(world)
         if log is not None:
@@ -352,18 +385,23 @@ def train_command(
     goal: str = typer.Option("find-human", "--goal", "-g", help="find-human, map-water or both (SCOUt-H)."),
     iterations: int = typer.Option(30, "--iterations", "-n", min=0, help="Training iterations (thesis: 30)."),
     memory: Path = typer.Option(..., "--memory", "-m", help="Memory file to create or to continue training."),
-    templates: str = typer.Option("EASY,MEDIUM,HARD", "--templates", help="Templates, one training operation each per iteration."),
+    templates: str = typer.Option(
+        "EASY,MEDIUM,HARD", "--templates", help="Templates, one training operation each per iteration."
+    ),
     sensors: str = typer.Option("elevation,water,temperature,decibel", "--sensors", help="Comma-separated sensors."),
     seed: int = typer.Option(0, "--seed", "-s", min=0, help="Seed of every world and operation of the run."),
-    variation: int = typer.Option(2, "--variation", min=0, max=2,
-                                  help="Long-term reward set-up (thesis 5.3.2): 2 (default), 1 or 0 (original)."),
+    variation: int = typer.Option(
+        2, "--variation", min=0, max=2, help="Long-term reward set-up (thesis 5.3.2): 2 (default), 1 or 0 (original)."
+    ),
     test_operations: int = typer.Option(20, "--test-operations", min=1, help="Iteration-test operations per template."),
-    weights: Optional[Path] = typer.Option(None, "--weights", help="SCOUt weights JSON (default: table 4.1)."),
-    curves: Optional[Path] = typer.Option(None, "--curves", help="Curves base path (.csv and .png); default beside the memory."),
+    weights: Path | None = typer.Option(None, "--weights", help="SCOUt weights JSON (default: table 4.1)."),
+    curves: Path | None = typer.Option(
+        None, "--curves", help="Curves base path (.csv and .png); default beside the memory."
+    ),
     as_json: bool = typer.Option(False, "--json", help="Print the curves as JSON at the end."),
     backend: str = typer.Option("local", "--backend", help=BACKEND_HELP + " Iteration tests fan out over it."),
-    workers: Optional[int] = typer.Option(1, "--workers", min=1, help="Local worker processes for iteration tests."),
-    address: Optional[str] = typer.Option(None, "--address", help=ADDRESS_HELP),
+    workers: int | None = typer.Option(1, "--workers", min=1, help="Local worker processes for iteration tests."),
+    address: str | None = typer.Option(None, "--address", help=ADDRESS_HELP),
 ) -> None:
     """Train a SCOUt memory; after each iteration, test it against Random (thesis 5.3).
 
@@ -371,9 +409,16 @@ def train_command(
     from scoutsim.controllers.scout.weights import ScoutWeights
     from scoutsim.experiments.training import Progress, TrainingSettings, train
 
-    settings = TrainingSettings(goal=goal, iterations=iterations, templates=tuple(t.upper() for t in _split(templates)),
-                                sensors=sensors, seed=seed, variation=variation, test_operations=test_operations,
-                                weights=ScoutWeights.load(weights) if weights else ScoutWeights())
+    settings = TrainingSettings(
+        goal=goal,
+        iterations=iterations,
+        templates=tuple(t.upper() for t in _split(templates)),
+        sensors=sensors,
+        seed=seed,
+        variation=variation,
+        test_operations=test_operations,
+        weights=ScoutWeights.load(weights) if weights else ScoutWeights(),
+    )
     settings.goals()
     curves_path = curves or memory.with_name(memory.stem + "-curves.csv")
     from scoutsim.progress import ProgressReporter
@@ -391,7 +436,8 @@ def train_command(
             f"iteration {row['iteration']:>3}: memory {row['memory_sars']:>6} SARs | goal completion "
             f"SCOUt {row['scout_goal_completion']:6.1f} % vs Random {row['random_goal_completion']:6.1f} % "
             f"({row['difference_goal_completion']:+.1f}) | actions {row['difference_actions']:+.1f} | "
-            f"health {row['difference_remaining_health']:+.1f} | energy {row['difference_remaining_energy']:+.1f}")
+            f"health {row['difference_remaining_health']:+.1f} | energy {row['difference_remaining_energy']:+.1f}"
+        )
 
     from scoutsim.experiments.runner import RunContext, batch_tester
 
@@ -404,9 +450,7 @@ def train_command(
         typer.echo(f"memory {memory}; curves {curves_path.with_suffix('.csv')} and {curves_path.with_suffix('.png')}")
 
 
-
-
-def _run_context(ctx: typer.Context, backend, memories: Optional[Path], force: bool, reporter):
+def _run_context(ctx: typer.Context, backend, memories: Path | None, force: bool, reporter):
     from scoutsim.experiments.runner import RunContext
 
     workspace = _workspace(ctx)
@@ -414,7 +458,7 @@ def _run_context(ctx: typer.Context, backend, memories: Optional[Path], force: b
     return RunContext(workspace, backend, Path(folder), reporter, force)
 
 
-def _backend(name: str, workers: Optional[int], address: Optional[str]):
+def _backend(name: str, workers: int | None, address: str | None):
     from scoutsim.experiments.backends import make_backend
 
     return make_backend(name, workers, address)
@@ -424,21 +468,25 @@ def _backend(name: str, workers: Optional[int], address: Optional[str]):
 def evaluate_command(
     ctx: typer.Context,
     goal: str = typer.Option("find-human", "--goal", "-g", help="find-human or map-water."),
-    controllers: str = typer.Option("random,heuristic", "--controllers", "-c",
-                                    help="Comma-separated: random, heuristic, heuristic-fh, heuristic-mw, scout:MEMORY[@WEIGHTS]."),
+    controllers: str = typer.Option(
+        "random,heuristic",
+        "--controllers",
+        "-c",
+        help="Comma-separated: random, heuristic, heuristic-fh, heuristic-mw, scout:MEMORY[@WEIGHTS].",
+    ),
     templates: str = typer.Option("EASY,MEDIUM,HARD", "--templates", help="Comma-separated templates."),
     worlds: int = typer.Option(200, "--worlds", min=1, help="Worlds per template."),
     per_world: int = typer.Option(5, "--per-world", min=1, help="Operations per world (start cells)."),
     seed: int = typer.Option(0, "--seed", "-s", min=0, help="Fixes every world, start cell and random choice."),
     sensors: str = typer.Option("elevation,water,temperature,decibel", "--sensors", help="Comma-separated sensors."),
-    max_actions: Optional[int] = typer.Option(None, "--max-actions", min=1, help="Action cap (off by default)."),
-    name: Optional[str] = typer.Option(None, "--name", help="Name of the stored evaluation (default: generated)."),
+    max_actions: int | None = typer.Option(None, "--max-actions", min=1, help="Action cap (off by default)."),
+    name: str | None = typer.Option(None, "--name", help="Name of the stored evaluation (default: generated)."),
     force: bool = typer.Option(False, "--force", help="Run again even if stored; replace stored results."),
-    out_csv: Optional[Path] = typer.Option(None, "--out", help="Write one CSV row per operation here."),
+    out_csv: Path | None = typer.Option(None, "--out", help="Write one CSV row per operation here."),
     as_json: bool = typer.Option(False, "--json", help="Print a JSON list of the averages instead of a table."),
     backend: str = typer.Option("local", "--backend", help=BACKEND_HELP),
-    workers: Optional[int] = typer.Option(None, "--workers", min=1, help=WORKERS_HELP),
-    address: Optional[str] = typer.Option(None, "--address", help=ADDRESS_HELP),
+    workers: int | None = typer.Option(None, "--workers", min=1, help=WORKERS_HELP),
+    address: str | None = typer.Option(None, "--address", help=ADDRESS_HELP),
 ) -> None:
     """Run every controller on identical operations; print the four averages per
     controller and template; store the per-operation rows in the workspace."""
@@ -474,27 +522,70 @@ def evaluate_command(
         taken = {e["name"] for e in workspace.experiments()}
         stem = time.strftime("eval-%Y%m%d-%H%M%S")
         key = next(c for c in [stem] + [f"{stem}-{i}" for i in range(2, 10_000)] if c not in taken)
-    spec = parse_spec({"kind": "evaluate", "name": key, "goal": goal, "templates": list(_split(templates)),
-                       "worlds": worlds, "per_world": per_world, "seed": seed, "sensors": sensors,
-                       "max_actions": max_actions, "controllers": entries})
+    spec = parse_spec(
+        {
+            "kind": "evaluate",
+            "name": key,
+            "goal": goal,
+            "templates": list(_split(templates)),
+            "worlds": worlds,
+            "per_world": per_world,
+            "seed": seed,
+            "sensors": sensors,
+            "max_actions": max_actions,
+            "controllers": entries,
+        }
+    )
     with _interruptible(), ProgressReporter(err) as bar, _backend(backend, workers, address) as runner_backend:
         rows = run_evaluate(spec, _run_context(ctx, runner_backend, None, force, bar))
     table_rows = averages(rows)
     if out_csv is not None:
         _write_json(out_csv, rows_csv(rows))
     if as_json:
-        typer.echo(json.dumps([{k: r[k] for k in ("controller", "template", "operations", "goal_completion", "actions",
-                                                  "remaining_health", "remaining_energy")} for r in table_rows]))
+        typer.echo(
+            json.dumps(
+                [
+                    {
+                        k: r[k]
+                        for k in (
+                            "controller",
+                            "template",
+                            "operations",
+                            "goal_completion",
+                            "actions",
+                            "remaining_health",
+                            "remaining_energy",
+                        )
+                    }
+                    for r in table_rows
+                ]
+            )
+        )
         return
     out.print(_averages_table(table_rows, f"{goal}: evaluation {key!r} (seed {seed})"))
 
 
 def _averages_table(rows, title: str) -> Table:
-    table = Table("controller", "template", "operations", "goal completion (%)", "actions", "remaining health",
-                  "remaining energy", title=title)
+    table = Table(
+        "controller",
+        "template",
+        "operations",
+        "goal completion (%)",
+        "actions",
+        "remaining health",
+        "remaining energy",
+        title=title,
+    )
     for r in rows:
-        table.add_row(r["controller"], r["template"], str(r["operations"]), f"{r['goal_completion']:.1f}",
-                      f"{r['actions']:.1f}", f"{r['remaining_health']:.1f}", f"{r['remaining_energy']:.1f}")
+        table.add_row(
+            r["controller"],
+            r["template"],
+            str(r["operations"]),
+            f"{r['goal_completion']:.1f}",
+            f"{r['actions']:.1f}",
+            f"{r['remaining_health']:.1f}",
+            f"{r['remaining_energy']:.1f}",
+        )
     return table
 
 
@@ -514,19 +605,28 @@ def memory_info(
     table.add_row("format", f"{info['format']} version {info['version']}")
     table.add_row("SARs", f"{info['sars']} in {info['batches']} operation(s)")
     table.add_row("elements", ", ".join(info["elements"]) or "-")
-    for label, key in (("goals", "goals"), ("templates", "templates"), ("sensor sets", "sensor_sets"),
-                       ("actions", "actions")):
+    for label, key in (
+        ("goals", "goals"),
+        ("templates", "templates"),
+        ("sensor sets", "sensor_sets"),
+        ("actions", "actions"),
+    ):
         table.add_row(label, ", ".join(f"{k}: {v}" for k, v in info[key].items()) or "-")
     training = info["progress"].get("training")
     if training:
         settings = training["settings"]
-        table.add_row("training", f"goal {settings['goal']}, {training['iterations_done']} iteration(s) done, "
-                                  f"seed {settings['seed']}, variation {settings['variation']}")
+        table.add_row(
+            "training",
+            f"goal {settings['goal']}, {training['iterations_done']} iteration(s) done, "
+            f"seed {settings['seed']}, variation {settings['variation']}",
+        )
         if training["curves"]:
             last = training["curves"][-1]
-            table.add_row("last iteration test",
-                          f"goal completion SCOUt {last['scout_goal_completion']:.1f} % vs Random "
-                          f"{last['random_goal_completion']:.1f} %")
+            table.add_row(
+                "last iteration test",
+                f"goal completion SCOUt {last['scout_goal_completion']:.1f} % vs Random "
+                f"{last['random_goal_completion']:.1f} %",
+            )
     out.print(table)
 
 
@@ -564,9 +664,9 @@ def experiment_run(
     ctx: typer.Context,
     specs: list[str] = typer.Argument(..., help="Shipped spec names or spec files, run in order."),
     backend: str = typer.Option("local", "--backend", help=BACKEND_HELP),
-    workers: Optional[int] = typer.Option(None, "--workers", min=1, help=WORKERS_HELP),
-    address: Optional[str] = typer.Option(None, "--address", help=ADDRESS_HELP),
-    memories: Optional[Path] = typer.Option(None, "--memories", help=MEMORIES_HELP),
+    workers: int | None = typer.Option(None, "--workers", min=1, help=WORKERS_HELP),
+    address: str | None = typer.Option(None, "--address", help=ADDRESS_HELP),
+    memories: Path | None = typer.Option(None, "--memories", help=MEMORIES_HELP),
     force: bool = typer.Option(False, "--force", help="Run again even if the store has the results."),
 ) -> None:
     """Run experiment specs; results go to the workspace (served from it on a re-run)."""
@@ -587,21 +687,27 @@ def tune_command(
     ctx: typer.Context,
     goal: str = typer.Option("find-human", "--goal", "-g", help="find-human or map-water."),
     memory: Path = typer.Option(..., "--memory", "-m", help="The SCOUt memory file whose weights are tuned."),
-    output: Optional[Path] = typer.Option(None, "--output", "-o", help="Weights file to write (default: beside the memory)."),
+    output: Path | None = typer.Option(
+        None, "--output", "-o", help="Weights file to write (default: beside the memory)."
+    ),
     population: int = typer.Option(10, "--population", min=2, help="Population size (thesis: 10)."),
     generations: int = typer.Option(50, "--generations", min=0, help="Generations (thesis: 50)."),
     mutants: int = typer.Option(5, "--mutants", min=0, help="Mutated children per generation (thesis: 5)."),
     crossovers: int = typer.Option(5, "--crossovers", min=0, help="Crossover children per generation (thesis: 5)."),
     elite: int = typer.Option(2, "--elite", min=0, help="Fittest individuals that always survive (thesis: 2)."),
-    mutation_probability: float = typer.Option(0.4, "--mutation-probability", min=0, max=1, help="Per gene (SPEC: 0.4)."),
+    mutation_probability: float = typer.Option(
+        0.4, "--mutation-probability", min=0, max=1, help="Per gene (SPEC: 0.4)."
+    ),
     max_actions: int = typer.Option(75, "--max-actions", min=1, help="Action cap of fitness operations (SPEC: 75)."),
-    operations: str = typer.Option("EASY=25,MEDIUM=15,HARD=10", "--operations", help="Fitness operations per template."),
+    operations: str = typer.Option(
+        "EASY=25,MEDIUM=15,HARD=10", "--operations", help="Fitness operations per template."
+    ),
     seed: int = typer.Option(0, "--seed", "-s", min=0, help="Seed of the GA and of every fitness operation."),
-    name: Optional[str] = typer.Option(None, "--name", help="Name in the results store (default: tune-<memory>-<goal>)."),
+    name: str | None = typer.Option(None, "--name", help="Name in the results store (default: tune-<memory>-<goal>)."),
     force: bool = typer.Option(False, "--force", help="Start again instead of resuming or serving stored results."),
     backend: str = typer.Option("local", "--backend", help=BACKEND_HELP),
-    workers: Optional[int] = typer.Option(None, "--workers", min=1, help=WORKERS_HELP),
-    address: Optional[str] = typer.Option(None, "--address", help=ADDRESS_HELP),
+    workers: int | None = typer.Option(None, "--workers", min=1, help=WORKERS_HELP),
+    address: str | None = typer.Option(None, "--address", help=ADDRESS_HELP),
 ) -> None:
     """GA weight tuning (thesis 4.2): evolve SCOUt's 22 weights; write the best as a
     weights file (use it as scout:MEMORY@WEIGHTS). Each generation is checkpointed in
@@ -620,11 +726,25 @@ def tune_command(
         raise ScoutError(f"memory file {str(memory)!r} does not exist")
     target = output or memory.with_name(memory.name.removesuffix(".scoutmem") + f"-{goal}.weights.json")
     key = name or f"tune-{memory.name.removesuffix('.scoutmem')}-{goal}"
-    spec = parse_spec({"kind": "tune", "name": key, "goal": goal, "memory": str(memory.resolve()),
-                       "output": str(target.resolve()), "population": population, "generations": generations,
-                       "mutants": mutants, "crossovers": crossovers, "elite": elite,
-                       "mutation_probability": mutation_probability, "max_actions": max_actions,
-                       "operations": counts, "seed": seed, "templates": list(counts)})
+    spec = parse_spec(
+        {
+            "kind": "tune",
+            "name": key,
+            "goal": goal,
+            "memory": str(memory.resolve()),
+            "output": str(target.resolve()),
+            "population": population,
+            "generations": generations,
+            "mutants": mutants,
+            "crossovers": crossovers,
+            "elite": elite,
+            "mutation_probability": mutation_probability,
+            "max_actions": max_actions,
+            "operations": counts,
+            "seed": seed,
+            "templates": list(counts),
+        }
+    )
     with _interruptible(), ProgressReporter(err) as bar, _backend(backend, workers, address) as runner_backend:
         state = run_tune(spec, _run_context(ctx, runner_backend, None, force, bar))
     typer.echo(f"best fitness {max(state['fitness']):.4f} after {state['generation']} generation(s); weights {target}")
@@ -646,8 +766,11 @@ def results_ls(ctx: typer.Context, as_json: bool = typer.Option(False, "--json",
 
 
 @results_app.command("show")
-def results_show(ctx: typer.Context, name: str = typer.Argument(..., help="Experiment name."),
-                 as_json: bool = typer.Option(False, "--json", help="Print JSON.")) -> None:
+def results_show(
+    ctx: typer.Context,
+    name: str = typer.Argument(..., help="Experiment name."),
+    as_json: bool = typer.Option(False, "--json", help="Print JSON."),
+) -> None:
     """Show an experiment's aggregates (evaluations), last curves row (training) or
     best fitness (tuning)."""
     from scoutsim.experiments.batch import averages
@@ -666,8 +789,9 @@ def results_show(ctx: typer.Context, name: str = typer.Argument(..., help="Exper
         return
     data = workspace.data(name)
     if as_json:
-        typer.echo(json.dumps({"experiment": {k: entry[k] for k in ("name", "kind", "status", "summary")},
-                               "data": data}))
+        typer.echo(
+            json.dumps({"experiment": {k: entry[k] for k in ("name", "kind", "status", "summary")}, "data": data})
+        )
         return
     table = Table("key", "value", title=f"{name} ({entry['kind']}, {entry['status']})")
     for key, value in entry["summary"].items():
@@ -680,7 +804,7 @@ def results_export(
     ctx: typer.Context,
     name: str = typer.Argument(..., help="Experiment name."),
     as_csv: bool = typer.Option(True, "--csv/--json", help="CSV of per-operation rows (default) or JSON."),
-    output: Optional[Path] = typer.Option(None, "--output", "-o", help="Write here instead of stdout."),
+    output: Path | None = typer.Option(None, "--output", "-o", help="Write here instead of stdout."),
 ) -> None:
     """Export an experiment's per-operation rows (evaluations) or curves/generations."""
     from scoutsim.experiments.evaluation import rows_csv
@@ -702,8 +826,9 @@ def results_export(
             import io
 
             buffer = io.StringIO()
-            writer = csv.DictWriter(buffer, fieldnames=[k for k in records[0] if not isinstance(records[0][k], list)],
-                                    extrasaction="ignore")
+            writer = csv.DictWriter(
+                buffer, fieldnames=[k for k in records[0] if not isinstance(records[0][k], list)], extrasaction="ignore"
+            )
             writer.writeheader()
             writer.writerows(records)
             text = buffer.getvalue()
@@ -716,7 +841,7 @@ def results_export(
 def report_command(
     ctx: typer.Context,
     experiments: list[str] = typer.Argument(..., help="Stored experiment names."),
-    out_dir: Optional[Path] = typer.Option(None, "--out", help="Report folder (default: report-<first name>)."),
+    out_dir: Path | None = typer.Option(None, "--out", help="Report folder (default: report-<first name>)."),
     title: str = typer.Option("SCOUt report", "--title", help="Title of the HTML page."),
 ) -> None:
     """Write tables, thesis-style plots (PNG) and one self-contained HTML page."""
@@ -749,8 +874,8 @@ def reproduce_command(
     quick: bool = typer.Option(False, "--quick", help="A scaled-down run (a few minutes) with every table and plot."),
     tune: bool = typer.Option(False, "--tune", help="Also run GA weight tuning (thesis 4.2)."),
     backend: str = typer.Option("local", "--backend", help=BACKEND_HELP),
-    workers: Optional[int] = typer.Option(None, "--workers", min=1, help=WORKERS_HELP),
-    address: Optional[str] = typer.Option(None, "--address", help=ADDRESS_HELP),
+    workers: int | None = typer.Option(None, "--workers", min=1, help=WORKERS_HELP),
+    address: str | None = typer.Option(None, "--address", help=ADDRESS_HELP),
     out_dir: Path = typer.Option(Path("scout-reproduction"), "--out", help="Folder for memories and the report."),
     force: bool = typer.Option(False, "--force", help="Run everything again instead of using stored results."),
 ) -> None:
@@ -763,7 +888,7 @@ def reproduce_command(
 def demo_command(
     ctx: typer.Context,
     backend: str = typer.Option("local", "--backend", help=BACKEND_HELP),
-    workers: Optional[int] = typer.Option(None, "--workers", min=1, help=WORKERS_HELP),
+    workers: int | None = typer.Option(None, "--workers", min=1, help=WORKERS_HELP),
     out_dir: Path = typer.Option(Path("scout-demo"), "--out", help="Folder for memories and the report."),
     force: bool = typer.Option(False, "--force", help="Run again instead of using stored results."),
 ) -> None:
@@ -788,8 +913,12 @@ def baseline_train(
     seed: int = typer.Option(0, "--seed", "-s", min=0, help="Seed of the envs and the learner."),
     max_steps: int = typer.Option(300, "--max-steps", min=1, help="Episode step cap (truncation)."),
     envs: int = typer.Option(4, "--envs", min=1, help="Parallel envs for PPO."),
-    step_offset: float = typer.Option(0.0, "--step-offset", help="Subtracted from each step's reward (0: the thesis's)."),
-    long_term_weight: float = typer.Option(1.0, "--long-term-weight", min=0, help="Weight of the final long-term reward."),
+    step_offset: float = typer.Option(
+        0.0, "--step-offset", help="Subtracted from each step's reward (0: the thesis's)."
+    ),
+    long_term_weight: float = typer.Option(
+        1.0, "--long-term-weight", min=0, help="Weight of the final long-term reward."
+    ),
     output: Path = typer.Option(Path("policy.zip"), "--output", "-o", help="Where to save the policy."),
 ) -> None:
     """Train a PPO or DQN policy on ScoutEnv; evaluate it with --controllers sb3:PATH."""
@@ -801,9 +930,18 @@ def baseline_train(
     from scoutsim.agent.sensors import resolve_sensors
 
     resolve_sensors(sensors)
-    settings = BaselineSettings(algo=algo.lower(), goal=goal, template=template, sensors=sensors, timesteps=timesteps,
-                                seed=seed, max_steps=max_steps, envs=envs, step_reward_offset=step_offset,
-                                long_term_weight=long_term_weight)
+    settings = BaselineSettings(
+        algo=algo.lower(),
+        goal=goal,
+        template=template,
+        sensors=sensors,
+        timesteps=timesteps,
+        seed=seed,
+        max_steps=max_steps,
+        envs=envs,
+        step_reward_offset=step_offset,
+        long_term_weight=long_term_weight,
+    )
     with _interruptible(), ProgressReporter(err, unit="step") as bar:
         bar.start(timesteps, 0, f"{algo} on {template} {goal}")
         last = [0]
@@ -823,7 +961,7 @@ def baseline_train(
 @workspace_app.command("ls")
 def workspace_ls(
     ctx: typer.Context,
-    kind: Optional[str] = typer.Option(None, "--kind", help="Only this kind: template, world or operation."),
+    kind: str | None = typer.Option(None, "--kind", help="Only this kind: template, world or operation."),
     as_json: bool = typer.Option(False, "--json", help="Print JSON instead of a table."),
 ) -> None:
     """List what the workspace holds."""
@@ -852,7 +990,7 @@ def workspace_export(
     ctx: typer.Context,
     kind: str = typer.Argument(..., help="template, world or operation."),
     name: str = typer.Argument(..., help="Saved name."),
-    output: Optional[Path] = typer.Option(None, "--output", "-o", help="Write here instead of stdout."),
+    output: Path | None = typer.Option(None, "--output", "-o", help="Write here instead of stdout."),
 ) -> None:
     """Write a saved template, world or operation log out as JSON."""
     _emit(json.dumps(_workspace(ctx).load(kind, name), separators=(",", ":")) + "\n", output)
@@ -875,15 +1013,23 @@ def workspace_rm(
 @app.command("serve")
 def serve_command(
     ctx: typer.Context,
-    host: str = typer.Option("127.0.0.1", "--host", help="Address to listen on (loopback by default; the API has "
-                                                          "no authentication, so think before widening it)."),
+    host: str = typer.Option(
+        "127.0.0.1",
+        "--host",
+        help="Address to listen on (loopback by default; the API has no authentication, so think before widening it).",
+    ),
     port: int = typer.Option(8080, "--port", min=1, max=65535, help="TCP port."),
-    memories: Optional[Path] = typer.Option(None, "--memories", help="Folder of NAME.scoutmem memories and "
-                                            "NAME.weights.json files the scout controller may use "
-                                            "(default: memories/ beside the workspace)."),
+    memories: Path | None = typer.Option(
+        None,
+        "--memories",
+        help="Folder of NAME.scoutmem memories and "
+        "NAME.weights.json files the scout controller may use "
+        "(default: memories/ beside the workspace).",
+    ),
     max_actions: int = typer.Option(5000, "--max-actions", min=1, help="Most actions one operation may take."),
-    log_level: str = typer.Option("info", "--log-level", help="uvicorn log level: critical, error, warning, "
-                                                              "info, debug."),
+    log_level: str = typer.Option(
+        "info", "--log-level", help="uvicorn log level: critical, error, warning, info, debug."
+    ),
 ) -> None:
     """Serve the web platform: the browser UI at http://HOST:PORT/ and the JSON API under /api
     (OpenAPI document at /openapi.json)."""
@@ -896,8 +1042,11 @@ def serve_command(
     application = create_app(settings)
     if host not in ("127.0.0.1", "localhost", "::1"):
         err.print(f"[yellow]warning:[/] listening on {host}: anyone who can reach it can use this workspace")
-    err.print(f"SCOUt at http://{'[' + host + ']' if ':' in host else host}:{port}/  (workspace {workspace.path}; "
-              "Ctrl-C stops)", highlight=False)
+    err.print(
+        f"SCOUt at http://{'[' + host + ']' if ':' in host else host}:{port}/  (workspace {workspace.path}; "
+        "Ctrl-C stops)",
+        highlight=False,
+    )
     try:
         uvicorn.run(application, host=host, port=port, log_level=log_level.lower())
     except OSError as exc:

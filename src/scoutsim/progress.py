@@ -30,11 +30,18 @@ class ProgressReporter:
         self.description = ""
         self._printed = -1
 
-    def __enter__(self) -> "ProgressReporter":
+    def __enter__(self) -> ProgressReporter:
         if self.terminal:
-            self._bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                                 TextColumn("{task.fields[rate]}"), TimeElapsedColumn(), TextColumn("eta"),
-                                 TimeRemainingColumn(), console=self.console)
+            self._bar = Progress(
+                TextColumn("{task.description}"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TextColumn("{task.fields[rate]}"),
+                TimeElapsedColumn(),
+                TextColumn("eta"),
+                TimeRemainingColumn(),
+                console=self.console,
+            )
             self._bar.__enter__()
         return self
 
@@ -60,8 +67,9 @@ class ProgressReporter:
         if description is not None:
             self.description = description
         if self._bar is not None:
-            self._bar.update(self._task, advance=count, description=self.description,
-                             rate=f"{self.rate():.1f} {self.unit}/s")
+            self._bar.update(
+                self._task, advance=count, description=self.description, rate=f"{self.rate():.1f} {self.unit}/s"
+            )
             return
         share = int(10 * self.done / self.total) if self.total else 0
         now = time.perf_counter()
@@ -81,6 +89,9 @@ class ProgressReporter:
             eta = "stopped"
         else:
             eta = "done" if final or self.done >= self.total else f"eta {left:.0f} s"
-        self.console.print(f"{self.description}: {self.done}/{self.total} {self.unit}s "
-                           f"({100 * self.done / max(self.total, 1):.0f} %), {rate:.1f} {self.unit}/s, {eta}",
-                           highlight=False, soft_wrap=True)
+        self.console.print(
+            f"{self.description}: {self.done}/{self.total} {self.unit}s "
+            f"({100 * self.done / max(self.total, 1):.0f} %), {rate:.1f} {self.unit}/s, {eta}",
+            highlight=False,
+            soft_wrap=True,
+        )

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Iterable
+from collections.abc import Iterable
 
 import numpy as np
 from rich.console import Group
@@ -44,8 +44,13 @@ def _digit(value: float, low: float, high: float) -> str:
     return f" {min(9, int(share * 10))}"
 
 
-def draw_layer(world: World, element: str, path: Iterable[tuple[int, int]] = (),
-               values: np.ndarray | None = None, digits: bool = False) -> Group:
+def draw_layer(
+    world: World,
+    element: str,
+    path: Iterable[tuple[int, int]] = (),
+    values: np.ndarray | None = None,
+    digits: bool = False,
+) -> Group:
     """The layer as a grid of two-character cells, darker = higher. Anomaly cells are
     red ('H' for a Human); a path is marked '··', its first cell 'S' and last 'E'.
     With `digits` (for output without colour) each other cell shows its value's
@@ -123,8 +128,10 @@ def draw_ansi(world: World, sim) -> str:
             else:
                 row.append(":" if known[r, c] else ".")
         lines.append(" ".join(row))
-    lines.append(f"health {sim.health:.1f}  energy {sim.energy:.1f}  actions {len(sim.events)}  "
-                 f"goal {sim.goal_completion() * 100:.0f} %")
+    lines.append(
+        f"health {sim.health:.1f}  energy {sim.energy:.1f}  actions {len(sim.events)}  "
+        f"goal {sim.goal_completion() * 100:.0f} %"
+    )
     return "\n".join(lines) + "\n"
 
 

@@ -62,6 +62,7 @@ ROUTES = {
 
 # ---------------- helpers ----------------
 
+
 def make_client(tmp_path: Path, **settings) -> TestClient:
     app = create_app(ServerSettings(workspace=tmp_path / "ws.sqlite", memories=tmp_path / "memories", **settings))
     return TestClient(app, raise_server_exceptions=False)
@@ -75,15 +76,17 @@ def client(tmp_path):
 
 def ok(response, status: int = 200):
     """The JSON body of a response that must have `status`."""
-    assert response.status_code == status, f"{response.request.method} {response.request.url}: " \
-                                           f"{response.status_code} {response.text[:500]}"
+    assert response.status_code == status, (
+        f"{response.request.method} {response.request.url}: {response.status_code} {response.text[:500]}"
+    )
     return response.json()
 
 
 def refused(response, status: int) -> dict:
     """The JSON error body of a refused request: {"detail": str, "errors": [...]}."""
-    assert response.status_code == status, f"{response.request.method} {response.request.url}: " \
-                                           f"{response.status_code} {response.text[:500]}"
+    assert response.status_code == status, (
+        f"{response.request.method} {response.request.url}: {response.status_code} {response.text[:500]}"
+    )
     body = response.json()
     assert isinstance(body["detail"], str) and body["detail"]
     return body
@@ -104,6 +107,7 @@ def files_under(folder: Path) -> set[Path]:
 
 # ---------------- the document ----------------
 
+
 def test_openapi_lists_exactly_the_tested_routes(client):
     document = ok(client.get("/openapi.json"))
     listed = {(method, path) for path, item in document["paths"].items() for method in item}
@@ -113,11 +117,15 @@ def test_openapi_lists_exactly_the_tested_routes(client):
 
 # ---------------- meta and UI ----------------
 
+
 def test_health_names_the_version_and_workspace(client, tmp_path):
     from scoutsim import __version__
 
-    assert ok(client.get("/api/health")) == {"status": "ok", "version": __version__,
-                                             "workspace": str(tmp_path / "ws.sqlite")}
+    assert ok(client.get("/api/health")) == {
+        "status": "ok",
+        "version": __version__,
+        "workspace": str(tmp_path / "ws.sqlite"),
+    }
 
 
 def test_index_is_html_and_plotly_is_javascript(client):
@@ -134,6 +142,7 @@ def test_index_is_html_and_plotly_is_javascript(client):
 
 # ---------------- components ----------------
 
+
 def test_components_list_every_registered_component_with_its_schema(client):
     from scoutsim.agent.sensors import SENSORS as SENSOR_REGISTRY
     from scoutsim.controllers.base import CONTROLLERS
@@ -149,8 +158,9 @@ def test_components_list_every_registered_component_with_its_schema(client):
             assert item["schema"] == as_json(cls.model_json_schema(by_alias=True))
             assert item["schema"]["type"] == "object" and item["schema"]["title"] == cls.__name__
             assert item["description"] == (cls.__doc__ or "").strip()
-    assert {m["name"]: m["elements"] for m in body["modifications"]} == \
-        {n: list(c.elements) for n, c in MODIFICATIONS.items()}
+    assert {m["name"]: m["elements"] for m in body["modifications"]} == {
+        n: list(c.elements) for n, c in MODIFICATIONS.items()
+    }
     assert [e["name"] for e in body["elements"]] == list(ELEMENTS)
     assert {e["name"] for e in body["elements"] if e["has_seed"]} == set(SEEDS.names()) & set(ELEMENTS)
     assert [s["name"] for s in body["sensors"]] == list(SENSOR_REGISTRY) == SENSORS
@@ -159,8 +169,11 @@ def test_components_list_every_registered_component_with_its_schema(client):
     assert set(served) == set(CONTROLLERS)
     assert served["policy"] is False and served["sb3"] is False
     assert all(served[n] for n in ("random", "heuristic", "heuristic-fh", "heuristic-mw", "scout"))
-    assert body["limits"] == {"max_side": MAX_SIDE, "max_cells": MAX_CELLS,
-                              "max_operation_actions": DEFAULT_MAX_OPERATION_ACTIONS}
+    assert body["limits"] == {
+        "max_side": MAX_SIDE,
+        "max_cells": MAX_CELLS,
+        "max_operation_actions": DEFAULT_MAX_OPERATION_ACTIONS,
+    }
     assert body["builtin_templates"] == list(BUILTIN_TEMPLATES)
 
 
@@ -234,6 +247,7 @@ def test_a_registered_modification_appears_in_components_and_schema_and_nothing_
 
 # ---------------- templates ----------------
 
+
 def test_template_schema_is_the_kernels_and_accepts_the_builtins(client):
     import jsonschema
 
@@ -245,9 +259,14 @@ def test_template_schema_is_the_kernels_and_accepts_the_builtins(client):
 
 def test_templates_list_builtins_and_get_fills_every_default(client):
     listing = ok(client.get("/api/templates"))
-    assert listing == [{"name": n, "source": "built-in",
-                        "summary": {"size": f"{load_builtin_template(n).height}x{load_builtin_template(n).width}"}}
-                       for n in BUILTIN_TEMPLATES]
+    assert listing == [
+        {
+            "name": n,
+            "source": "built-in",
+            "summary": {"size": f"{load_builtin_template(n).height}x{load_builtin_template(n).width}"},
+        }
+        for n in BUILTIN_TEMPLATES
+    ]
     assert [t["summary"]["size"] for t in listing] == ["8x8", "10x10", "12x12"]
     for name in BUILTIN_TEMPLATES:
         assert ok(client.get(f"/api/templates/{name}")) == as_json(load_builtin_template(name).to_json_dict())
@@ -274,8 +293,9 @@ def test_validate_names_the_field_of_each_error(client):
     assert "Coverage" in body["detail"]
 
     data = {**easy(), "height": 0, "width": "wide"}
-    fields = {e["field"] for e in refused(client.post("/api/templates/validate", json={"template": data}),
-                                          422)["errors"]}
+    fields = {
+        e["field"] for e in refused(client.post("/api/templates/validate", json={"template": data}), 422)["errors"]
+    }
     assert fields == {"template.height", "template.width"}
 
     data = easy()
@@ -334,6 +354,7 @@ def test_saving_a_template_over_an_existing_name_needs_force(client):
 
 # ---------------- worlds ----------------
 
+
 def test_building_easy_seed_3_is_the_kernels_world(client):
     expected = as_json(build_world(load_builtin_template("EASY"), 3).to_dict())
     body = ok(client.post("/api/worlds/build", json={"template": "EASY", "seed": 3}))
@@ -343,8 +364,9 @@ def test_building_easy_seed_3_is_the_kernels_world(client):
     assert ok(client.post("/api/worlds/build", json={"template": easy(), "seed": 3}))["world"] == expected
     assert ok(client.post("/api/worlds/build", json={"template": "easy", "seed": 3}))["world"] == expected
     assert ok(client.post("/api/worlds/build", json={"template": "EASY", "seed": 4}))["world"] != expected
-    assert ok(client.post("/api/worlds/build", json={"template": "EASY"}))["world"] == \
-        as_json(build_world(load_builtin_template("EASY"), 0).to_dict())
+    assert ok(client.post("/api/worlds/build", json={"template": "EASY"}))["world"] == as_json(
+        build_world(load_builtin_template("EASY"), 0).to_dict()
+    )
     refused(client.post("/api/worlds/build", json={"template": "NoSuchTemplate"}), 404)
 
 
@@ -374,8 +396,11 @@ def test_saved_worlds_round_trip_and_are_listed(client):
     assert ok(client.post("/api/worlds", json={"name": "w8", "world": world}), 201) == {"saved": "w8", "kind": "world"}
     assert ok(client.get("/api/worlds/w8")) == world
     [entry] = ok(client.get("/api/worlds"))
-    assert (entry["kind"], entry["name"], entry["summary"]) == ("world", "w8",
-                                                                {"template": "MEDIUM", "seed": 8, "size": "10x10"})
+    assert (entry["kind"], entry["name"], entry["summary"]) == (
+        "world",
+        "w8",
+        {"template": "MEDIUM", "seed": 8, "size": "10x10"},
+    )
     refused(client.get("/api/worlds/w9"), 404)
 
     before = client.get("/api/worlds/w8").content
@@ -400,34 +425,69 @@ def test_a_world_whose_layers_are_not_an_object_is_422(client, layers):
 
 # ---------------- operations ----------------
 
+
 def scout_cli(*args: str) -> dict:
-    result = subprocess.run([sys.executable, "-m", "scoutsim.cli", "run", *args, "--json"], capture_output=True,
-                            text=True, env=os.environ.copy(), timeout=120)
+    result = subprocess.run(
+        [sys.executable, "-m", "scoutsim.cli", "run", *args, "--json"],
+        capture_output=True,
+        text=True,
+        env=os.environ.copy(),
+        timeout=120,
+    )
     assert result.returncode == 0, result.stderr
     return json.loads(result.stdout)
 
 
-@pytest.mark.parametrize("request_body, cli_args", [
-    ({"template": "EASY", "seed": 3}, ["--template", "EASY", "--seed", "3"]),
-    ({"template": "MEDIUM", "seed": 5, "goal": "map-water", "controller": "heuristic-fh", "variation": 1,
-      "sensors": ["elevation", "water"]},
-     ["--template", "MEDIUM", "--seed", "5", "--goal", "map-water", "--controller", "heuristic-fh",
-      "--variation", "1", "--sensors", "elevation,water"]),
-], ids=["easy-random", "medium-heuristic-fh"])
+@pytest.mark.parametrize(
+    "request_body, cli_args",
+    [
+        ({"template": "EASY", "seed": 3}, ["--template", "EASY", "--seed", "3"]),
+        (
+            {
+                "template": "MEDIUM",
+                "seed": 5,
+                "goal": "map-water",
+                "controller": "heuristic-fh",
+                "variation": 1,
+                "sensors": ["elevation", "water"],
+            },
+            [
+                "--template",
+                "MEDIUM",
+                "--seed",
+                "5",
+                "--goal",
+                "map-water",
+                "--controller",
+                "heuristic-fh",
+                "--variation",
+                "1",
+                "--sensors",
+                "elevation,water",
+            ],
+        ),
+    ],
+    ids=["easy-random", "medium-heuristic-fh"],
+)
 def test_an_operation_is_the_same_as_the_clis(client, request_body, cli_args):
     body = ok(client.post("/api/operations/run", json=request_body))
     cli = scout_cli(*cli_args)
     assert body["summary"] == {k: cli[k] for k in body["summary"]}
-    assert set(body["summary"]) >= {"goal_completion", "actions", "remaining_health", "remaining_energy",
-                                    "end_reason"}
+    assert set(body["summary"]) >= {"goal_completion", "actions", "remaining_health", "remaining_energy", "end_reason"}
     log = body["log"]
-    assert (log["template"], log["seed"], log["goal"], log["controller"], log["sensors"]) == \
-        (cli["template"], cli["seed"], cli["goal"], cli["controller"], cli["sensors"])
+    assert (log["template"], log["seed"], log["goal"], log["controller"], log["sensors"]) == (
+        cli["template"],
+        cli["seed"],
+        cli["goal"],
+        cli["controller"],
+        cli["sensors"],
+    )
     assert log["summary"] == body["summary"]
     assert len(log["events"]) == body["summary"]["actions"]
     assert body["name"] is None
-    assert log["world"] == as_json(build_world(load_builtin_template(request_body["template"]),
-                                               request_body["seed"]).to_dict())
+    assert log["world"] == as_json(
+        build_world(load_builtin_template(request_body["template"]), request_body["seed"]).to_dict()
+    )
     assert ok(client.get("/api/operations")) == []  # not saved
 
 
@@ -458,10 +518,14 @@ def replay_masks(request_body: dict):
     return list(sim.element_types), masks, actions, sim.internal_map
 
 
-@pytest.mark.parametrize("request_body", [
-    {"template": "EASY", "seed": 3},
-    {"template": "HARD", "seed": 11, "goal": "map-water", "controller": "heuristic-mw"},
-], ids=["easy-random", "hard-heuristic-mw"])
+@pytest.mark.parametrize(
+    "request_body",
+    [
+        {"template": "EASY", "seed": 3},
+        {"template": "HARD", "seed": 11, "goal": "map-water", "controller": "heuristic-mw"},
+    ],
+    ids=["easy-random", "hard-heuristic-mw"],
+)
 def test_knowledge_is_the_internal_map_replayed_event_by_event(client, request_body):
     body = ok(client.post("/api/operations/run", json=request_body))
     knowledge, events = body["knowledge"], body["log"]["events"]
@@ -495,8 +559,13 @@ def test_saved_operations_are_listed_fetchable_and_replayable(client):
     assert run["name"] == "op-3"
     [entry] = ok(client.get("/api/operations"))
     assert entry["name"] == "op-3" and entry["kind"] == "operation"
-    assert entry["summary"] == {"template": "EASY", "seed": 3, "goal": "find-human", "controller": "random",
-                                **run["summary"]}
+    assert entry["summary"] == {
+        "template": "EASY",
+        "seed": 3,
+        "goal": "find-human",
+        "controller": "random",
+        **run["summary"],
+    }
     assert ok(client.get("/api/operations/op-3")) == run["log"]
     assert ok(client.get("/api/operations/op-3/knowledge")) == run["knowledge"]
     refused(client.get("/api/operations/op-4"), 404)
@@ -531,8 +600,12 @@ def test_max_actions_stops_an_operation_and_is_capped(tmp_path):
         assert short["knowledge"]["events"] == 3
         body = refused(client.post("/api/operations/run", json={"template": "HARD", "max_actions": 51}), 422)
         assert "50" in body["detail"]
-        capped = ok(client.post("/api/operations/run", json={"template": "HARD", "seed": 1,
-                                                               "controller": "heuristic-mw", "goal": "map-water"}))
+        capped = ok(
+            client.post(
+                "/api/operations/run",
+                json={"template": "HARD", "seed": 1, "controller": "heuristic-mw", "goal": "map-water"},
+            )
+        )
         assert capped["summary"]["actions"] <= 50
 
 
@@ -552,8 +625,14 @@ def make_memory(folder: Path, name: str = "m") -> Path:
     for seed in range(2):
         world = build_world(load_builtin_template("EASY"), seed)
         result = run_operation(Simulation(world, agent, get_goal("find-human"), seed=seed), make_controller("random"))
-        memory.append([(encode_sars(result.state_action_rewards(), sensors),
-                        {"goal": "find-human", "template": "EASY", "sensors": sensors})])
+        memory.append(
+            [
+                (
+                    encode_sars(result.state_action_rewards(), sensors),
+                    {"goal": "find-human", "template": "EASY", "sensors": sensors},
+                )
+            ]
+        )
     return path
 
 
@@ -589,8 +668,14 @@ def test_the_scout_controller_runs_a_memory_from_the_memories_folder(client, tmp
     # the same operation with the kernel directly
     agent = default_agent(resolve_sensors(",".join(SENSORS)))
     goal = get_goal("find-human")
-    sim = Simulation(build_world(load_builtin_template("EASY"), 3), agent, goal, seed=3, rewards=variation(2),
-                     max_actions=DEFAULT_MAX_OPERATION_ACTIONS)
+    sim = Simulation(
+        build_world(load_builtin_template("EASY"), 3),
+        agent,
+        goal,
+        seed=3,
+        rewards=variation(2),
+        max_actions=DEFAULT_MAX_OPERATION_ACTIONS,
+    )
     controller = make_controller(f"scout:{path}", ControllerContext(goal.name, tuple(s.name for s in agent.sensors)))
     assert run["summary"] == as_json(run_operation(sim, controller).summary)
     assert ok(client.get("/api/operations/scouted/knowledge")) == run["knowledge"]
@@ -599,8 +684,9 @@ def test_the_scout_controller_runs_a_memory_from_the_memories_folder(client, tmp
     refused(client.post("/api/operations/run", json={"template": "EASY", "memory": "m"}), 422)
 
 
-@pytest.mark.parametrize("controller", ["policy", "policy:tests.policies:AlwaysScan", "sb3", "sb3:/tmp/model.zip",
-                                        "no-such-controller"])
+@pytest.mark.parametrize(
+    "controller", ["policy", "policy:tests.policies:AlwaysScan", "sb3", "sb3:/tmp/model.zip", "no-such-controller"]
+)
 def test_controllers_that_load_code_or_files_are_not_served(client, controller):
     body = refused(client.post("/api/operations/run", json={"template": "EASY", "controller": controller}), 422)
     assert "not served" in body["detail"]
@@ -609,10 +695,14 @@ def test_controllers_that_load_code_or_files_are_not_served(client, controller):
 
 
 def test_bad_goals_and_sensors_are_422(client):
-    assert "goal" in refused(client.post("/api/operations/run", json={"template": "EASY", "goal": "find-cat"}),
-                             422)["detail"]
-    assert "sensor" in refused(client.post("/api/operations/run", json={"template": "EASY", "sensors": ["sonar"]}),
-                               422)["detail"]
+    assert (
+        "goal"
+        in refused(client.post("/api/operations/run", json={"template": "EASY", "goal": "find-cat"}), 422)["detail"]
+    )
+    assert (
+        "sensor"
+        in refused(client.post("/api/operations/run", json={"template": "EASY", "sensors": ["sonar"]}), 422)["detail"]
+    )
     refused(client.post("/api/operations/run", json={"template": "EASY", "sensors": []}), 422)
     refused(client.post("/api/operations/run", json={"template": "EASY", "variation": 3}), 422)
 
@@ -624,17 +714,35 @@ MEASURES = ("goal_completion", "actions", "remaining_health", "remaining_energy"
 
 def evaluation_rows() -> list[list[dict]]:
     """Two stored units of hand-made evaluation rows (the shape run_batch writes)."""
+
     def row(controller, template, index, completion, actions, health, energy):
-        return {"controller": controller, "goal": "find-human", "template": template, "world_index": index,
-                "operation_index": 0, "world_seed": 100 + index, "seed": 200 + index,
-                "goal_completion": completion, "actions": actions, "remaining_health": health,
-                "remaining_energy": energy, "end_reason": "goal" if completion else "energy"}
+        return {
+            "controller": controller,
+            "goal": "find-human",
+            "template": template,
+            "world_index": index,
+            "operation_index": 0,
+            "world_seed": 100 + index,
+            "seed": 200 + index,
+            "goal_completion": completion,
+            "actions": actions,
+            "remaining_health": health,
+            "remaining_energy": energy,
+            "end_reason": "goal" if completion else "energy",
+        }
 
     return [
-        [row("Random", "HARD", 0, 0.0, 90, 50.0, 0.0), row("Random", "EASY", 0, 100.0, 10, 100.0, 80.0),
-         row("Heuristic", "EASY", 0, 100.0, 6, 100.0, 90.0)],
-        [row("Random", "EASY", 1, 0.0, 30, 70.0, 20.0), row("Heuristic", "EASY", 1, 100.0, 8, 90.0, 85.5),
-         row("Heuristic", "HARD", 0, 100.0, 40, 25.0, 10.0), row("Random", "HARD", 1, 0.0, 60, 0.0, 30.0)],
+        [
+            row("Random", "HARD", 0, 0.0, 90, 50.0, 0.0),
+            row("Random", "EASY", 0, 100.0, 10, 100.0, 80.0),
+            row("Heuristic", "EASY", 0, 100.0, 6, 100.0, 90.0),
+        ],
+        [
+            row("Random", "EASY", 1, 0.0, 30, 70.0, 20.0),
+            row("Heuristic", "EASY", 1, 100.0, 8, 90.0, 85.5),
+            row("Heuristic", "HARD", 0, 100.0, 40, 25.0, 10.0),
+            row("Random", "HARD", 1, 0.0, 60, 0.0, 30.0),
+        ],
     ]
 
 
@@ -660,16 +768,23 @@ def test_experiments_are_listed_with_their_status(client, tmp_path):
     store_experiments(tmp_path / "ws.sqlite")
     listing = ok(client.get("/api/experiments"))
     assert [(e["name"], e["kind"], e["status"], e["description"]) for e in listing] == [
-        ("hand", "evaluate", "done", "hand-made rows"), ("half", "evaluate", "running", ""),
-        ("training", "train", "running", ""), ("tuning", "tune", "running", "")]
+        ("hand", "evaluate", "done", "hand-made rows"),
+        ("half", "evaluate", "running", ""),
+        ("training", "train", "running", ""),
+        ("tuning", "tune", "running", ""),
+    ]
     assert listing[0]["finished"] is not None and listing[1]["finished"] is None
 
 
 def test_an_evaluation_table_is_the_average_of_its_rows(client, tmp_path):
     store_experiments(tmp_path / "ws.sqlite")
     body = ok(client.get("/api/experiments/hand"))
-    assert (body["name"], body["kind"], body["status"], body["summary"]) == ("hand", "evaluate", "done",
-                                                                             {"operations": 7})
+    assert (body["name"], body["kind"], body["status"], body["summary"]) == (
+        "hand",
+        "evaluate",
+        "done",
+        {"operations": 7},
+    )
     assert body["spec"]["description"] == "hand-made rows"
     assert body["operations"] == 7
     rows = [r for unit in evaluation_rows() for r in unit]
@@ -677,21 +792,48 @@ def test_an_evaluation_table_is_the_average_of_its_rows(client, tmp_path):
     for template in ("EASY", "HARD"):  # difficulty order, then first-seen controller order
         for controller in ("Random", "Heuristic"):
             group = [r for r in rows if (r["controller"], r["template"]) == (controller, template)]
-            expected.append({"controller": controller, "template": template, "operations": len(group),
-                             **{m: sum(r[m] for r in group) / len(group) for m in MEASURES}})
+            expected.append(
+                {
+                    "controller": controller,
+                    "template": template,
+                    "operations": len(group),
+                    **{m: sum(r[m] for r in group) / len(group) for m in MEASURES},
+                }
+            )
     assert len(body["table"]) == len(expected)
     for got, want in zip(body["table"], expected):
         assert got == pytest.approx(want)
     # hand-checked figures for two cells of the table
-    assert body["table"][0] == {"controller": "Random", "template": "EASY", "operations": 2, "goal_completion": 50.0,
-                                "actions": 20.0, "remaining_health": 85.0, "remaining_energy": 50.0}
-    assert body["table"][3] == {"controller": "Heuristic", "template": "HARD", "operations": 1,
-                                "goal_completion": 100.0, "actions": 40.0, "remaining_health": 25.0,
-                                "remaining_energy": 10.0}
+    assert body["table"][0] == {
+        "controller": "Random",
+        "template": "EASY",
+        "operations": 2,
+        "goal_completion": 50.0,
+        "actions": 20.0,
+        "remaining_health": 85.0,
+        "remaining_energy": 50.0,
+    }
+    assert body["table"][3] == {
+        "controller": "Heuristic",
+        "template": "HARD",
+        "operations": 1,
+        "goal_completion": 100.0,
+        "actions": 40.0,
+        "remaining_health": 25.0,
+        "remaining_energy": 10.0,
+    }
     overall = {o["controller"]: o for o in body["overall"]}
-    assert overall["Random"] == pytest.approx({"controller": "Random", "template": "all", "operations": 4,
-                                               "goal_completion": 25.0, "actions": 47.5, "remaining_health": 55.0,
-                                               "remaining_energy": 32.5})
+    assert overall["Random"] == pytest.approx(
+        {
+            "controller": "Random",
+            "template": "all",
+            "operations": 4,
+            "goal_completion": 25.0,
+            "actions": 47.5,
+            "remaining_health": 55.0,
+            "remaining_energy": 32.5,
+        }
+    )
     assert overall["Heuristic"]["operations"] == 3
     assert overall["Heuristic"]["remaining_energy"] == pytest.approx((90.0 + 85.5 + 10.0) / 3)
 
@@ -709,10 +851,17 @@ def test_a_real_evaluation_is_served_with_its_averages(client, tmp_path):
     from scoutsim.store.workspace import Workspace
 
     ctx = RunContext(Workspace(tmp_path / "ws.sqlite"), SerialBackend(), tmp_path / "memories")
-    spec = parse_spec({"kind": "evaluate", "name": "tiny-eval", "goal": "find-human", "worlds": 1, "per_world": 2,
-                       "templates": ["EASY", "MEDIUM"],
-                       "controllers": [{"label": "Random", "spec": "random"},
-                                       {"label": "HFH", "spec": "heuristic-fh"}]})
+    spec = parse_spec(
+        {
+            "kind": "evaluate",
+            "name": "tiny-eval",
+            "goal": "find-human",
+            "worlds": 1,
+            "per_world": 2,
+            "templates": ["EASY", "MEDIUM"],
+            "controllers": [{"label": "Random", "spec": "random"}, {"label": "HFH", "spec": "heuristic-fh"}],
+        }
+    )
     rows = run_spec(spec, ctx)
     body = ok(client.get("/api/experiments/tiny-eval"))
     assert body["operations"] == len(rows) == 8
@@ -722,7 +871,11 @@ def test_a_real_evaluation_is_served_with_its_averages(client, tmp_path):
         for m in MEASURES:
             assert entry[m] == pytest.approx(sum(r[m] for r in group) / len(group))
     assert [(e["controller"], e["template"]) for e in body["table"]] == [
-        ("Random", "EASY"), ("HFH", "EASY"), ("Random", "MEDIUM"), ("HFH", "MEDIUM")]
+        ("Random", "EASY"),
+        ("HFH", "EASY"),
+        ("Random", "MEDIUM"),
+        ("HFH", "MEDIUM"),
+    ]
 
 
 def test_an_experiment_report_is_an_html_page_once_it_has_finished(client, tmp_path):
@@ -740,6 +893,7 @@ def test_an_experiment_report_is_an_html_page_once_it_has_finished(client, tmp_p
 
 # ---------------- bad requests ----------------
 
+
 @pytest.fixture
 def saved(client, tmp_path):
     """A saved template, world and operation, with their bytes as served, and a
@@ -753,9 +907,19 @@ def saved(client, tmp_path):
 
 
 def snapshot(client, tmp_path) -> dict:
-    served = {path: client.get(path).content for path in (
-        "/api/templates/keep-template", "/api/worlds/keep-world", "/api/operations/keep-operation",
-        "/api/templates", "/api/worlds", "/api/operations", "/api/memories", "/api/experiments")}
+    served = {
+        path: client.get(path).content
+        for path in (
+            "/api/templates/keep-template",
+            "/api/worlds/keep-world",
+            "/api/operations/keep-operation",
+            "/api/templates",
+            "/api/worlds",
+            "/api/operations",
+            "/api/memories",
+            "/api/experiments",
+        )
+    }
     outside = files_under(tmp_path.parent) - files_under(tmp_path) - {tmp_path}
     return {"served": served, "outside": outside}
 
@@ -779,15 +943,21 @@ def test_oversized_grids_are_refused(client, tmp_path, saved):
     assert MAX_SIDE * MAX_SIDE <= MAX_CELLS  # so the per-side cap is the one a request meets
 
     big = {**easy(), "height": 300}
-    for path, body in (("/api/worlds/build", {"template": big}), ("/api/templates/validate", {"template": big}),
-                       ("/api/templates", {"name": "big", "template": big}),
-                       ("/api/operations/run", {"template": big, "save": "big"})):
+    for path, body in (
+        ("/api/worlds/build", {"template": big}),
+        ("/api/templates/validate", {"template": big}),
+        ("/api/templates", {"name": "big", "template": big}),
+        ("/api/operations/run", {"template": big, "save": "big"}),
+    ):
         reply = refused(client.post(path, json=body), 422)
         assert "256" in reply["detail"], path
         assert any(e["field"].endswith("height") for e in reply["errors"]), (path, reply["errors"])
     world = json.loads(saved["served"]["/api/worlds/keep-world"])
-    tall = {**world, "height": 300, "layers": {k: [row for _ in range(38) for row in v][:300]
-                                               for k, v in world["layers"].items()}}
+    tall = {
+        **world,
+        "height": 300,
+        "layers": {k: [row for _ in range(38) for row in v][:300] for k, v in world["layers"].items()},
+    }
     assert "300x8" in refused(client.post("/api/worlds", json={"name": "tall", "world": tall}), 422)["detail"]
     assert_unchanged(client, tmp_path, saved)
 
@@ -795,9 +965,12 @@ def test_oversized_grids_are_refused(client, tmp_path, saved):
 def test_unknown_components_are_named(client, tmp_path, saved):
     data = easy()
     data["terrain-modifications"][0]["terrain-modification"] = "Lava Modification"
-    for path, body in (("/api/templates/validate", {"template": data}), ("/api/worlds/build", {"template": data}),
-                       ("/api/templates", {"name": "keep-template", "template": data, "force": True}),
-                       ("/api/operations/run", {"template": data, "save": "lava"})):
+    for path, body in (
+        ("/api/templates/validate", {"template": data}),
+        ("/api/worlds/build", {"template": data}),
+        ("/api/templates", {"name": "keep-template", "template": data, "force": True}),
+        ("/api/operations/run", {"template": data, "save": "lava"}),
+    ):
         reply = refused(client.post(path, json=body), 422)
         assert "Lava Modification" in reply["detail"], path
         assert "Water Pool Modification" in reply["detail"]  # the known ones are listed
@@ -813,8 +986,17 @@ def test_unknown_components_are_named(client, tmp_path, saved):
     assert_unchanged(client, tmp_path, saved)
 
 
-@pytest.mark.parametrize("path", ["/api/templates/validate", "/api/templates", "/api/worlds/random",
-                                  "/api/worlds/build", "/api/worlds", "/api/operations/run"])
+@pytest.mark.parametrize(
+    "path",
+    [
+        "/api/templates/validate",
+        "/api/templates",
+        "/api/worlds/random",
+        "/api/worlds/build",
+        "/api/worlds",
+        "/api/operations/run",
+    ],
+)
 def test_malformed_json_is_400(client, tmp_path, saved, path):
     for text in (b'{"template": ', b"{'name': 'x'}", b"not json at all", b'{"name": "keep-world", "world": {]}'):
         body = refused(client.post(path, content=text, headers={"content-type": "application/json"}), 400)
@@ -826,25 +1008,35 @@ def test_names_that_look_like_paths_are_refused(client, tmp_path, saved):
     world = json.loads(saved["served"]["/api/worlds/keep-world"])
     template = {**easy(), "name": "../evil"}
     for path, body in (
-            ("/api/templates", {"name": "../evil", "template": easy(), "force": True}),
-            ("/api/templates", {"template": template, "force": True}),
-            ("/api/templates", {"name": "..", "template": easy()}),
-            ("/api/worlds", {"name": "../evil", "world": world, "force": True}),
-            ("/api/worlds", {"name": "/tmp/evil", "world": world}),
-            ("/api/worlds", {"name": "keep-world/../../evil", "world": world, "force": True}),
-            ("/api/operations/run", {"template": "EASY", "save": "../evil", "force": True}),
-            ("/api/operations/run", {"template": "../evil"}),
-            ("/api/operations/run", {"world": "../evil"}),
-            ("/api/operations/run", {"template": "EASY", "controller": "scout", "memory": "../evil"}),
-            ("/api/operations/run", {"template": "EASY", "controller": "scout", "memory": "../../ws"}),
-            ("/api/worlds/build", {"template": "../keep-template"})):
+        ("/api/templates", {"name": "../evil", "template": easy(), "force": True}),
+        ("/api/templates", {"template": template, "force": True}),
+        ("/api/templates", {"name": "..", "template": easy()}),
+        ("/api/worlds", {"name": "../evil", "world": world, "force": True}),
+        ("/api/worlds", {"name": "/tmp/evil", "world": world}),
+        ("/api/worlds", {"name": "keep-world/../../evil", "world": world, "force": True}),
+        ("/api/operations/run", {"template": "EASY", "save": "../evil", "force": True}),
+        ("/api/operations/run", {"template": "../evil"}),
+        ("/api/operations/run", {"world": "../evil"}),
+        ("/api/operations/run", {"template": "EASY", "controller": "scout", "memory": "../evil"}),
+        ("/api/operations/run", {"template": "EASY", "controller": "scout", "memory": "../../ws"}),
+        ("/api/worlds/build", {"template": "../keep-template"}),
+    ):
         response = client.post(path, json=body)
         assert 400 <= response.status_code < 500, (path, body, response.status_code, response.text[:300])
         assert "invalid name" in response.json()["detail"], (path, body)
-    for path in ("/api/worlds/..evil", "/api/templates/..evil", "/api/operations/..evil",
-                 "/api/operations/..evil/knowledge", "/api/experiments/..evil", "/api/experiments/..evil/report",
-                 "/api/worlds/%2E%2E%2Fevil", "/api/worlds/..%2Fevil", "/api/templates/..%2F..%2Fevil",
-                 "/api/worlds/../evil", "/api/worlds/.hidden"):
+    for path in (
+        "/api/worlds/..evil",
+        "/api/templates/..evil",
+        "/api/operations/..evil",
+        "/api/operations/..evil/knowledge",
+        "/api/experiments/..evil",
+        "/api/experiments/..evil/report",
+        "/api/worlds/%2E%2E%2Fevil",
+        "/api/worlds/..%2Fevil",
+        "/api/templates/..%2F..%2Fevil",
+        "/api/worlds/../evil",
+        "/api/worlds/.hidden",
+    ):
         response = client.get(path)
         assert 400 <= response.status_code < 500, (path, response.status_code, response.text[:300])
     assert_unchanged(client, tmp_path, saved)
@@ -870,7 +1062,7 @@ def test_a_body_over_the_limit_is_413(tmp_path):
         def chunks():  # no Content-Length: the limit is counted as the body arrives
             text = json.dumps(big_world).encode()
             for start in range(0, len(text), 4096):
-                yield text[start:start + 4096]
+                yield text[start : start + 4096]
 
         response = client.post("/api/worlds", content=chunks(), headers={"content-type": "application/json"})
         assert "content-length" not in {k.lower() for k in response.request.headers}

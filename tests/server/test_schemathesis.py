@@ -45,8 +45,11 @@ SEEDED_EXAMPLES = int(os.environ.get("SCOUT_SCHEMATHESIS_SEEDED_EXAMPLES", 25))
 """Examples per operation; raise them through the environment for a longer search."""
 
 _FOLDER = tempfile.TemporaryDirectory(prefix="scout-schemathesis-")
-_APP = create_app(ServerSettings(workspace=Path(_FOLDER.name) / "ws.sqlite",
-                                 memories=Path(_FOLDER.name) / "memories", max_operation_actions=200))
+_APP = create_app(
+    ServerSettings(
+        workspace=Path(_FOLDER.name) / "ws.sqlite", memories=Path(_FOLDER.name) / "memories", max_operation_actions=200
+    )
+)
 
 
 def _load():
@@ -58,9 +61,17 @@ def _load():
 schema = _load()
 seeded = _load().include(path_regex=r"^/api/(templates|worlds|operations)")  # its own hooks
 
-SETTINGS = dict(deadline=None, derandomize=True, database=None,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much,
-                                       HealthCheck.data_too_large, HealthCheck.function_scoped_fixture])
+SETTINGS = dict(
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[
+        HealthCheck.too_slow,
+        HealthCheck.filter_too_much,
+        HealthCheck.data_too_large,
+        HealthCheck.function_scoped_fixture,
+    ],
+)
 STATUSES: dict[str, Counter] = defaultdict(Counter)
 """Status codes answered per operation, by the first run."""
 
@@ -83,8 +94,9 @@ def _workspace():
         from fastapi.testclient import TestClient
 
         with TestClient(_APP) as client:
-            reply = client.post("/api/operations/run", json={"world": SAVED["worlds"], "seed": 1,
-                                                             "save": SAVED["operations"]})
+            reply = client.post(
+                "/api/operations/run", json={"world": SAVED["worlds"], "seed": 1, "save": SAVED["operations"]}
+            )
             assert reply.status_code == 200, reply.text
     yield
     _FOLDER.cleanup()
@@ -96,16 +108,29 @@ VALID_BODIES: dict[str, list[dict[str, Any]]] = {
     "/api/worlds/build": [{"template": TEMPLATE, "seed": 2}, {"template": SAVED["templates"], "seed": 2}],
     "/api/worlds/random": [{"name": "R", "height": 6, "width": 7, "seed": 3}],
     "/api/worlds": [{"name": "fuzz-saved", "world": WORLD, "force": True}],
-    "/api/operations/run": [{"template": TEMPLATE, "seed": 4, "max_actions": 40},
-                            {"world": SAVED["worlds"], "seed": 4, "goal": "map-water", "controller": "heuristic-mw",
-                             "max_actions": 40, "save": "fuzz-run", "force": True}],
+    "/api/operations/run": [
+        {"template": TEMPLATE, "seed": 4, "max_actions": 40},
+        {
+            "world": SAVED["worlds"],
+            "seed": 4,
+            "goal": "map-water",
+            "controller": "heuristic-mw",
+            "max_actions": 40,
+            "save": "fuzz-run",
+            "force": True,
+        },
+    ],
 }
 
 JSON_VALUES = st.recursive(
-    st.none() | st.booleans() | st.integers(-10**6, 10**6) | st.floats(allow_nan=False, allow_infinity=False)
+    st.none()
+    | st.booleans()
+    | st.integers(-(10**6), 10**6)
+    | st.floats(allow_nan=False, allow_infinity=False)
     | st.text(max_size=8),
     lambda children: st.lists(children, max_size=3) | st.dictionaries(st.text(max_size=6), children, max_size=3),
-    max_leaves=6)
+    max_leaves=6,
+)
 
 
 def _places(value: Any, prefix: tuple = (), depth: int = 3):
@@ -135,8 +160,7 @@ _DROP = object()
 
 def _variants(body: dict):
     places = sorted(set(_places(body)), key=repr)
-    return st.tuples(st.sampled_from(places), st.just(_DROP) | JSON_VALUES).map(
-        lambda pv: _replace(body, *pv))
+    return st.tuples(st.sampled_from(places), st.just(_DROP) | JSON_VALUES).map(lambda pv: _replace(body, *pv))
 
 
 @seeded.hook
@@ -156,6 +180,7 @@ def flatmap_path_parameters(context, path_parameters):
 
 
 # ---------------- the runs ----------------
+
 
 def _call(case):
     with warnings.catch_warnings():

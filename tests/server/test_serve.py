@@ -21,9 +21,24 @@ def _free_port() -> int:
 def test_scout_serve_listens_on_loopback_serves_the_workspace_and_stops_on_ctrl_c(tmp_path):
     port = _free_port()
     workspace = tmp_path / "ws.sqlite"
-    server = subprocess.Popen([sys.executable, "-m", "scoutsim.cli", "--workspace", str(workspace), "serve",
-                               "--port", str(port), "--log-level", "warning"],
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=os.environ.copy())
+    server = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "scoutsim.cli",
+            "--workspace",
+            str(workspace),
+            "serve",
+            "--port",
+            str(port),
+            "--log-level",
+            "warning",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=os.environ.copy(),
+    )
     try:
         base = f"http://127.0.0.1:{port}"
         deadline = time.monotonic() + 60
@@ -36,15 +51,21 @@ def test_scout_serve_listens_on_loopback_serves_the_workspace_and_stops_on_ctrl_
                 assert time.monotonic() < deadline, "scout serve did not answer within 60 s"
                 time.sleep(0.2)
         assert health["status"] == "ok" and health["workspace"] == str(workspace)
-        listening = subprocess.run(["ss", "-ltnH", f"sport = :{port}"], capture_output=True, text=True,
-                                   check=True).stdout.split("\n")
+        listening = subprocess.run(
+            ["ss", "-ltnH", f"sport = :{port}"], capture_output=True, text=True, check=True
+        ).stdout.split("\n")
         addresses = {line.split()[3] for line in listening if line.strip()}
         assert addresses == {f"127.0.0.1:{port}"}
         page = httpx.get(base + "/", timeout=10)
         assert page.status_code == 200 and "/static/app.js" in page.text
-        saved = httpx.post(base + "/api/worlds", timeout=30, json={
-            "name": "kept", "world": httpx.post(base + "/api/worlds/build", json={"template": "EASY"},
-                                                timeout=30).json()["world"]})
+        saved = httpx.post(
+            base + "/api/worlds",
+            timeout=30,
+            json={
+                "name": "kept",
+                "world": httpx.post(base + "/api/worlds/build", json={"template": "EASY"}, timeout=30).json()["world"],
+            },
+        )
         assert saved.status_code == 201
     finally:
         server.send_signal(signal.SIGINT)

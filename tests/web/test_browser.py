@@ -135,11 +135,20 @@ def test_template_forms_field_error_then_world(server, page):
     page.fill("#review-seed", "4")
     page.click("#build-world")
     page.wait_for_selector("#display .nsewdrag")
-    expected = build_world(parse_template({
-        "name": "FormWorld", "height": 12, "width": 10, "scale": 10,
-        "elements": ["Elevation", "Water Depth", "Temperature"],
-        "terrain-modifications": [{"terrain-modification": "Water Pool Modification", "Coverage": 12}],
-        "anomalies": [{"anomaly": "Human"}]}), 4)
+    expected = build_world(
+        parse_template(
+            {
+                "name": "FormWorld",
+                "height": 12,
+                "width": 10,
+                "scale": 10,
+                "elements": ["Elevation", "Water Depth", "Temperature"],
+                "terrain-modifications": [{"terrain-modification": "Water Pool Modification", "Coverage": 12}],
+                "anomalies": [{"anomaly": "Human"}],
+            }
+        ),
+        4,
+    )
     assert page.inner_text("#legend-name") == "FormWorld"
     assert page.inner_text("#legend-size").startswith("12 × 10 cells")
     elevation = expected.layers["Elevation"]
@@ -170,8 +179,11 @@ def test_template_forms_field_error_then_world(server, page):
 
 
 def test_replay_an_operation_by_one_and_ten(server, page):
-    reply = httpx.post(server.url + "/api/operations/run",
-                       json={"template": "EASY", "seed": 0, "controller": "random", "save": "replay-op"}, timeout=60)
+    reply = httpx.post(
+        server.url + "/api/operations/run",
+        json={"template": "EASY", "seed": 0, "controller": "random", "save": "replay-op"},
+        timeout=60,
+    )
     assert reply.status_code == 200, reply.text
     log = reply.json()["log"]
     events = log["events"]
@@ -193,7 +205,7 @@ def test_replay_an_operation_by_one_and_ten(server, page):
         assert page.inner_text("#event-long") == fmt(event["longTermReward"], 4)
         assert page.inner_text("#legend-cell-position") == f"(row {event['row']}, col {event['col']})"
         path = next(t for t in traces(page) if t["name"] == "path")
-        expected_path = [log["start"]] + [[e["row"], e["col"]] for e in events[:index + 1]]
+        expected_path = [log["start"]] + [[e["row"], e["col"]] for e in events[: index + 1]]
         assert list(zip(path["y"], path["x"])) == [tuple(p) for p in expected_path]
         known = int(((first >= 0) & (first <= index)).sum())
         assert page.get_attribute("#internal-map", "data-known-cells") == str(known)
@@ -241,8 +253,24 @@ def test_experiment_results_in_the_browser(server, page):
 
     from scoutsim.cli import app
 
-    result = CliRunner().invoke(app, ["--workspace", str(server.workspace), "evaluate", "--templates", "EASY",
-                                      "--worlds", "4", "--per-world", "1", "--workers", "1", "--name", "tiny-eval"])
+    result = CliRunner().invoke(
+        app,
+        [
+            "--workspace",
+            str(server.workspace),
+            "evaluate",
+            "--templates",
+            "EASY",
+            "--worlds",
+            "4",
+            "--per-world",
+            "1",
+            "--workers",
+            "1",
+            "--name",
+            "tiny-eval",
+        ],
+    )
     assert result.exit_code == 0, result.output
     table = httpx.get(server.url + "/api/experiments/tiny-eval", timeout=30).json()["table"]
     page.goto(server.url + "/#/experiments")
@@ -302,11 +330,23 @@ def test_a_newly_registered_modification_appears_in_the_forms(server, page):
         page.click("#build-world")
         page.wait_for_selector("#display .nsewdrag")
         click_cell(page, 0, 0)
-        expected = build_world(parse_template({
-            "name": "Custom", "height": 16, "width": 16, "scale": 10, "elements": ["Elevation"],
-            "terrain-modifications": [{"terrain-modification": name, "Depth": 30}]}), 1)
-        assert page.inner_text("#legend-cell-values dd[data-element='Elevation']") == \
-            f"{fmt(expected.layers['Elevation'][0, 0], 3)} ft"
+        expected = build_world(
+            parse_template(
+                {
+                    "name": "Custom",
+                    "height": 16,
+                    "width": 16,
+                    "scale": 10,
+                    "elements": ["Elevation"],
+                    "terrain-modifications": [{"terrain-modification": name, "Depth": 30}],
+                }
+            ),
+            1,
+        )
+        assert (
+            page.inner_text("#legend-cell-values dd[data-element='Elevation']")
+            == f"{fmt(expected.layers['Elevation'][0, 0], 3)} ft"
+        )
         shot(page, "forms-registered-modification")
     finally:
         MODIFICATIONS.unregister(name)

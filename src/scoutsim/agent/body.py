@@ -18,9 +18,11 @@ class Mobility(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     movement_slope_upper_threshold: float = Field(
-        1.0, description="Steeper uphill slopes (rise/run) cannot be climbed: the move fails, its energy is spent")
+        1.0, description="Steeper uphill slopes (rise/run) cannot be climbed: the move fails, its energy is spent"
+    )
     movement_slope_lower_threshold: float = Field(
-        -1.0, description="Steeper downhill slopes succeed but cause fall damage")
+        -1.0, description="Steeper downhill slopes succeed but cause fall damage"
+    )
     movement_damage_resistance: float = Field(0.0, ge=0, le=1, description="0 = full fall damage, 1 = immune")
     movement_cost: float = Field(0.5, ge=0, description="Energy per foot moved, before the slope term and factor")
     slope_cost: float = Field(0.2, ge=0, description="Extra energy share per unit of slope")
@@ -28,7 +30,7 @@ class Mobility(BaseModel):
     fall_damage_factor: float = Field(0.2, ge=0, description="Scale from |slope| × distance_ft to health units (SPEC)")
 
     @model_validator(mode="after")
-    def _ordered(self) -> "Mobility":
+    def _ordered(self) -> Mobility:
         if self.movement_slope_lower_threshold > self.movement_slope_upper_threshold:
             raise ValueError("movement_slope_lower_threshold must not exceed movement_slope_upper_threshold")
         return self
@@ -54,7 +56,7 @@ class Durability(BaseModel):
         return beyond * (1.0 - self.damage_resistance) * self.damage_per_unit
 
     @model_validator(mode="after")
-    def _known(self) -> "Durability":
+    def _known(self) -> Durability:
         if self.element_type not in ELEMENTS:
             raise ValueError(f"unknown element type {self.element_type!r}")
         return self
@@ -63,8 +65,9 @@ class Durability(BaseModel):
 def default_durabilities() -> list[Durability]:
     return [
         Durability(element_type="Water Depth", damage_upper_threshold=0.25, damage_per_unit=200.0),
-        Durability(element_type="Temperature", damage_upper_threshold=150.0, damage_lower_threshold=-50.0,
-                   damage_per_unit=0.1),
+        Durability(
+            element_type="Temperature", damage_upper_threshold=150.0, damage_lower_threshold=-50.0, damage_per_unit=0.1
+        ),
     ]
 
 
@@ -82,7 +85,7 @@ class AgentSpec(BaseModel):
     scan_energy_factor: float = Field(0.2, ge=0, description="Scan energy = energy_expense × this (SPEC)")
 
     @model_validator(mode="after")
-    def _distinct_sensors(self) -> "AgentSpec":
+    def _distinct_sensors(self) -> AgentSpec:
         names = [s.name for s in self.sensors]
         elements = [s.element_type for s in self.sensors]
         if len(set(names)) != len(names) or len(set(elements)) != len(elements):

@@ -60,12 +60,14 @@ class GridGeometry:
         r, c = divmod(index, self.width)
         dr = self._rows - r
         dc = self._cols - c
-        return np.stack([
-            (dr < 0) & (np.abs(dc) <= -dr),
-            (dr > 0) & (np.abs(dc) <= dr),
-            (dc < 0) & (np.abs(dr) <= -dc),
-            (dc > 0) & (np.abs(dr) <= dc),
-        ])
+        return np.stack(
+            [
+                (dr < 0) & (np.abs(dc) <= -dr),
+                (dr > 0) & (np.abs(dc) <= dr),
+                (dc < 0) & (np.abs(dr) <= -dc),
+                (dc > 0) & (np.abs(dr) <= dc),
+            ]
+        )
 
     def disc_mask(self, index: int, radius: float) -> np.ndarray:
         r, c = divmod(index, self.width)

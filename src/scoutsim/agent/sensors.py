@@ -16,8 +16,12 @@ from scoutsim.world.elements import ELEMENTS
 class Sensor(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    name: str = Field(min_length=1, max_length=32, pattern=r"^[a-z][a-z0-9_-]*$",
-                      description="Short name, used in actions ('scan:<name>') and on the command line")
+    name: str = Field(
+        min_length=1,
+        max_length=32,
+        pattern=r"^[a-z][a-z0-9_-]*$",
+        description="Short name, used in actions ('scan:<name>') and on the command line",
+    )
     element_type: str = Field(description="Element type the sensor measures")
     range: float = Field(gt=0, le=100000, description="Scan radius in feet")
     energy_expense: float = Field(ge=0, le=1000, description="Energy units per scan (times the agent's scan factor)")

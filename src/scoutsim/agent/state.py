@@ -71,14 +71,38 @@ class AgentState:
     `indicator` and `hazard` (E,) booleans. NaN means unknown.
     """
 
-    __slots__ = ("row", "col", "health", "energy", "element_types", "indicator", "hazard",
-                 "percent_known_in_range", "percent_known", "average_differential",
-                 "immediate_differential", "immediate_values", "_immediates_known", "_element_states")
+    __slots__ = (
+        "_element_states",
+        "_immediates_known",
+        "average_differential",
+        "col",
+        "element_types",
+        "energy",
+        "hazard",
+        "health",
+        "immediate_differential",
+        "immediate_values",
+        "indicator",
+        "percent_known",
+        "percent_known_in_range",
+        "row",
+    )
 
-    def __init__(self, row: int, col: int, health: float, energy: float, element_types: tuple[str, ...],
-                 indicator: np.ndarray, hazard: np.ndarray, percent_known_in_range: np.ndarray,
-                 percent_known: np.ndarray, average_differential: np.ndarray,
-                 immediate_differential: np.ndarray, immediate_values: np.ndarray | None = None) -> None:
+    def __init__(
+        self,
+        row: int,
+        col: int,
+        health: float,
+        energy: float,
+        element_types: tuple[str, ...],
+        indicator: np.ndarray,
+        hazard: np.ndarray,
+        percent_known_in_range: np.ndarray,
+        percent_known: np.ndarray,
+        average_differential: np.ndarray,
+        immediate_differential: np.ndarray,
+        immediate_values: np.ndarray | None = None,
+    ) -> None:
         self.row = row
         self.col = col
         self.health = health
@@ -115,8 +139,16 @@ class AgentState:
                     )
                     for q in range(4)
                 ]
-                states.append(ElementState(element, bool(self.indicator[e]), bool(self.hazard[e]),
-                                           float(self.percent_known_in_range[e]), int(immediates[e]), *quadrants))
+                states.append(
+                    ElementState(
+                        element,
+                        bool(self.indicator[e]),
+                        bool(self.hazard[e]),
+                        float(self.percent_known_in_range[e]),
+                        int(immediates[e]),
+                        *quadrants,
+                    )
+                )
             self._element_states = tuple(states)
         return self._element_states
 
@@ -136,15 +168,22 @@ class AgentState:
         }
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "AgentState":
+    def from_dict(cls, data: dict[str, Any]) -> AgentState:
         states = data["elementStates"]
 
         def grid(key: str) -> np.ndarray:
-            return np.array([[np.nan if s[f"{side}Quadrant"][key] is None else s[f"{side}Quadrant"][key]
-                              for side in QUADRANTS] for s in states], dtype=float).reshape(len(states), 4)
+            return np.array(
+                [
+                    [np.nan if s[f"{side}Quadrant"][key] is None else s[f"{side}Quadrant"][key] for side in QUADRANTS]
+                    for s in states
+                ],
+                dtype=float,
+            ).reshape(len(states), 4)
 
         state = cls(
-            row=int(data["row"]), col=int(data["col"]), health=float(data["health"]),
+            row=int(data["row"]),
+            col=int(data["col"]),
+            health=float(data["health"]),
             energy=float(data["energyLevel"]),
             element_types=tuple(s["elementType"] for s in states),
             indicator=np.array([bool(s["indicator"]) for s in states], dtype=bool),
@@ -158,5 +197,7 @@ class AgentState:
         return state
 
     def __repr__(self) -> str:
-        return (f"AgentState(row={self.row}, col={self.col}, health={self.health:.2f}, "
-                f"energy={self.energy:.2f}, elements={list(self.element_types)})")
+        return (
+            f"AgentState(row={self.row}, col={self.col}, health={self.health:.2f}, "
+            f"energy={self.energy:.2f}, elements={list(self.element_types)})"
+        )

@@ -49,8 +49,8 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -78,19 +78,31 @@ class _HeuristicConfig(BaseModel):
     scan_percent_known_in_range_weight: float = Field(ge=0, description="Algorithm 4: W_pkir")
     scan_immediates_weight: float = Field(ge=0, description="Algorithm 4: W_immediates")
     elevation_weight: float = Field(1.0, ge=0, description="Movement: weight of the elevation sub-score")
-    water_weight: float = Field(1.0, ge=0, description="Movement: weight of the water sub-score (for MW the "
-                                                       "exploration score, (1 − percentKnown) × safety)")
+    water_weight: float = Field(
+        1.0,
+        ge=0,
+        description="Movement: weight of the water sub-score (for MW the "
+        "exploration score, (1 − percentKnown) × safety)",
+    )
     elevation_hazard_ft: float = Field(
-        12.0, gt=0, description="Elevation sub-score: an immediate difference d (ft, either sign) above this scores 0, "
-                                "a smaller one 1 − (d / this)²")
+        12.0,
+        gt=0,
+        description="Elevation sub-score: an immediate difference d (ft, either sign) above this scores 0, "
+        "a smaller one 1 − (d / this)²",
+    )
     repetition_factor: float = Field(
-        0.5, ge=0, le=1, description="Score multiplier for an action already chosen at the same cell")
+        0.5, ge=0, le=1, description="Score multiplier for an action already chosen at the same cell"
+    )
     neutral_score: float = Field(
-        0.5, ge=0, le=1, description="Sub-score when the agent lacks the sensor or the value it needs is unknown "
-                                     "(for MW's water sub-score: the safety factor of an unknown neighbour)")
+        0.5,
+        ge=0,
+        le=1,
+        description="Sub-score when the agent lacks the sensor or the value it needs is unknown "
+        "(for MW's water sub-score: the safety factor of an unknown neighbour)",
+    )
 
     @model_validator(mode="after")
-    def _some_weight(self) -> "_HeuristicConfig":
+    def _some_weight(self) -> _HeuristicConfig:
         if self.scan_weight_total <= 0:
             raise ValueError("the four scan weights must not all be 0")
         if self.movement_weight_total <= 0:
@@ -99,8 +111,12 @@ class _HeuristicConfig(BaseModel):
 
     @property
     def scan_weight_total(self) -> float:
-        return (self.scan_indicator_weight + self.scan_hazard_weight + self.scan_percent_known_in_range_weight
-                + self.scan_immediates_weight)
+        return (
+            self.scan_indicator_weight
+            + self.scan_hazard_weight
+            + self.scan_percent_known_in_range_weight
+            + self.scan_immediates_weight
+        )
 
     @property
     def movement_weight_total(self) -> float:
@@ -117,10 +133,8 @@ class HeuristicFHConfig(_HeuristicConfig):
     scan_immediates_weight: float = Field(2.0, ge=0, description="Algorithm 4: W_immediates")
     decibel_weight: float = Field(1.0, ge=0, description="Movement: weight of the decibel sub-score")
     temperature_weight: float = Field(1.0, ge=0, description="Movement: weight of the temperature sub-score")
-    decibel_scale_db: float = Field(
-        1.0, gt=0, description="Decibel sub-score 0.5 + 0.5·tanh(d / this), d in dB")
-    temperature_scale_f: float = Field(
-        0.5, gt=0, description="Temperature sub-score 0.5 + 0.5·tanh(d / this), d in °F")
+    decibel_scale_db: float = Field(1.0, gt=0, description="Decibel sub-score 0.5 + 0.5·tanh(d / this), d in dB")
+    temperature_scale_f: float = Field(0.5, gt=0, description="Temperature sub-score 0.5 + 0.5·tanh(d / this), d in °F")
 
     @property
     def movement_weight_total(self) -> float:
@@ -137,15 +151,16 @@ class HeuristicMWConfig(_HeuristicConfig):
     scan_hazard_weight: float = Field(0.5, ge=0, description="Algorithm 4: W_hazard")
     scan_percent_known_in_range_weight: float = Field(1.0, ge=0, description="Algorithm 4: W_pkir")
     scan_immediates_weight: float = Field(0.75, ge=0, description="Algorithm 4: W_immediates")
-    water_weight: float = Field(2.0, ge=0, description="Movement: weight of the exploration score, "
-                                                       "(1 − percentKnown) × safety")
+    water_weight: float = Field(
+        2.0, ge=0, description="Movement: weight of the exploration score, (1 − percentKnown) × safety"
+    )
 
 
 class _Plan:
     """What one sensor set needs: per scan action its row, per sub-score its row (or
     None when the agent lacks the sensor)."""
 
-    __slots__ = ("element_types", "scan_row", "elevation", "water", "decibel", "temperature")
+    __slots__ = ("decibel", "element_types", "elevation", "scan_row", "temperature", "water")
 
     def __init__(self, element_types: tuple[str, ...]) -> None:
         self.element_types = element_types
@@ -235,8 +250,9 @@ class _Heuristic:
                 if scan_known is None:
                     scan_known = (state.percent_known_in_range.tolist(), state.immediates_known.tolist())
                 # algorithm 4, the weights pre-divided by their total
-                score = (self._scan_base[e] + (1.0 - scan_known[0][e]) * self._w_pkir
-                         + (4 - scan_known[1][e]) * self._w_imm)
+                score = (
+                    self._scan_base[e] + (1.0 - scan_known[0][e]) * self._w_pkir + (4 - scan_known[1][e]) * self._w_imm
+                )
             if done is not None and action in done:
                 score *= self._repeat
             out.append(score)
@@ -254,8 +270,10 @@ class _Heuristic:
     def _prepare_flags(self, state: AgentState) -> None:
         c = self.config
         total = c.scan_weight_total
-        self._scan_base = [((c.scan_indicator_weight if i else 0.0) + (c.scan_hazard_weight if h else 0.0)) / total
-                           for i, h in zip(state.indicator.tolist(), state.hazard.tolist())]
+        self._scan_base = [
+            ((c.scan_indicator_weight if i else 0.0) + (c.scan_hazard_weight if h else 0.0)) / total
+            for i, h in zip(state.indicator.tolist(), state.hazard.tolist())
+        ]
         self._flags_for = (state.indicator, state.hazard)
 
     def _elevation_scores(self, plan: _Plan, immediate: list[list[float]]) -> list[float]:
@@ -297,13 +315,18 @@ class HeuristicFH(_Heuristic):
         super().__init__()
         c = self.config
         total = c.movement_weight_total
-        self._w = (c.elevation_weight / total, c.water_weight / total, c.decibel_weight / total,
-                   c.temperature_weight / total)
+        self._w = (
+            c.elevation_weight / total,
+            c.water_weight / total,
+            c.decibel_weight / total,
+            c.temperature_weight / total,
+        )
         self._inv_db = 1.0 / c.decibel_scale_db
         self._inv_f = 1.0 / c.temperature_scale_f
 
-    def _gradient_scores(self, row: int | None, immediate: list[list[float]], average: list[list[float]] | None,
-                         inverse_scale: float) -> list[float]:
+    def _gradient_scores(
+        self, row: int | None, immediate: list[list[float]], average: list[list[float]] | None, inverse_scale: float
+    ) -> list[float]:
         """0.5 + 0.5·tanh(d / scale) per quadrant, d the immediate differential if
         known, else the average one; neutral if neither is known."""
         neutral = self._neutral
@@ -324,8 +347,9 @@ class HeuristicFH(_Heuristic):
 
     def _move_scores(self, plan: _Plan, state: AgentState) -> list[float]:
         immediate = state.immediate_differential.tolist()
-        average = state.average_differential.tolist() if (plan.decibel is not None
-                                                           or plan.temperature is not None) else None
+        average = (
+            state.average_differential.tolist() if (plan.decibel is not None or plan.temperature is not None) else None
+        )
         elevation = self._elevation_scores(plan, immediate)
         water = self._water_safety(plan, immediate)
         decibel = self._gradient_scores(plan.decibel, immediate, average, self._inv_db)
@@ -361,13 +385,16 @@ class HeuristicMW(_Heuristic):
 
 # ---------- registry ----------
 
+
 def _load_overrides(argument: str | None, controller: str) -> dict:
     if argument is None:
         return {}
     path = Path(argument)
     if not path.is_file():
-        raise ScoutError(f"the {controller} controller's argument must be a JSON file of config overrides; "
-                         f"{argument!r} is not a file")
+        raise ScoutError(
+            f"the {controller} controller's argument must be a JSON file of config overrides; "
+            f"{argument!r} is not a file"
+        )
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:

@@ -14,8 +14,8 @@
 from __future__ import annotations
 
 import importlib
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Callable, Sequence
 
 import numpy as np
 
@@ -104,7 +104,7 @@ def load_sb3_policy(path: str | Path) -> Policy:
         try:
             model = algorithm.load(str(path), device="cpu")
             break
-        except Exception:  # noqa: BLE001 - try the next algorithm's format
+        except Exception:
             continue
     if model is None:
         raise ScoutError(f"{path} is not a Stable-Baselines3 PPO or DQN policy")

@@ -12,8 +12,8 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from typing import Callable, Sequence
 
 from scoutsim.errors import ScoutError
 from scoutsim.experiments.units import MemoryRef, WorkUnit, run_unit
@@ -43,7 +43,7 @@ class Backend:
     def close(self) -> None:
         pass
 
-    def __enter__(self) -> "Backend":
+    def __enter__(self) -> Backend:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -127,9 +127,13 @@ class RayBackend(Backend):
             if address:
                 ray.init(address=address, log_to_driver=False)
             else:
-                ray.init(num_cpus=workers or os.cpu_count() or 1, include_dashboard=False,
-                         _node_ip_address="127.0.0.1", log_to_driver=False,
-                         runtime_env={"env_vars": {"OMP_NUM_THREADS": "1"}})
+                ray.init(
+                    num_cpus=workers or os.cpu_count() or 1,
+                    include_dashboard=False,
+                    _node_ip_address="127.0.0.1",
+                    log_to_driver=False,
+                    runtime_env={"env_vars": {"OMP_NUM_THREADS": "1"}},
+                )
                 self._started_here = True
         self.workers = int(ray.cluster_resources().get("CPU", 1))
         self._remote = ray.remote(run_unit)

@@ -3,8 +3,8 @@ start cell, agent and seed), and each operation yields one result row."""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Iterable, Sequence
 
 from scoutsim.agent.body import AgentSpec, default_agent
 from scoutsim.agent.sensors import resolve_sensors
@@ -32,16 +32,25 @@ class OperationSpec:
     seed: int
 
 
-def plan_operations(seed: int, purpose: str, goal: str, templates: Sequence[str], worlds: int,
-                    per_world: int) -> list[OperationSpec]:
+def plan_operations(
+    seed: int, purpose: str, goal: str, templates: Sequence[str], worlds: int, per_world: int
+) -> list[OperationSpec]:
     """`worlds` worlds per template and `per_world` operations in each."""
     plan = []
     for template in templates:
         for w in range(worlds):
             world_seed = derive_seed(seed, purpose, "world", template.upper(), w)
             for o in range(per_world):
-                plan.append(OperationSpec(goal, template, w, o, world_seed,
-                                          derive_seed(seed, purpose, "operation", goal, template.upper(), w, o)))
+                plan.append(
+                    OperationSpec(
+                        goal,
+                        template,
+                        w,
+                        o,
+                        world_seed,
+                        derive_seed(seed, purpose, "operation", goal, template.upper(), w, o),
+                    )
+                )
     return plan
 
 
@@ -58,16 +67,24 @@ class BatchSettings:
 ControllerSource = str | Callable[[ControllerContext], Controller]
 
 
-def run_batch(plan: Iterable[OperationSpec], controllers: Sequence[ControllerSource], settings: BatchSettings,
-              labels: Sequence[str] | None = None, templates: dict[str, TemplateBase] | None = None,
-              on_operation: Callable[[], None] | None = None) -> list[dict]:
+def run_batch(
+    plan: Iterable[OperationSpec],
+    controllers: Sequence[ControllerSource],
+    settings: BatchSettings,
+    labels: Sequence[str] | None = None,
+    templates: dict[str, TemplateBase] | None = None,
+    on_operation: Callable[[], None] | None = None,
+) -> list[dict]:
     """Run every controller on every planned operation; one row per (controller,
     operation) with the four measures. A controller is a spec ('random',
     'scout:FILE') or a factory taking the ControllerContext."""
     agent = settings.agent()
     sensors = tuple(s.name for s in agent.sensors)
-    labels = list(labels) if labels is not None else [c if isinstance(c, str) else f"controller-{i}"
-                                                      for i, c in enumerate(controllers)]
+    labels = (
+        list(labels)
+        if labels is not None
+        else [c if isinstance(c, str) else f"controller-{i}" for i, c in enumerate(controllers)]
+    )
     templates = dict(templates or {})
     worlds: dict[tuple[str, int], object] = {}
     rows = []
@@ -83,15 +100,28 @@ def run_batch(plan: Iterable[OperationSpec], controllers: Sequence[ControllerSou
         context = ControllerContext(spec.goal, sensors)
         for label, source in zip(labels, controllers):
             controller = make_controller(source, context) if isinstance(source, str) else source(context)
-            sim = Simulation(world, agent, get_goal(spec.goal), seed=spec.seed, rewards=settings.rewards,
-                             max_actions=settings.max_actions)
+            sim = Simulation(
+                world,
+                agent,
+                get_goal(spec.goal),
+                seed=spec.seed,
+                rewards=settings.rewards,
+                max_actions=settings.max_actions,
+            )
             summary = run_operation(sim, controller).summary
-            rows.append({
-                "controller": label, "goal": spec.goal, "template": spec.template,
-                "world_index": spec.world_index, "operation_index": spec.operation_index,
-                "world_seed": spec.world_seed, "seed": spec.seed,
-                **{m: summary[m] for m in MEASURES}, "end_reason": summary["end_reason"],
-            })
+            rows.append(
+                {
+                    "controller": label,
+                    "goal": spec.goal,
+                    "template": spec.template,
+                    "world_index": spec.world_index,
+                    "operation_index": spec.operation_index,
+                    "world_seed": spec.world_seed,
+                    "seed": spec.seed,
+                    **{m: summary[m] for m in MEASURES},
+                    "end_reason": summary["end_reason"],
+                }
+            )
             if on_operation is not None:
                 on_operation()
     return rows

@@ -4,10 +4,22 @@ from __future__ import annotations
 
 import csv
 import io
-from typing import Sequence
+from collections.abc import Sequence
 
-CSV_COLUMNS = ("controller", "goal", "template", "world_index", "operation_index", "world_seed", "seed",
-               "goal_completion", "actions", "remaining_health", "remaining_energy", "end_reason")
+CSV_COLUMNS = (
+    "controller",
+    "goal",
+    "template",
+    "world_index",
+    "operation_index",
+    "world_seed",
+    "seed",
+    "goal_completion",
+    "actions",
+    "remaining_health",
+    "remaining_energy",
+    "end_reason",
+)
 
 
 def rows_csv(rows: Sequence[dict]) -> str:

@@ -144,8 +144,10 @@ def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[Controll
         if entry.spec == "scout":
             path = ctx.memory_path(entry.memory)
             if not path.is_file():
-                raise ScoutError(f"controller {entry.label!r}: memory {str(path)!r} does not exist "
-                                 "(train it first, e.g. with its train spec)")
+                raise ScoutError(
+                    f"controller {entry.label!r}: memory {str(path)!r} does not exist "
+                    "(train it first, e.g. with its train spec)"
+                )
             memory = MemoryRef.from_path(path)
             inputs[f"memory:{entry.memory}"] = _memory_fingerprint(path)
         if entry.spec.startswith("sb3:"):
@@ -154,8 +156,9 @@ def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[Controll
             path = ctx.weights_path(entry.weights)
             weights = ScoutWeights.load(path).model_dump()
             inputs[f"weights:{entry.weights}"] = _fingerprint(path)
-        controllers.append(ControllerSpec(entry.label, entry.spec, memory=memory, weights=weights,
-                                          sensors=entry.sensors))
+        controllers.append(
+            ControllerSpec(entry.label, entry.spec, memory=memory, weights=weights, sensors=entry.sensors)
+        )
     return controllers, inputs
 
 
@@ -169,8 +172,9 @@ def run_evaluate(spec: EvaluateSpec, ctx: RunContext) -> list[dict]:
     plan = plan_operations(spec.seed, "evaluate", spec.goal, spec.templates, spec.worlds, spec.per_world)
     settings = BatchSettings(sensors=spec.sensors, max_actions=spec.max_actions)
     templates = _templates_json(spec.templates)
-    units = [WorkUnit(i, chunk, controllers, settings, templates)
-             for i, chunk in enumerate(split(plan, UNIT_OPERATIONS))]
+    units = [
+        WorkUnit(i, chunk, controllers, settings, templates) for i, chunk in enumerate(split(plan, UNIT_OPERATIONS))
+    ]
     rows = run_units(ctx, spec.name, units, spec.name)
     ctx.workspace.finish_experiment(spec.name, {"averages": averages(rows), "operations": len(rows)})
     return rows
@@ -198,9 +202,16 @@ def run_train(spec: TrainSpec, ctx: RunContext) -> list[dict]:
         return ctx.workspace.data(spec.name).get("curves", [])
     if spec.start_from and not path.exists():
         copy_memory(ctx.memory_path(spec.start_from), path)
-    settings = TrainingSettings(goal=spec.goal, iterations=spec.iterations, templates=tuple(spec.templates),
-                                sensors=spec.sensors, seed=spec.seed, variation=spec.variation,
-                                test_operations=spec.test_operations, weights=weights)
+    settings = TrainingSettings(
+        goal=spec.goal,
+        iterations=spec.iterations,
+        templates=tuple(spec.templates),
+        sensors=spec.sensors,
+        seed=spec.seed,
+        variation=spec.variation,
+        test_operations=spec.test_operations,
+        weights=weights,
+    )
     progress = ctx.progress
 
     def start(done: int, total: int) -> None:
@@ -213,16 +224,24 @@ def run_train(spec: TrainSpec, ctx: RunContext) -> list[dict]:
 
     def iteration(row: dict) -> None:
         ctx.workspace.set_data(spec.name, "curves", ctx.workspace.data(spec.name).get("curves", []) + [row])
-        ctx.log(f"{spec.name} iteration {row['iteration']}: goal completion SCOUt "
-                f"{row['scout_goal_completion']:.1f} % vs Random {row['random_goal_completion']:.1f} %")
+        ctx.log(
+            f"{spec.name} iteration {row['iteration']}: goal completion SCOUt "
+            f"{row['scout_goal_completion']:.1f} % vs Random {row['random_goal_completion']:.1f} %"
+        )
 
     path.parent.mkdir(parents=True, exist_ok=True)
-    curves = train(settings, path, path.with_name(path.name.removesuffix(".scoutmem") + "-curves.csv"),
-                   Progress(start, operation, iteration), tester=batch_tester(ctx, spec.name))
+    curves = train(
+        settings,
+        path,
+        path.with_name(path.name.removesuffix(".scoutmem") + "-curves.csv"),
+        Progress(start, operation, iteration),
+        tester=batch_tester(ctx, spec.name),
+    )
     ctx.workspace.set_data(spec.name, "curves", curves)
     ctx.workspace.set_data(spec.name, "memory", str(path))
-    ctx.workspace.finish_experiment(spec.name, {"iterations": len(curves), "memory": str(path),
-                                                "last": curves[-1] if curves else None})
+    ctx.workspace.finish_experiment(
+        spec.name, {"iterations": len(curves), "memory": str(path), "last": curves[-1] if curves else None}
+    )
     return curves
 
 
@@ -253,17 +272,25 @@ def run_tune(spec: TuneSpec, ctx: RunContext) -> dict:
     memory_path = ctx.memory_path(spec.memory)
     if not memory_path.is_file():
         raise ScoutError(f"memory {str(memory_path)!r} to tune does not exist (train it first)")
-    identity = json.dumps({"spec": spec.identity(), "inputs": {"memory": _memory_fingerprint(memory_path)}},
-                          sort_keys=True)
+    identity = json.dumps(
+        {"spec": spec.identity(), "inputs": {"memory": _memory_fingerprint(memory_path)}}, sort_keys=True
+    )
     status = ctx.workspace.begin_experiment(spec.name, "tune", spec.model_dump(mode="json"), identity, ctx.force)
     output = ctx.weights_path(spec.output)
     stored = ctx.workspace.data(spec.name).get("ga")
     if status == "done" and stored is not None and output.exists():
         ctx.log(f"{spec.name}: served from the results store (use --force to tune again)")
         return stored
-    ga = GASettings(population=spec.population, generations=spec.generations, mutants=spec.mutants,
-                    crossovers=spec.crossovers, elite=spec.elite, mutation_probability=spec.mutation_probability,
-                    max_actions=spec.max_actions, seed=spec.seed)
+    ga = GASettings(
+        population=spec.population,
+        generations=spec.generations,
+        mutants=spec.mutants,
+        crossovers=spec.crossovers,
+        elite=spec.elite,
+        mutation_probability=spec.mutation_probability,
+        max_actions=spec.max_actions,
+        seed=spec.seed,
+    )
     memory = MemoryRef.from_path(memory_path)
     settings = BatchSettings(sensors=spec.sensors, max_actions=spec.max_actions, rewards=reward_variation(2))
     per_generation = (spec.population + spec.mutants + spec.crossovers) * sum(spec.operations.values())
@@ -276,8 +303,9 @@ def run_tune(spec: TuneSpec, ctx: RunContext) -> dict:
         plans = {t: plan_operations(seed, "fitness", spec.goal, [t], n, 1) for t, n in spec.operations.items()}
         units, owner = [], []
         for i, genome in enumerate(genomes):
-            controller = ControllerSpec(f"individual-{i}", "scout", memory=memory,
-                                        weights=genome_weights(genome).model_dump())
+            controller = ControllerSpec(
+                f"individual-{i}", "scout", memory=memory, weights=genome_weights(genome).model_dump()
+            )
             for template, plan in plans.items():
                 units.append(WorkUnit(len(units), plan, [controller], settings, _templates_json([template])))
                 owner.append(i)
@@ -298,13 +326,16 @@ def run_tune(spec: TuneSpec, ctx: RunContext) -> dict:
         ctx.workspace.set_data(spec.name, "ga", state)
 
     def report(entry: dict) -> None:
-        ctx.log(f"{spec.name} generation {entry['generation']}: best fitness {entry['best_fitness']:.4f}, "
-                f"mean {entry['mean_fitness']:.4f}")
+        ctx.log(
+            f"{spec.name} generation {entry['generation']}: best fitness {entry['best_fitness']:.4f}, "
+            f"mean {entry['mean_fitness']:.4f}"
+        )
 
     state = run_ga(ga, evaluate, stored if status == "resume" else None, checkpoint, report)
     weights = best_weights(state)
     output.parent.mkdir(parents=True, exist_ok=True)
     weights.save(output)
-    ctx.workspace.finish_experiment(spec.name, {"generations": state["generation"],
-                                                "best_fitness": max(state["fitness"]), "weights": str(output)})
+    ctx.workspace.finish_experiment(
+        spec.name, {"generations": state["generation"], "best_fitness": max(state["fitness"]), "weights": str(output)}
+    )
     return state

@@ -20,7 +20,7 @@ import json
 import tomllib
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, field_validator
 
@@ -130,8 +130,9 @@ class TuneSpec(_Spec):
     crossovers: int = Field(5, ge=0)
     elite: int = Field(2, ge=0, description="Fittest individuals that always survive")
     mutation_probability: float = Field(0.4, ge=0, le=1)
-    operations: dict[str, int] = Field(default_factory=lambda: {"EASY": 25, "MEDIUM": 15, "HARD": 10},
-                                       description="Fitness operations per template")
+    operations: dict[str, int] = Field(
+        default_factory=lambda: {"EASY": 25, "MEDIUM": 15, "HARD": 10}, description="Fitness operations per template"
+    )
     max_actions: int = Field(75, ge=1, description="Action cap of fitness operations")
 
     @field_validator("goal")
@@ -140,7 +141,7 @@ class TuneSpec(_Spec):
         return _goal(value)
 
 
-Spec = Annotated[Union[TrainSpec, EvaluateSpec, TuneSpec], Field(discriminator="kind")]
+Spec = Annotated[TrainSpec | EvaluateSpec | TuneSpec, Field(discriminator="kind")]
 _ADAPTER = TypeAdapter(Spec)
 
 
@@ -148,8 +149,9 @@ def parse_spec(data: dict) -> TrainSpec | EvaluateSpec | TuneSpec:
     try:
         return _ADAPTER.validate_python(data)
     except ValidationError as exc:
-        details = "\n".join(f"{'.'.join(map(str, e['loc'])) or 'spec'}: {e['msg'].removeprefix('Value error, ')}"
-                            for e in exc.errors())
+        details = "\n".join(
+            f"{'.'.join(map(str, e['loc'])) or 'spec'}: {e['msg'].removeprefix('Value error, ')}" for e in exc.errors()
+        )
         raise ScoutError(f"invalid experiment spec:\n{details}") from None
 
 

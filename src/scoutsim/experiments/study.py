@@ -17,10 +17,28 @@ from scoutsim.experiments.specs import EvaluateSpec, TrainSpec, TuneSpec, resolv
 
 SCALES = {
     "full": None,
-    "quick": {"iterations": 6, "test_operations": 5, "worlds": 12, "per_world": 2, "generations": 2,
-              "population": 4, "mutants": 2, "crossovers": 2, "operations": {"EASY": 5, "MEDIUM": 3, "HARD": 2}},
-    "demo": {"iterations": 3, "test_operations": 3, "worlds": 4, "per_world": 2, "generations": 1,
-             "population": 4, "mutants": 2, "crossovers": 2, "operations": {"EASY": 3, "MEDIUM": 2, "HARD": 1}},
+    "quick": {
+        "iterations": 6,
+        "test_operations": 5,
+        "worlds": 12,
+        "per_world": 2,
+        "generations": 2,
+        "population": 4,
+        "mutants": 2,
+        "crossovers": 2,
+        "operations": {"EASY": 5, "MEDIUM": 3, "HARD": 2},
+    },
+    "demo": {
+        "iterations": 3,
+        "test_operations": 3,
+        "worlds": 4,
+        "per_world": 2,
+        "generations": 1,
+        "population": 4,
+        "mutants": 2,
+        "crossovers": 2,
+        "operations": {"EASY": 3, "MEDIUM": 2, "HARD": 1},
+    },
 }
 
 
@@ -41,20 +59,33 @@ def scaled(spec, scale: str):
     budget, end = SCALES[scale], suffix(scale)
     update: dict = {"name": spec.name + end}
     if isinstance(spec, TrainSpec):
-        update.update(iterations=min(spec.iterations, budget["iterations"]),
-                      test_operations=min(spec.test_operations, budget["test_operations"]), memory=spec.memory + end)
+        update.update(
+            iterations=min(spec.iterations, budget["iterations"]),
+            test_operations=min(spec.test_operations, budget["test_operations"]),
+            memory=spec.memory + end,
+        )
         if spec.start_from:
             update["start_from"] = spec.start_from + end
     elif isinstance(spec, EvaluateSpec):
-        update.update(worlds=min(spec.worlds, budget["worlds"]), per_world=min(spec.per_world, budget["per_world"]),
-                      controllers=tuple(c.model_copy(update={"memory": c.memory + end}) if c.memory else c
-                                        for c in spec.controllers))
+        update.update(
+            worlds=min(spec.worlds, budget["worlds"]),
+            per_world=min(spec.per_world, budget["per_world"]),
+            controllers=tuple(
+                c.model_copy(update={"memory": c.memory + end}) if c.memory else c for c in spec.controllers
+            ),
+        )
     elif isinstance(spec, TuneSpec):
         population = min(spec.population, budget["population"])
-        update.update(generations=min(spec.generations, budget["generations"]), population=population,
-                      mutants=min(spec.mutants, budget["mutants"]), crossovers=min(spec.crossovers, budget["crossovers"]),
-                      elite=min(spec.elite, population), operations=budget["operations"],
-                      memory=spec.memory + end, output=spec.output + end)
+        update.update(
+            generations=min(spec.generations, budget["generations"]),
+            population=population,
+            mutants=min(spec.mutants, budget["mutants"]),
+            crossovers=min(spec.crossovers, budget["crossovers"]),
+            elite=min(spec.elite, population),
+            operations=budget["operations"],
+            memory=spec.memory + end,
+            output=spec.output + end,
+        )
     return type(spec).model_validate({**spec.model_dump(), **update})
 
 

@@ -18,9 +18,9 @@ from __future__ import annotations
 
 import csv
 import io
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Sequence
 
 from scoutsim.agent.body import default_agent
 from scoutsim.agent.sensors import resolve_sensors
@@ -31,7 +31,8 @@ from scoutsim.experiments.batch import MEASURES, BatchSettings, averages, plan_o
 from scoutsim.experiments.seeds import derive_seed
 from scoutsim.sim.goals import get_goal
 from scoutsim.sim.operation import run_operation
-from scoutsim.sim.rewards import RewardConfig, variation as reward_variation
+from scoutsim.sim.rewards import RewardConfig
+from scoutsim.sim.rewards import variation as reward_variation
 from scoutsim.sim.simulation import Simulation
 from scoutsim.store.files import atomic_write_bytes, atomic_write_text
 from scoutsim.store.memory_file import MemoryFile
@@ -59,9 +60,15 @@ class TrainingSettings:
 
     def identity(self) -> dict:
         """What must match for a memory file's training to be continued."""
-        return {"goal": self.goal, "templates": list(self.templates), "sensors": self.sensors, "seed": self.seed,
-                "variation": self.variation, "test_operations": self.test_operations,
-                "weights": self.weights.model_dump()}
+        return {
+            "goal": self.goal,
+            "templates": list(self.templates),
+            "sensors": self.sensors,
+            "seed": self.seed,
+            "variation": self.variation,
+            "test_operations": self.test_operations,
+            "weights": self.weights.model_dump(),
+        }
 
     def rewards(self) -> RewardConfig:
         return reward_variation(self.variation)
@@ -83,16 +90,28 @@ def training_operations(settings: TrainingSettings, iteration: int) -> list[tupl
     Find Human, 5.4)."""
     goals = settings.goals()
     goal = goals[iteration % len(goals)]
-    return [(goal, template, derive_seed(settings.seed, "train", "world", goal, template, iteration),
-             derive_seed(settings.seed, "train", "operation", goal, template, iteration))
-            for template in settings.templates]
+    return [
+        (
+            goal,
+            template,
+            derive_seed(settings.seed, "train", "world", goal, template, iteration),
+            derive_seed(settings.seed, "train", "operation", goal, template, iteration),
+        )
+        for template in settings.templates
+    ]
 
 
 def iteration_plan(settings: TrainingSettings, iteration: int):
     plan = []
     for goal in settings.goals():
-        plan += plan_operations(derive_seed(settings.seed, "iteration-test", iteration), "iteration-test", goal,
-                                settings.templates, settings.test_operations, 1)
+        plan += plan_operations(
+            derive_seed(settings.seed, "iteration-test", iteration),
+            "iteration-test",
+            goal,
+            settings.templates,
+            settings.test_operations,
+            1,
+        )
     return plan
 
 
@@ -100,12 +119,22 @@ def serial_tester(plan, controllers, settings: BatchSettings, on_operation) -> l
     """Run an iteration test in this process (backends replace this)."""
     from scoutsim.experiments.units import controller_factory
 
-    return run_batch(plan, [controller_factory(c) for c in controllers], settings,
-                     labels=[c.label for c in controllers], on_operation=on_operation)
+    return run_batch(
+        plan,
+        [controller_factory(c) for c in controllers],
+        settings,
+        labels=[c.label for c in controllers],
+        on_operation=on_operation,
+    )
 
 
-def train(settings: TrainingSettings, memory_path: Path, curves_path: Path | None = None,
-          progress: Progress | None = None, tester=serial_tester) -> list[dict]:
+def train(
+    settings: TrainingSettings,
+    memory_path: Path,
+    curves_path: Path | None = None,
+    progress: Progress | None = None,
+    tester=serial_tester,
+) -> list[dict]:
     """Train (or continue training) the memory at `memory_path`; return the curves.
     `tester(plan, controllers, batch_settings, on_operation)` runs iteration tests."""
     progress = progress or Progress()
@@ -126,8 +155,10 @@ def train(settings: TrainingSettings, memory_path: Path, curves_path: Path | Non
         recorded = {k: v for k, v in state["settings"].items() if k != "continued_from_existing_memory"}
         if recorded != settings.identity():
             differing = sorted(k for k in settings.identity() if recorded.get(k) != settings.identity()[k])
-            raise ScoutError(f"memory file {memory_path} was trained with other settings ({', '.join(differing)}); "
-                             "continue with the same settings or train a new memory file")
+            raise ScoutError(
+                f"memory file {memory_path} was trained with other settings ({', '.join(differing)}); "
+                "continue with the same settings or train a new memory file"
+            )
     rewards = settings.rewards()
     controller = ScoutController(memory_file.load(), settings.weights, sensors, training=True)
     operations_per_iteration = len(training_operations(settings, 0))
@@ -146,17 +177,43 @@ def train(settings: TrainingSettings, memory_path: Path, curves_path: Path | Non
             world = build_world(templates[template], world_seed)
             sim = Simulation(world, agent, get_goal(goal), seed=seed, rewards=rewards)
             run_operation(sim, controller)
-            batches = [(batch, {"goal": goal, "template": template, "sensors": sensors,
-                                "source": {"iteration": iteration, "operation": number, "seed": seed}})
-                       for batch in controller.take_new_sars()]
-            memory_file.append(batches, progress={"training": {
-                "settings": state["settings"], "iterations_done": iteration, "operations_done": number + 1,
-                "curves": curves}})
+            batches = [
+                (
+                    batch,
+                    {
+                        "goal": goal,
+                        "template": template,
+                        "sensors": sensors,
+                        "source": {"iteration": iteration, "operation": number, "seed": seed},
+                    },
+                )
+                for batch in controller.take_new_sars()
+            ]
+            memory_file.append(
+                batches,
+                progress={
+                    "training": {
+                        "settings": state["settings"],
+                        "iterations_done": iteration,
+                        "operations_done": number + 1,
+                        "curves": curves,
+                    }
+                },
+            )
             progress.operation(f"iteration {iteration + 1}: trained on {template} ({goal})")
         row = iteration_test(settings, iteration, controller, progress, tester)
         curves.append(row)
-        memory_file.append([], progress={"training": {
-            "settings": state["settings"], "iterations_done": iteration + 1, "operations_done": 0, "curves": curves}})
+        memory_file.append(
+            [],
+            progress={
+                "training": {
+                    "settings": state["settings"],
+                    "iterations_done": iteration + 1,
+                    "operations_done": 0,
+                    "curves": curves,
+                }
+            },
+        )
         if curves_path is not None:
             write_curves(curves, curves_path)
         progress.iteration(row)
@@ -165,18 +222,26 @@ def train(settings: TrainingSettings, memory_path: Path, curves_path: Path | Non
     return curves
 
 
-def iteration_test(settings: TrainingSettings, iteration: int, trained: ScoutController,
-                   progress: Progress, tester=serial_tester) -> dict:
+def iteration_test(
+    settings: TrainingSettings, iteration: int, trained: ScoutController, progress: Progress, tester=serial_tester
+) -> dict:
     """The iteration test: SCOUt with the current memory (no learning) and Random on
     the same operations; the four averages of each and their differences."""
     from scoutsim.experiments.units import ControllerSpec, MemoryRef
 
-    controllers = [ControllerSpec("scout", "scout", memory=MemoryRef.from_memory(trained.memory),
-                                  weights=settings.weights.model_dump()),
-                   ControllerSpec("random", "random")]
+    controllers = [
+        ControllerSpec(
+            "scout", "scout", memory=MemoryRef.from_memory(trained.memory), weights=settings.weights.model_dump()
+        ),
+        ControllerSpec("random", "random"),
+    ]
     batch = BatchSettings(sensors=settings.sensors, rewards=settings.rewards())
-    rows = tester(iteration_plan(settings, iteration), controllers, batch,
-                  lambda: progress.operation(f"iteration {iteration + 1}: testing"))
+    rows = tester(
+        iteration_plan(settings, iteration),
+        controllers,
+        batch,
+        lambda: progress.operation(f"iteration {iteration + 1}: testing"),
+    )
     means = {entry["controller"]: entry for entry in averages(rows, keys=("controller",))}
     row = {"iteration": iteration + 1, "memory_sars": trained.memory.size}
     for measure in MEASURES:
@@ -207,8 +272,12 @@ def plot_curves(curves: Sequence[dict], title: str = "SCOUt training: iteration 
     import matplotlib.pyplot as plt
 
     iterations = [row["iteration"] for row in curves]
-    labels = {"goal_completion": "goal completion (%)", "actions": "actions",
-              "remaining_health": "remaining health", "remaining_energy": "remaining energy"}
+    labels = {
+        "goal_completion": "goal completion (%)",
+        "actions": "actions",
+        "remaining_health": "remaining health",
+        "remaining_energy": "remaining energy",
+    }
     figure, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
     for axis, measure in zip(axes.ravel(), MEASURES):
         axis.plot(iterations, [r[f"scout_{measure}"] for r in curves], marker="o", ms=3, label="SCOUt")

@@ -18,8 +18,8 @@ operations: [(75 − mean actions)/75 + mean health/100 + mean energy/100 +
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Sequence
 
 import numpy as np
 
@@ -105,8 +105,10 @@ def initial_population(settings: GASettings) -> np.ndarray:
 
 def offspring(settings: GASettings, generation: int, population: np.ndarray, scores: np.ndarray) -> np.ndarray:
     rng = np.random.default_rng(derive_seed(settings.seed, "ga", "offspring", generation))
-    children = [mutate(rng, population[i], generation, settings.mutation_probability)
-                for i in roulette(rng, scores, settings.mutants)]
+    children = [
+        mutate(rng, population[i], generation, settings.mutation_probability)
+        for i in roulette(rng, scores, settings.mutants)
+    ]
     for _ in range(settings.crossovers):
         i, j = roulette(rng, scores, 2)
         children.append(crossover(rng, population[i], population[j]))
@@ -117,7 +119,7 @@ def survivors(settings: GASettings, generation: int, scores: np.ndarray) -> list
     rng = np.random.default_rng(derive_seed(settings.seed, "ga", "survivors", generation))
     order = list(np.argsort(-scores, kind="stable"))
     keep = [int(i) for i in order[: settings.elite]]
-    rest = [int(i) for i in order[settings.elite:]]
+    rest = [int(i) for i in order[settings.elite :]]
     if settings.population > len(keep) and rest:
         picks = roulette(rng, scores[rest], min(settings.population - len(keep), len(rest)), replace=False)
         keep += [rest[p] for p in picks]
@@ -128,16 +130,24 @@ Evaluate = Callable[[int, np.ndarray], np.ndarray]
 """evaluate(generation, genomes) -> fitness per genome."""
 
 
-def run_ga(settings: GASettings, evaluate: Evaluate, state: dict | None = None,
-           checkpoint: Callable[[dict], None] = lambda state: None,
-           on_generation: Callable[[dict], None] = lambda entry: None) -> dict:
+def run_ga(
+    settings: GASettings,
+    evaluate: Evaluate,
+    state: dict | None = None,
+    checkpoint: Callable[[dict], None] = lambda state: None,
+    on_generation: Callable[[dict], None] = lambda entry: None,
+) -> dict:
     """Run (or resume from `state`) the GA; `checkpoint(state)` after every
     generation. The state holds the population, its fitness and the history."""
     if state is None:
         population = initial_population(settings)
         scores = evaluate(0, population)
-        state = {"generation": 0, "population": population.tolist(), "fitness": scores.tolist(),
-                 "history": [_entry(0, population, scores)]}
+        state = {
+            "generation": 0,
+            "population": population.tolist(),
+            "fitness": scores.tolist(),
+            "history": [_entry(0, population, scores)],
+        }
         checkpoint(state)
         on_generation(state["history"][-1])
     while state["generation"] < settings.generations:
@@ -148,8 +158,12 @@ def run_ga(settings: GASettings, evaluate: Evaluate, state: dict | None = None,
         everyone_scores = evaluate(generation, everyone)
         keep = survivors(settings, generation, everyone_scores)
         population, scores = everyone[keep], everyone_scores[keep]
-        state = {"generation": generation, "population": population.tolist(), "fitness": scores.tolist(),
-                 "history": state["history"] + [_entry(generation, everyone, everyone_scores)]}
+        state = {
+            "generation": generation,
+            "population": population.tolist(),
+            "fitness": scores.tolist(),
+            "history": state["history"] + [_entry(generation, everyone, everyone_scores)],
+        }
         checkpoint(state)
         on_generation(state["history"][-1])
     return state
@@ -157,8 +171,13 @@ def run_ga(settings: GASettings, evaluate: Evaluate, state: dict | None = None,
 
 def _entry(generation: int, genomes: np.ndarray, scores: np.ndarray) -> dict:
     best = int(np.argmax(scores))
-    return {"generation": generation, "best_fitness": float(scores[best]), "mean_fitness": float(scores.mean()),
-            "evaluated": int(len(scores)), "best_genome": genomes[best].tolist()}
+    return {
+        "generation": generation,
+        "best_fitness": float(scores[best]),
+        "mean_fitness": float(scores.mean()),
+        "evaluated": len(scores),
+        "best_genome": genomes[best].tolist(),
+    }
 
 
 def best_weights(state: dict) -> ScoutWeights:

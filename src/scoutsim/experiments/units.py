@@ -16,9 +16,10 @@ from __future__ import annotations
 
 import hashlib
 from collections import OrderedDict
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from scoutsim.controllers.base import Controller, ControllerContext, make_controller
 from scoutsim.controllers.scout.controller import ScoutController
@@ -37,13 +38,13 @@ class MemoryRef:
     object_ref: Any = None
 
     @classmethod
-    def from_path(cls, path: str | Path) -> "MemoryRef":
+    def from_path(cls, path: str | Path) -> MemoryRef:
         path = Path(path).resolve()
         stat = path.stat()
         return cls(key=f"file:{path}:{stat.st_mtime_ns}:{stat.st_size}", path=str(path))
 
     @classmethod
-    def from_memory(cls, memory: Memory) -> "MemoryRef":
+    def from_memory(cls, memory: Memory) -> MemoryRef:
         digest = hashlib.sha1()
         digest.update("|".join(memory.elements).encode())
         for array in (memory.health, memory.energy, memory.action, memory.short, memory.long, memory.average):
@@ -74,7 +75,7 @@ class WorkUnit:
     """Template JSON by name for templates that are not built in (files, saved)."""
 
 
-_PREPARED: "OrderedDict[str, PreparedMemory]" = OrderedDict()
+_PREPARED: OrderedDict[str, PreparedMemory] = OrderedDict()
 _PREPARED_LIMIT = 6
 
 
@@ -126,15 +127,25 @@ def run_unit(unit: WorkUnit) -> list[dict]:
     if len(groups) == 1:
         sensors, specs = groups[0]
         settings = unit.settings if sensors is None else _with_sensors(unit.settings, sensors)
-        return run_batch(unit.operations, [controller_factory(s) for s in specs], settings,
-                         labels=[s.label for s in specs], templates=templates)
+        return run_batch(
+            unit.operations,
+            [controller_factory(s) for s in specs],
+            settings,
+            labels=[s.label for s in specs],
+            templates=templates,
+        )
     # controllers with their own sensor sets: run per operation so rows keep the
     # (operation, controller) order of the single-group case
     for operation in unit.operations:
         for sensors, specs in groups:
             settings = unit.settings if sensors is None else _with_sensors(unit.settings, sensors)
-            rows += run_batch([operation], [controller_factory(s) for s in specs], settings,
-                              labels=[s.label for s in specs], templates=templates)
+            rows += run_batch(
+                [operation],
+                [controller_factory(s) for s in specs],
+                settings,
+                labels=[s.label for s in specs],
+                templates=templates,
+            )
     return rows
 
 
@@ -148,8 +159,10 @@ def split(operations: Sequence[OperationSpec], size: int) -> list[list[Operation
     chunks: list[list[OperationSpec]] = []
     current: list[OperationSpec] = []
     for operation in operations:
-        same_world = current and (current[-1].template, current[-1].world_seed) == (operation.template,
-                                                                                   operation.world_seed)
+        same_world = current and (current[-1].template, current[-1].world_seed) == (
+            operation.template,
+            operation.world_seed,
+        )
         if current and len(current) >= size and not same_world:
             chunks.append(current)
             current = []

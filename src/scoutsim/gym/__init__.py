@@ -15,8 +15,17 @@ GOAL_IDS = {"FindHuman": "find-human", "MapWater": "map-water"}
 TEMPLATES = ("EASY", "MEDIUM", "HARD")
 ENV_IDS = tuple(f"SCOUt/{name}-{template}-v0" for name in GOAL_IDS for template in TEMPLATES) + ("SCOUt/Scout-v0",)
 
-__all__ = ["ACTIONS", "ENV_IDS", "OBSERVATION_SIZE", "SLOTS", "ActionMaskObservation", "ScoutEnv", "action_mask",
-           "encode", "register_envs"]
+__all__ = [
+    "ACTIONS",
+    "ENV_IDS",
+    "OBSERVATION_SIZE",
+    "SLOTS",
+    "ActionMaskObservation",
+    "ScoutEnv",
+    "action_mask",
+    "encode",
+    "register_envs",
+]
 
 
 def register_envs() -> None:
@@ -24,8 +33,9 @@ def register_envs() -> None:
         for template in TEMPLATES:
             env_id = f"SCOUt/{name}-{template}-v0"
             if env_id not in gymnasium.registry:
-                gymnasium.register(id=env_id, entry_point="scoutsim.gym.env:ScoutEnv",
-                                   kwargs={"template": template, "goal": goal})
+                gymnasium.register(
+                    id=env_id, entry_point="scoutsim.gym.env:ScoutEnv", kwargs={"template": template, "goal": goal}
+                )
     if "SCOUt/Scout-v0" not in gymnasium.registry:
         gymnasium.register(id="SCOUt/Scout-v0", entry_point="scoutsim.gym.env:ScoutEnv")
 

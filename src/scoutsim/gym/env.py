@@ -17,7 +17,7 @@ always holds the valid actions for the next step.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -26,9 +26,9 @@ from gymnasium import spaces
 from scoutsim.agent.body import default_agent
 from scoutsim.agent.sensors import resolve_sensors
 from scoutsim.errors import ScoutError
-from scoutsim.sim.observation import ACTIONS, CLIP, OBSERVATION_SIZE, action_mask, encode
 from scoutsim.render import draw_ansi, draw_rgb
 from scoutsim.sim.goals import get_goal
+from scoutsim.sim.observation import ACTIONS, CLIP, OBSERVATION_SIZE, action_mask, encode
 from scoutsim.sim.rewards import RewardConfig
 from scoutsim.sim.simulation import Simulation
 from scoutsim.world.builder import build_world
@@ -36,13 +36,20 @@ from scoutsim.world.template import resolve_template
 
 
 class ScoutEnv(gym.Env):
-    metadata = {"render_modes": ["rgb_array", "ansi"], "render_fps": 8}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "ansi"], "render_fps": 8}
 
-    def __init__(self, template: str = "EASY", goal: str = "find-human",
-                 sensors: str = "elevation,water,temperature,decibel", max_steps: int = 500,
-                 long_term_weight: float = 1.0, invalid_action_reward: float = 0.0,
-                 render_mode: str | None = None, rewards: RewardConfig | None = None,
-                 step_reward_offset: float = 0.0) -> None:
+    def __init__(
+        self,
+        template: str = "EASY",
+        goal: str = "find-human",
+        sensors: str = "elevation,water,temperature,decibel",
+        max_steps: int = 500,
+        long_term_weight: float = 1.0,
+        invalid_action_reward: float = 0.0,
+        render_mode: str | None = None,
+        rewards: RewardConfig | None = None,
+        step_reward_offset: float = 0.0,
+    ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ScoutError(f"render_mode must be one of {self.metadata['render_modes']}, not {render_mode!r}")
         if max_steps < 1:
@@ -104,9 +111,13 @@ class ScoutEnv(gym.Env):
         return encode(self.sim.state(), self.rewards.max_health, self.rewards.max_energy)
 
     def _info(self, **extra) -> dict[str, Any]:
-        info = {"action_mask": action_mask(self.sim.valid_actions()),
-                "goal_completion": self.sim.goal_completion() * 100.0,
-                "health": self.sim.health, "energy": self.sim.energy, "actions": len(self.sim.events)}
+        info = {
+            "action_mask": action_mask(self.sim.valid_actions()),
+            "goal_completion": self.sim.goal_completion() * 100.0,
+            "health": self.sim.health,
+            "energy": self.sim.energy,
+            "actions": len(self.sim.events),
+        }
         if self.sim.done:
             info["end_reason"] = self.sim.end.reason
         info.update(extra)
@@ -126,10 +137,12 @@ class ActionMaskObservation(gym.ObservationWrapper):
 
     def __init__(self, env: gym.Env) -> None:
         super().__init__(env)
-        self.observation_space = spaces.Dict({
-            "observation": env.observation_space,
-            "action_mask": spaces.MultiBinary(int(env.action_space.n)),
-        })
+        self.observation_space = spaces.Dict(
+            {
+                "observation": env.observation_space,
+                "action_mask": spaces.MultiBinary(int(env.action_space.n)),
+            }
+        )
 
     def observation(self, observation):
         return {"observation": observation, "action_mask": self.env.unwrapped.action_masks().astype(np.int8)}

@@ -16,16 +16,21 @@ import base64
 import csv
 import html
 import io
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from scoutsim.errors import ScoutError
 from scoutsim.experiments.batch import MEASURES, averages
 from scoutsim.store.files import atomic_write_bytes, atomic_write_text
 from scoutsim.store.workspace import Workspace
 
-LABELS = {"goal_completion": "goal completion (%)", "actions": "actions",
-          "remaining_health": "remaining health", "remaining_energy": "remaining energy"}
+LABELS = {
+    "goal_completion": "goal completion (%)",
+    "actions": "actions",
+    "remaining_health": "remaining health",
+    "remaining_energy": "remaining energy",
+}
 TEMPLATE_ORDER = {"EASY": 0, "MEDIUM": 1, "HARD": 2}
 
 
@@ -51,8 +56,13 @@ def difference_plot(series: dict[str, Sequence[dict]], title: str) -> bytes:
     figure, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
     for axis, measure in zip(axes.ravel(), MEASURES):
         for label, curves in series.items():
-            axis.plot([r["iteration"] for r in curves], [r[f"difference_{measure}"] for r in curves],
-                      marker="o", ms=3, label=label)
+            axis.plot(
+                [r["iteration"] for r in curves],
+                [r[f"difference_{measure}"] for r in curves],
+                marker="o",
+                ms=3,
+                label=label,
+            )
         axis.axhline(0.0, color="grey", lw=0.6)
         axis.set_title(f"{LABELS[measure]}: SCOUt − Random")
         axis.grid(alpha=0.3)
@@ -69,15 +79,18 @@ def grouped_bars(table: Sequence[dict], title: str, by_template: bool = True) ->
     one bar per controller averaged over the difficulties."""
     plt = _plt()
     controllers = list(dict.fromkeys(r["controller"] for r in table))
-    groups = sorted({r["template"] for r in table}, key=lambda t: (TEMPLATE_ORDER.get(t, 9), t)) if by_template \
-        else ["all"]
+    groups = (
+        sorted({r["template"] for r in table}, key=lambda t: (TEMPLATE_ORDER.get(t, 9), t)) if by_template else ["all"]
+    )
     figure, axes = plt.subplots(2, 2, figsize=(11, 7))
     width = 0.8 / max(len(controllers), 1)
     for axis, measure in zip(axes.ravel(), MEASURES):
         for k, controller in enumerate(controllers):
             values = []
             for group in groups:
-                rows = [r for r in table if r["controller"] == controller and (group == "all" or r["template"] == group)]
+                rows = [
+                    r for r in table if r["controller"] == controller and (group == "all" or r["template"] == group)
+                ]
                 if group == "all":
                     total = sum(r["operations"] for r in rows)
                     values.append(sum(r[measure] * r["operations"] for r in rows) / total if total else 0.0)
@@ -151,8 +164,9 @@ def _csv(table: Sequence[dict], columns: Sequence[str]) -> str:
 TABLE_COLUMNS = ("controller", "template", "operations", *MEASURES)
 
 
-def build_report(workspace: Workspace, names: Sequence[str], out: Path, title: str = "SCOUt report",
-                 suffix: str = "") -> Path:
+def build_report(
+    workspace: Workspace, names: Sequence[str], out: Path, title: str = "SCOUt report", suffix: str = ""
+) -> Path:
     """Write the report of the experiments `names` into `out`; return the HTML page."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -190,24 +204,37 @@ def build_report(workspace: Workspace, names: Sequence[str], out: Path, title: s
             columns = tuple(curves[0])
             atomic_write_text(out / f"{name}-curves.csv", _csv(curves, columns))
             last = curves[-1]
-            summary = [{"measure": LABELS[m], "SCOUt": last[f"scout_{m}"], "Random": last[f"random_{m}"],
-                        "difference": last[f"difference_{m}"]} for m in MEASURES]
-            markdown.append(f"Last iteration test (iteration {last['iteration']}, memory {last['memory_sars']} SARs):\n\n"
-                            + _markdown(summary, ("measure", "SCOUt", "Random", "difference")))
-            sections.append(heading + _html_table(summary, ("measure", "SCOUt", "Random", "difference"))
-                            + _img(image))
+            summary = [
+                {
+                    "measure": LABELS[m],
+                    "SCOUt": last[f"scout_{m}"],
+                    "Random": last[f"random_{m}"],
+                    "difference": last[f"difference_{m}"],
+                }
+                for m in MEASURES
+            ]
+            markdown.append(
+                f"Last iteration test (iteration {last['iteration']}, memory {last['memory_sars']} SARs):\n\n"
+                + _markdown(summary, ("measure", "SCOUt", "Random", "difference"))
+            )
+            sections.append(heading + _html_table(summary, ("measure", "SCOUt", "Random", "difference")) + _img(image))
         elif entry["kind"] == "tune":
             state = workspace.data(name).get("ga", {})
             history = state.get("history", [])
             image = ga_plot(history, f"{name}: GA fitness")
             atomic_write_bytes(out / f"{name}-fitness.png", image)
-            table = [{"generation": h["generation"], "best fitness": h["best_fitness"],
-                      "mean fitness": h["mean_fitness"]} for h in history]
+            table = [
+                {"generation": h["generation"], "best fitness": h["best_fitness"], "mean fitness": h["mean_fitness"]}
+                for h in history
+            ]
             markdown.append(_markdown(table, ("generation", "best fitness", "mean fitness")))
             sections.append(heading + _html_table(table, ("generation", "best fitness", "mean fitness")) + _img(image))
     for short, label in (("fh", "SCOUt-FH"), ("mw", "SCOUt-MW"), ("h", "SCOUt-H")):
-        keys = {"original": f"train-scout-{short}-original{suffix}", "variation 1": f"train-scout-{short}-v1{suffix}",
-                "variation 2": f"train-scout-{short}{suffix}"}
+        keys = {
+            "original": f"train-scout-{short}-original{suffix}",
+            "variation 1": f"train-scout-{short}-v1{suffix}",
+            "variation 2": f"train-scout-{short}{suffix}",
+        }
         found = {variant: trainings[key] for variant, key in keys.items() if trainings.get(key)}
         if len(found) == 3:
             image = difference_plot(found, f"{label}: training variations (thesis 5.3.2)")
@@ -225,10 +252,14 @@ def _img(data: bytes) -> str:
 
 
 def _page(title: str, sections: Sequence[str]) -> str:
-    style = ("body{font-family:system-ui,sans-serif;max-width:1150px;margin:2em auto;padding:0 1em;color:#222}"
-             "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:3px 8px;"
-             "text-align:right}th{background:#f2f2f2}td:first-child,td:nth-child(2){text-align:left}"
-             "img{max-width:100%;display:block;margin:1em 0}h2{border-bottom:1px solid #ddd;padding-top:1em}")
+    style = (
+        "body{font-family:system-ui,sans-serif;max-width:1150px;margin:2em auto;padding:0 1em;color:#222}"
+        "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:3px 8px;"
+        "text-align:right}th{background:#f2f2f2}td:first-child,td:nth-child(2){text-align:left}"
+        "img{max-width:100%;display:block;margin:1em 0}h2{border-bottom:1px solid #ddd;padding-top:1em}"
+    )
     body = "\n".join(f"<section>{s}</section>" for s in sections)
-    return (f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
-            f"<style>{style}</style></head><body><h1>{html.escape(title)}</h1>{body}</body></html>\n")
+    return (
+        f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+        f"<style>{style}</style></head><body><h1>{html.escape(title)}</h1>{body}</body></html>\n"
+    )

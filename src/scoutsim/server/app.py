@@ -17,14 +17,14 @@ import tempfile
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any, Optional, Union
+from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, HTMLResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
-from starlette.exceptions import HTTPException as StarletteHTTPException
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from scoutsim import __version__
 from scoutsim.errors import ScoutError, TemplateError, WorkspaceError
@@ -65,11 +65,12 @@ class ApiError(Exception):
 
 # ---------------- request models ----------------
 
+
 class _Request(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
 
-TemplateRef = Union[str, dict[str, Any]]
+TemplateRef = str | dict[str, Any]
 
 
 class RandomWorldRequest(_Request):
@@ -89,7 +90,7 @@ class ValidateTemplateRequest(_Request):
 
 
 class SaveTemplateRequest(_Request):
-    name: Optional[str] = Field(None, description="Name in the workspace (default: the template's name)")
+    name: str | None = Field(None, description="Name in the workspace (default: the template's name)")
     template: dict[str, Any]
     force: bool = Field(False, description="Replace a saved template of the same name")
 
@@ -101,26 +102,28 @@ class SaveWorldRequest(_Request):
 
 
 class RunOperationRequest(_Request):
-    template: Optional[TemplateRef] = Field(None, description="Build the world from this template (with seed)")
-    world: Optional[str] = Field(None, description="Or run in this saved world")
+    template: TemplateRef | None = Field(None, description="Build the world from this template (with seed)")
+    world: str | None = Field(None, description="Or run in this saved world")
     seed: int = Field(0, ge=0, le=MAX_SEED, description="Seed of the world (from a template) and of the operation")
     goal: str = Field("find-human", description="find-human or map-water")
     controller: str = Field("random", description=f"One of {', '.join(SERVER_CONTROLLERS)}")
-    memory: Optional[str] = Field(None, description="scout only: name of a memory file in the memories folder")
-    weights: Optional[str] = Field(None, description="scout only: name of a weights file in the memories folder")
+    memory: str | None = Field(None, description="scout only: name of a memory file in the memories folder")
+    weights: str | None = Field(None, description="scout only: name of a weights file in the memories folder")
     sensors: list[str] = Field(["elevation", "water", "temperature", "decibel"], min_length=1, max_length=16)
     variation: int = Field(2, ge=0, le=2, description="Long-term reward set-up (thesis 5.3.2)")
-    max_actions: Optional[int] = Field(None, ge=1, description="Stop after this many actions (the server caps it)")
-    save: Optional[str] = Field(None, description="Save the operation log in the workspace under this name")
+    max_actions: int | None = Field(None, ge=1, description="Stop after this many actions (the server caps it)")
+    save: str | None = Field(None, description="Save the operation log in the workspace under this name")
     force: bool = Field(False, description="Replace a saved operation of the same name")
 
 
 # ---------------- helpers ----------------
 
+
 def _json(body: Any, status: int = 200) -> Response:
     """JSON without FastAPI's per-element encoder (worlds hold up to 65,536 floats per layer)."""
-    return Response(json.dumps(body, separators=(",", ":"), allow_nan=False), status_code=status,
-                    media_type="application/json")
+    return Response(
+        json.dumps(body, separators=(",", ":"), allow_nan=False), status_code=status, media_type="application/json"
+    )
 
 
 def _field(loc: tuple | list) -> str:
@@ -128,7 +131,7 @@ def _field(loc: tuple | list) -> str:
 
 
 def _clean(message: str) -> str:
-    return message[len("Value error, "):] if message.startswith("Value error, ") else message
+    return message[len("Value error, ") :] if message.startswith("Value error, ") else message
 
 
 def _name(name: str) -> str:
@@ -168,14 +171,18 @@ def _parse_template(data: Any, field: str = "template"):
     from scoutsim.world.template import template_model
 
     if not isinstance(data, dict):
-        raise ApiError(422, f"{field}: a template must be a JSON object",
-                       [{"field": field, "message": "a template must be a JSON object"}])
+        raise ApiError(
+            422,
+            f"{field}: a template must be a JSON object",
+            [{"field": field, "message": "a template must be a JSON object"}],
+        )
     try:
         return template_model().model_validate(data)
     except ValidationError as exc:
         errors = _field_errors(exc, field)
-        raise ApiError(422, "invalid template: " + "; ".join(f"{e['field']}: {e['message']}" for e in errors),
-                       errors) from None
+        raise ApiError(
+            422, "invalid template: " + "; ".join(f"{e['field']}: {e['message']}" for e in errors), errors
+        ) from None
 
 
 def _component(kind: str, name: str, cls: type[BaseModel], **extra: Any) -> dict[str, Any]:
@@ -184,6 +191,7 @@ def _component(kind: str, name: str, cls: type[BaseModel], **extra: Any) -> dict
 
 
 # ---------------- the app ----------------
+
 
 def create_app(settings: ServerSettings | None = None) -> FastAPI:
     """The FastAPI app for `settings` (workspace, memories folder, limits)."""
@@ -196,7 +204,7 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
         title="SCOUt",
         version=__version__,
         description="Build worlds, run exploration operations and browse results (thesis 3.6). "
-                    "Errors are JSON: {\"detail\": message, \"errors\": [{\"field\", \"message\"}]}.",
+        'Errors are JSON: {"detail": message, "errors": [{"field", "message"}]}.',
         docs_url=None,  # Swagger UI loads from a CDN; the UI and /openapi.json are served here
         redoc_url=None,
     )
@@ -209,13 +217,17 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
 
     @app.exception_handler(StarletteHTTPException)
     async def _http_error(_: Request, exc: StarletteHTTPException) -> JSONResponse:
-        return JSONResponse({"detail": str(exc.detail), "errors": []}, status_code=exc.status_code,
-                            headers=getattr(exc, "headers", None))
+        return JSONResponse(
+            {"detail": str(exc.detail), "errors": []},
+            status_code=exc.status_code,
+            headers=getattr(exc, "headers", None),
+        )
 
     @app.exception_handler(RequestValidationError)
     async def _invalid_request(_: Request, exc: RequestValidationError) -> JSONResponse:
-        errors = [{"field": _field(e.get("loc", ())), "message": _clean(str(e.get("msg", "invalid")))}
-                  for e in exc.errors()]
+        errors = [
+            {"field": _field(e.get("loc", ())), "message": _clean(str(e.get("msg", "invalid")))} for e in exc.errors()
+        ]
         if any(e.get("type") == "json_invalid" for e in exc.errors()):
             return JSONResponse({"detail": "malformed JSON in the request body", "errors": errors}, status_code=400)
         text = "; ".join(f"{e['field']}: {e['message']}" for e in errors)
@@ -254,31 +266,56 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
         from scoutsim.world.elements import ELEMENTS
 
         return {
-            "elements": [{"kind": "elements", "name": e.name, "key": e.key, "unit": e.unit,
-                          "lower_bound": e.lower_bound, "upper_bound": e.upper_bound, "radial": e.radial,
-                          "description": e.description, "has_seed": e.name in SEEDS} for e in ELEMENTS.values()],
+            "elements": [
+                {
+                    "kind": "elements",
+                    "name": e.name,
+                    "key": e.key,
+                    "unit": e.unit,
+                    "lower_bound": e.lower_bound,
+                    "upper_bound": e.upper_bound,
+                    "radial": e.radial,
+                    "description": e.description,
+                    "has_seed": e.name in SEEDS,
+                }
+                for e in ELEMENTS.values()
+            ],
             "seeds": [_component("seeds", n, c, element=n) for n, c in SEEDS.items()],
-            "modifications": [_component("modifications", n, c, elements=list(c.elements))
-                              for n, c in MODIFICATIONS.items()],
+            "modifications": [
+                _component("modifications", n, c, elements=list(c.elements)) for n, c in MODIFICATIONS.items()
+            ],
             "anomalies": [_component("anomalies", n, c) for n, c in ANOMALIES.items()],
             "sensors": [{"kind": "sensors", "name": s.name, **s.model_dump(mode="json")} for s in SENSORS.values()],
-            "goals": [{"kind": "goals", "name": name, "description": (cls.__doc__ or "").strip()}
-                      for name, cls in GOALS.items()],
-            "controllers": [{"kind": "controllers", "name": name, "description": description,
-                             "served": name in SERVER_CONTROLLERS}
-                            for name, (_, description) in CONTROLLERS.items()],
+            "goals": [
+                {"kind": "goals", "name": name, "description": (cls.__doc__ or "").strip()}
+                for name, cls in GOALS.items()
+            ],
+            "controllers": [
+                {"kind": "controllers", "name": name, "description": description, "served": name in SERVER_CONTROLLERS}
+                for name, (_, description) in CONTROLLERS.items()
+            ],
         }
 
     @app.get("/api/components", summary="The component registry, with each component's JSON Schema")
     def list_components() -> Response:
         from scoutsim.world.template import BUILTIN_TEMPLATES, MAX_CELLS, MAX_SIDE
 
-        return _json({**components(), "limits": {"max_side": MAX_SIDE, "max_cells": MAX_CELLS,
-                                                 "max_operation_actions": settings.max_operation_actions},
-                      "builtin_templates": list(BUILTIN_TEMPLATES)})
+        return _json(
+            {
+                **components(),
+                "limits": {
+                    "max_side": MAX_SIDE,
+                    "max_cells": MAX_CELLS,
+                    "max_operation_actions": settings.max_operation_actions,
+                },
+                "builtin_templates": list(BUILTIN_TEMPLATES),
+            }
+        )
 
-    @app.get("/api/components/{kind}/{name}", summary="One component (elements, seeds, modifications, "
-                                                      "anomalies, sensors, goals, controllers)")
+    @app.get(
+        "/api/components/{kind}/{name}",
+        summary="One component (elements, seeds, modifications, anomalies, sensors, goals, controllers)",
+    )
     def get_component(kind: str, name: str) -> Response:
         registry = components()
         if kind not in registry:
@@ -302,8 +339,10 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
         try:
             return _parse_template(workspace.load("template", _name(ref)), field)
         except WorkspaceError as exc:
-            raise ApiError(404, f"{field}: {ref!r} is not a built-in template "
-                                f"({', '.join(BUILTIN_TEMPLATES)}) or a saved one: {exc}") from None
+            raise ApiError(
+                404,
+                f"{field}: {ref!r} is not a built-in template ({', '.join(BUILTIN_TEMPLATES)}) or a saved one: {exc}",
+            ) from None
 
     @app.get("/api/templates/schema", summary="JSON Schema of the template format (all registered components)")
     def get_template_schema() -> Response:
@@ -319,8 +358,10 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
         for name in BUILTIN_TEMPLATES:
             t = load_builtin_template(name)
             items.append({"name": name, "source": "built-in", "summary": {"size": f"{t.height}x{t.width}"}})
-        items += [{"name": e["name"], "source": "workspace", "created": e["created"], "summary": e["summary"]}
-                  for e in workspace.list("template")]
+        items += [
+            {"name": e["name"], "source": "workspace", "created": e["created"], "summary": e["summary"]}
+            for e in workspace.list("template")
+        ]
         return _json(items)
 
     @app.get("/api/templates/{name}", summary="A built-in or saved template, every default filled in")
@@ -338,10 +379,15 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
         template = _parse_template(request.template)
         name = _name(request.name if request.name is not None else template.name)
         if name.upper() in BUILTIN_TEMPLATES:
-            raise ApiError(409, f"{name!r} is the name of a built-in template; save it under another name",
-                           [{"field": "name", "message": "the name of a built-in template"}])
-        summary = {"size": f"{template.height}x{template.width}",
-                   "modifications": [m.kind for m in template.terrain_modifications]}
+            raise ApiError(
+                409,
+                f"{name!r} is the name of a built-in template; save it under another name",
+                [{"field": "name", "message": "the name of a built-in template"}],
+            )
+        summary = {
+            "size": f"{template.height}x{template.width}",
+            "modifications": [m.kind for m in template.terrain_modifications],
+        }
         try:
             workspace.save("template", name, template.to_json_dict(), summary, overwrite=request.force)
         except WorkspaceError as exc:
@@ -418,7 +464,7 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
         if memories.is_dir():
             for path in sorted(memories.iterdir()):
                 for suffix, kind in ((MEMORY_SUFFIX, "memory"), (WEIGHTS_SUFFIX, "weights")):
-                    stem = path.name[:-len(suffix)]
+                    stem = path.name[: -len(suffix)]
                     if path.name.endswith(suffix) and path.is_file() and check_name_ok(stem):
                         found.append({"name": stem, "kind": kind, "bytes": path.stat().st_size})
         return _json(found)
@@ -430,23 +476,32 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
         from scoutsim.world import World, build_world
 
         if (request.template is None) == (request.world is None):
-            raise ApiError(422, "give exactly one of template (with seed) or world (a saved world's name)",
-                           [{"field": "body.template", "message": "give template or world"}])
+            raise ApiError(
+                422,
+                "give exactly one of template (with seed) or world (a saved world's name)",
+                [{"field": "body.template", "message": "give template or world"}],
+            )
         if request.save is not None:
             _name(request.save)
             if workspace.exists("operation", request.save) and not request.force:
-                raise ApiError(409, f"an operation named {request.save!r} already exists "
-                                    "(send force: true to replace it)")
+                raise ApiError(
+                    409, f"an operation named {request.save!r} already exists (send force: true to replace it)"
+                )
         controller = request.controller.strip().lower()
         if controller not in SERVER_CONTROLLERS:
-            raise ApiError(422, f"controller {request.controller!r} is not served; "
-                                f"served: {', '.join(SERVER_CONTROLLERS)}",
-                           [{"field": "body.controller", "message": "unknown controller"}])
+            raise ApiError(
+                422,
+                f"controller {request.controller!r} is not served; served: {', '.join(SERVER_CONTROLLERS)}",
+                [{"field": "body.controller", "message": "unknown controller"}],
+            )
         spec = controller
         if controller == "scout":
             if request.memory is None:
-                raise ApiError(422, "the scout controller needs a memory (the name of a memory file)",
-                               [{"field": "body.memory", "message": "required for scout"}])
+                raise ApiError(
+                    422,
+                    "the scout controller needs a memory (the name of a memory file)",
+                    [{"field": "body.memory", "message": "required for scout"}],
+                )
             spec = f"scout:{named_file(request.memory, MEMORY_SUFFIX, 'memory')}"
             if request.weights is not None:
                 spec += f"@{named_file(request.weights, WEIGHTS_SUFFIX, 'weights file')}"
@@ -465,13 +520,23 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
                 raise ApiError(422, f"cannot build the world: {exc}") from None
         cap = settings.max_operation_actions
         if request.max_actions is not None and request.max_actions > cap:
-            raise ApiError(422, f"max_actions {request.max_actions} is over this server's cap of {cap}",
-                           [{"field": "body.max_actions", "message": f"at most {cap}"}])
+            raise ApiError(
+                422,
+                f"max_actions {request.max_actions} is over this server's cap of {cap}",
+                [{"field": "body.max_actions", "message": f"at most {cap}"}],
+            )
         label = controller if controller != "scout" else f"scout:{request.memory}"
         try:
-            result = record_operation(world, spec, goal=request.goal, sensors=",".join(request.sensors),
-                                      seed=request.seed, variation=request.variation,
-                                      max_actions=request.max_actions or cap, label=label)
+            result = record_operation(
+                world,
+                spec,
+                goal=request.goal,
+                sensors=",".join(request.sensors),
+                seed=request.seed,
+                variation=request.variation,
+                max_actions=request.max_actions or cap,
+                label=label,
+            )
         except (ScoutError, ValueError) as exc:
             raise ApiError(422, str(exc)) from None
         body = result.to_log(world)
@@ -480,8 +545,9 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
                 workspace.save("operation", request.save, body, result.entry_summary, overwrite=request.force)
             except WorkspaceError as exc:
                 raise _workspace_error(exc) from None
-        return _json({"name": request.save, "summary": result.summary, "log": body,
-                      "knowledge": knowledge(body, world)})
+        return _json(
+            {"name": request.save, "summary": result.summary, "log": body, "knowledge": knowledge(body, world)}
+        )
 
     def load_log(name: str) -> dict[str, Any]:
         try:
@@ -497,8 +563,10 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
     def get_operation(name: str) -> Response:
         return stored("operation", name)
 
-    @app.get("/api/operations/{name}/knowledge",
-             summary="What the agent knew at each event: per element, the event that first revealed each cell")
+    @app.get(
+        "/api/operations/{name}/knowledge",
+        summary="What the agent knew at each event: per element, the event that first revealed each cell",
+    )
     def get_knowledge(name: str) -> Response:
         from scoutsim.sim.replay import knowledge
 
@@ -518,9 +586,19 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
 
     @app.get("/api/experiments", summary="Experiments in the results store")
     def list_experiments() -> Response:
-        return _json([{"name": e["name"], "kind": e["kind"], "status": e["status"], "created": e["created"],
-                       "finished": e["finished"], "description": e["spec"].get("description", "")}
-                      for e in workspace.experiments()])
+        return _json(
+            [
+                {
+                    "name": e["name"],
+                    "kind": e["kind"],
+                    "status": e["status"],
+                    "created": e["created"],
+                    "finished": e["finished"],
+                    "description": e["spec"].get("description", ""),
+                }
+                for e in workspace.experiments()
+            ]
+        )
 
     @app.get("/api/experiments/{name}", summary="An experiment's spec and results (tables, curves, GA history)")
     def get_experiment(name: str) -> Response:
@@ -528,8 +606,9 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
         from scoutsim.reports.report import TEMPLATE_ORDER, overall
 
         entry = experiment(name)
-        reply: dict[str, Any] = {k: entry[k] for k in ("name", "kind", "status", "created", "finished", "spec",
-                                                        "summary")}
+        reply: dict[str, Any] = {
+            k: entry[k] for k in ("name", "kind", "status", "created", "finished", "spec", "summary")
+        }
         data = workspace.data(entry["name"])
         if entry["kind"] == "evaluate":
             rows = workspace.experiment_rows(entry["name"])
@@ -542,8 +621,11 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
             reply["ga"] = data.get("ga", {})
         return _json(reply)
 
-    @app.get("/api/experiments/{name}/report", summary="The experiment's report page (tables and plots, HTML)",
-             response_class=HTMLResponse)
+    @app.get(
+        "/api/experiments/{name}/report",
+        summary="The experiment's report page (tables and plots, HTML)",
+        response_class=HTMLResponse,
+    )
     def get_report(name: str) -> Response:
         from scoutsim.reports.report import build_report
 
@@ -572,8 +654,9 @@ class BodyLimit:
         declared = dict(scope.get("headers") or []).get(b"content-length")
         if declared is not None and (not declared.isdigit() or int(declared) > self.limit):
             status = 400 if not declared.isdigit() else 413
-            await self._refuse(send, status, "invalid Content-Length" if status == 400
-                               else f"request body over {self.limit} bytes")
+            await self._refuse(
+                send, status, "invalid Content-Length" if status == 400 else f"request body over {self.limit} bytes"
+            )
             return
         seen = 0
 
@@ -603,8 +686,13 @@ class BodyLimit:
     @staticmethod
     async def _refuse(send, status: int, message: str) -> None:
         body = json.dumps({"detail": message, "errors": []}).encode()
-        await send({"type": "http.response.start", "status": status,
-                    "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())]})
+        await send(
+            {
+                "type": "http.response.start",
+                "status": status,
+                "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())],
+            }
+        )
         await send({"type": "http.response.body", "body": body})
 
 

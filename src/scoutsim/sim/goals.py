@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, ClassVar
 
-
 from scoutsim.errors import ScoutError
 from scoutsim.world.layers import neighbours8
 
@@ -20,10 +19,10 @@ class Goal:
     name: ClassVar[str]
     indicators: ClassVar[tuple[str, ...]]
 
-    def attach(self, sim: "Simulation") -> None:
+    def attach(self, sim: Simulation) -> None:
         """Prepare per-world data; called once when the simulation is created."""
 
-    def completion(self, sim: "Simulation") -> float:
+    def completion(self, sim: Simulation) -> float:
         raise NotImplementedError
 
 
@@ -35,13 +34,15 @@ class FindHuman(Goal):
     indicators = ("Temperature", "Decibel")
     anomaly = "Human"
 
-    def attach(self, sim: "Simulation") -> None:
+    def attach(self, sim: Simulation) -> None:
         mask = sim.world.anomaly_mask(self.anomaly)
         if not mask.any():
-            raise ScoutError(f"goal {self.name!r} needs a {self.anomaly} anomaly, and world {sim.world.name!r} has none")
+            raise ScoutError(
+                f"goal {self.name!r} needs a {self.anomaly} anomaly, and world {sim.world.name!r} has none"
+            )
         self._near = (mask | neighbours8(mask)).ravel().tolist()
 
-    def completion(self, sim: "Simulation") -> float:
+    def completion(self, sim: Simulation) -> float:
         return 1.0 if self._near[sim.position] else 0.0
 
 
@@ -52,11 +53,13 @@ class MapWater(Goal):
     indicators = ("Water Depth",)
     element = "Water Depth"
 
-    def attach(self, sim: "Simulation") -> None:
+    def attach(self, sim: Simulation) -> None:
         if self.element not in sim.world.layers:
-            raise ScoutError(f"goal {self.name!r} needs a {self.element!r} layer, and world {sim.world.name!r} has none")
+            raise ScoutError(
+                f"goal {self.name!r} needs a {self.element!r} layer, and world {sim.world.name!r} has none"
+            )
 
-    def completion(self, sim: "Simulation") -> float:
+    def completion(self, sim: Simulation) -> float:
         return sim.known_fraction(self.element)
 
 

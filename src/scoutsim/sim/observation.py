@@ -23,7 +23,7 @@ sensor (elevation, water, temperature, decibel).
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -58,7 +58,7 @@ def encode(state: AgentState, max_health: float = 100.0, max_energy: float = 100
         out[base + 4] = immediates[e] / 4.0
         average = state.average_differential[e]
         immediate = state.immediate_differential[e]
-        quadrants = out[base + 5: base + 25].reshape(4, 5)
+        quadrants = out[base + 5 : base + 25].reshape(4, 5)
         quadrants[:, 0] = state.percent_known[e]
         known = ~np.isnan(average)
         quadrants[:, 1] = known

@@ -49,7 +49,7 @@ class OperationResult:
     def state_action_rewards(self) -> list[StateActionReward]:
         return [StateActionReward(e.state, e.action, e.short_term_reward, e.long_term_reward) for e in self.events]
 
-    def to_log(self, world: "World | None" = None) -> dict[str, Any]:
+    def to_log(self, world: World | None = None) -> dict[str, Any]:
         """The event log; with `world`, the world too, so the log can be viewed and
         replayed on its own."""
         log = {
@@ -70,7 +70,7 @@ class OperationResult:
         return {**{k: self.metadata[k] for k in ("template", "seed", "goal", "controller")}, **self.summary}
 
 
-def run_operation(sim: Simulation, controller: "Controller", metadata: dict[str, Any] | None = None) -> OperationResult:
+def run_operation(sim: Simulation, controller: Controller, metadata: dict[str, Any] | None = None) -> OperationResult:
     """Run `controller` on `sim` from its start until the operation ends."""
     sim.reset()
     controller.setup(sim.world.height, sim.world.width, sim.controller_rng)
@@ -84,10 +84,17 @@ def run_operation(sim: Simulation, controller: "Controller", metadata: dict[str,
     return result
 
 
-def record_operation(world: "World", controller_spec: str, *, goal: str = "find-human",
-                     sensors: str | list[str] = "elevation,water,temperature,decibel", seed: int = 0,
-                     variation: int = 2, max_actions: int | None = None,
-                     label: str | None = None) -> OperationResult:
+def record_operation(
+    world: World,
+    controller_spec: str,
+    *,
+    goal: str = "find-human",
+    sensors: str | list[str] = "elevation,water,temperature,decibel",
+    seed: int = 0,
+    variation: int = 2,
+    max_actions: int | None = None,
+    label: str | None = None,
+) -> OperationResult:
     """One operation as `scout run` and the web server run it: the default agent with
     `sensors`, the controller built from its spec, and the metadata a log needs to be
     replayed (template, seeds, goal, controller `label`, sensors, variation, start)."""
@@ -101,7 +108,14 @@ def record_operation(world: "World", controller_spec: str, *, goal: str = "find-
     names = tuple(s.name for s in agent.sensors)
     controller = make_controller(controller_spec, ControllerContext(the_goal.name, names))
     sim = Simulation(world, agent, the_goal, seed=seed, rewards=reward_variation(variation), max_actions=max_actions)
-    metadata = {"template": world.template, "world_seed": world.seed, "seed": seed, "goal": the_goal.name,
-                "controller": label or controller_spec, "sensors": list(names), "variation": variation,
-                "start": list(sim.start)}
+    metadata = {
+        "template": world.template,
+        "world_seed": world.seed,
+        "seed": seed,
+        "goal": the_goal.name,
+        "controller": label or controller_spec,
+        "sensors": list(names),
+        "variation": variation,
+        "start": list(sim.start),
+    }
     return run_operation(sim, controller, metadata)

@@ -50,8 +50,14 @@ def knowledge(log: dict[str, Any], world: World | None = None) -> dict[str, Any]
         rewards = reward_variation(int(log.get("variation", 2)))
     except (TypeError, ValueError) as exc:
         raise ScoutError(f"operation log: {exc}") from None
-    sim = Simulation(world, default_agent(resolve_sensors(",".join(sensors))), get_goal(str(_field(log, "goal"))),
-                     seed=int(_field(log, "seed")), rewards=rewards, start=(start[0], start[1]))
+    sim = Simulation(
+        world,
+        default_agent(resolve_sensors(",".join(sensors))),
+        get_goal(str(_field(log, "goal"))),
+        seed=int(_field(log, "seed")),
+        rewards=rewards,
+        start=(start[0], start[1]),
+    )
     first = np.full((len(sim.element_types), world.height, world.width), -1, dtype=np.int64)
     known = sim.known_mask()
     first[known] = 0
@@ -62,8 +68,10 @@ def knowledge(log: dict[str, Any], world: World | None = None) -> dict[str, Any]
             raise ScoutError(f"operation log: event {number} has no action")
         event = sim.step(logged["action"])
         if (event.row, event.col) != (logged.get("row"), logged.get("col")):
-            raise ScoutError(f"operation log does not replay in its world: event {number} ends at "
-                             f"{(event.row, event.col)}, the log says {(logged.get('row'), logged.get('col'))}")
+            raise ScoutError(
+                f"operation log does not replay in its world: event {number} ends at "
+                f"{(event.row, event.col)}, the log says {(logged.get('row'), logged.get('col'))}"
+            )
         now = sim.known_mask()
         first[now & ~known] = number
         known = now

@@ -22,7 +22,8 @@ class RewardConfig(BaseModel):
     long_health_weight: float = Field(2.0, ge=0, description="Algorithm 2: W_health")
     long_energy_weight: float = Field(1.0, ge=0, description="Algorithm 2: W_energy")
     goal_reward_requires_health: bool = Field(
-        False, description="Training variation 1: no goal reward when the operation ends with health 0")
+        False, description="Training variation 1: no goal reward when the operation ends with health 0"
+    )
     discount: float = Field(0.9, gt=0, le=1, description="Equation 4.3: base of the propagation discount")
     discount_span: float = Field(10.0, ge=0, description="Equation 4.3: exponent scale (0.9^(span·k/n))")
     max_health: float = Field(100.0, gt=0, description="Health that counts as 1.0 in the rewards")
@@ -46,8 +47,9 @@ def variation(number: int) -> RewardConfig:
     raise ValueError(f"the thesis has training set-ups 0 (original), 1 and 2, not {number!r}")
 
 
-def long_term_reward(config: RewardConfig, *, goal_completion: float, remaining_health: float,
-                     remaining_energy: float) -> float:
+def long_term_reward(
+    config: RewardConfig, *, goal_completion: float, remaining_health: float, remaining_energy: float
+) -> float:
     """Algorithm 2, with all three inputs as fractions in [0, 1]."""
     goal = goal_completion
     if config.goal_reward_requires_health and remaining_health <= 0.0:
@@ -55,8 +57,11 @@ def long_term_reward(config: RewardConfig, *, goal_completion: float, remaining_
     total_weight = config.goal_weight + config.long_health_weight + config.long_energy_weight
     if total_weight == 0.0:
         return 0.0
-    return (goal * config.goal_weight + remaining_health * config.long_health_weight
-            + remaining_energy * config.long_energy_weight) / total_weight
+    return (
+        goal * config.goal_weight
+        + remaining_health * config.long_health_weight
+        + remaining_energy * config.long_energy_weight
+    ) / total_weight
 
 
 def propagate(config: RewardConfig, long_term: float, actions: int) -> np.ndarray:

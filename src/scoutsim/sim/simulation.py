@@ -12,7 +12,7 @@ for the state (see GridGeometry.projection).
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -47,15 +47,23 @@ def operation_streams(seed: SeedLike) -> tuple[np.random.Generator, np.random.Ge
 
 
 class Simulation:
-    def __init__(self, world: World, agent: AgentSpec, goal: Goal, seed: SeedLike = 0,
-                 rewards: RewardConfig | None = None, max_actions: int | None = None,
-                 start: tuple[int, int] | None = None) -> None:
+    def __init__(
+        self,
+        world: World,
+        agent: AgentSpec,
+        goal: Goal,
+        seed: SeedLike = 0,
+        rewards: RewardConfig | None = None,
+        max_actions: int | None = None,
+        start: tuple[int, int] | None = None,
+    ) -> None:
         if max_actions is not None and max_actions < 1:
             raise ScoutError("max_actions must be at least 1 (or None for no cap)")
         for sensor in agent.sensors:
             if sensor.element_type not in world.layers:
-                raise ScoutError(f"sensor {sensor.name!r} measures {sensor.element_type!r}, "
-                                 f"which world {world.name!r} does not have")
+                raise ScoutError(
+                    f"sensor {sensor.name!r} measures {sensor.element_type!r}, which world {world.name!r} does not have"
+                )
         self.world = world
         self.agent = agent
         self.goal = goal
@@ -92,9 +100,12 @@ class Simulation:
         self._action_kind.update({a: (False, e) for e, a in enumerate(self._scan_actions)})
         config = self.rewards
         self._reward_weights = (
-            config.short_health_weight, config.short_energy_weight, config.short_action_weight,
+            config.short_health_weight,
+            config.short_energy_weight,
+            config.short_action_weight,
             (config.short_health_weight + config.short_energy_weight + config.short_action_weight) or 1.0,
-            config.max_health, config.max_energy,
+            config.max_health,
+            config.max_energy,
         )
         self._n = len(sensors)
         self._width = width
@@ -123,9 +134,11 @@ class Simulation:
         factor = np.maximum(0.0, 1.0 + mobility.slope_cost * slope)
         cost = mobility.movement_cost * factor * distance_ft * mobility.energy_factor
         fails = slope > mobility.movement_slope_upper_threshold
-        fall = np.where(slope < mobility.movement_slope_lower_threshold,
-                        np.abs(slope) * distance_ft * mobility.fall_damage_factor
-                        * (1.0 - mobility.movement_damage_resistance), 0.0)
+        fall = np.where(
+            slope < mobility.movement_slope_lower_threshold,
+            np.abs(slope) * distance_ft * mobility.fall_damage_factor * (1.0 - mobility.movement_damage_resistance),
+            0.0,
+        )
         self._move_dest = dest.tolist()
         self._move_cost = cost.tolist()
         self._move_fails = fails.tolist()
@@ -140,11 +153,13 @@ class Simulation:
             values = layer.ravel()
             beyond = np.zeros(self.cells)
             if durability.damage_upper_threshold is not None:
-                beyond = np.where(values > durability.damage_upper_threshold,
-                                  values - durability.damage_upper_threshold, beyond)
+                beyond = np.where(
+                    values > durability.damage_upper_threshold, values - durability.damage_upper_threshold, beyond
+                )
             if durability.damage_lower_threshold is not None:
-                beyond = np.where(values < durability.damage_lower_threshold,
-                                  durability.damage_lower_threshold - values, beyond)
+                beyond = np.where(
+                    values < durability.damage_lower_threshold, durability.damage_lower_threshold - values, beyond
+                )
             damage += beyond * (1.0 - durability.damage_resistance) * durability.damage_per_unit
         self._cell_damage = damage.tolist()
         self.hazard_cells = damage > 0
@@ -253,8 +268,20 @@ class Simulation:
         average = totals[n:, :4] * geometry.reciprocal.take(counts.astype(np.intp)) - here
         neighbours = internal.take(neighbour_index)
         r, c = divmod(position, self._width)
-        return AgentState(r, c, self.health, self.energy, self.element_types, self._indicator, self._hazard,
-                          totals[:n, 8:].diagonal(), totals[:n, 4:8], average, neighbours - here, neighbours)
+        return AgentState(
+            r,
+            c,
+            self.health,
+            self.energy,
+            self.element_types,
+            self._indicator,
+            self._hazard,
+            totals[:n, 8:].diagonal(),
+            totals[:n, 4:8],
+            average,
+            neighbours - here,
+            neighbours,
+        )
 
     def step(self, action: str) -> Event:
         if self.end is not None:
@@ -297,8 +324,11 @@ class Simulation:
         # algorithm 1, with the weights folded in by _reward_weights
         if health > 0.0:
             w_health, w_energy, w_action, w_total, max_health, max_energy = self._reward_weights
-            reward = ((1.0 + health_change / max_health) * w_health + (1.0 + energy_change / max_energy) * w_energy
-                      + action_share * w_action) / w_total
+            reward = (
+                (1.0 + health_change / max_health) * w_health
+                + (1.0 + energy_change / max_energy) * w_energy
+                + action_share * w_action
+            ) / w_total
         else:
             reward = 0.0
         r, c = divmod(position, self._width)
@@ -306,8 +336,13 @@ class Simulation:
         self.events.append(event)
         self._state = None
         self._completion = completion = self.goal.completion(self)
-        if health <= 0.0 or completion >= 1.0 or energy <= 0.0 or (
-                self.max_actions is not None and len(self.events) >= self.max_actions) or not self.valid_actions():
+        if (
+            health <= 0.0
+            or completion >= 1.0
+            or energy <= 0.0
+            or (self.max_actions is not None and len(self.events) >= self.max_actions)
+            or not self.valid_actions()
+        ):
             self._finish(self._end_reason())
         return event
 
@@ -339,13 +374,15 @@ class Simulation:
         config = self.rewards
         health = self.health / config.max_health
         energy = self.energy / config.max_energy
-        long_term = long_term_reward(config, goal_completion=self._completion, remaining_health=health,
-                                     remaining_energy=energy)
+        long_term = long_term_reward(
+            config, goal_completion=self._completion, remaining_health=health, remaining_energy=energy
+        )
         per_action = propagate(config, long_term, len(self.events)).tolist()
         for event, value in zip(self.events, per_action):
             event.long_term_reward = value
-        self.end = LongTermEvent(reason, len(self.events), self._completion, self.health, self.energy,
-                                 long_term, per_action)
+        self.end = LongTermEvent(
+            reason, len(self.events), self._completion, self.health, self.energy, long_term, per_action
+        )
 
     def stop(self, reason: str = "stopped") -> LongTermEvent:
         """End the operation now (a face's own limit); rewards are assigned as usual."""

@@ -19,9 +19,10 @@ import json
 import sqlite3
 import time
 from collections import Counter
+from collections.abc import Iterable
 from contextlib import closing
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 import numpy as np
 
@@ -62,13 +63,17 @@ class MemoryFile:
                 db.executescript(_SCHEMA)
                 meta = dict(db.execute("SELECT key, value FROM meta").fetchall())
                 if not meta:
-                    db.executemany("INSERT INTO meta VALUES (?, ?)", [
-                        ("format", MEMORY_FORMAT), ("version", str(MEMORY_VERSION)), ("created", repr(time.time()))])
+                    db.executemany(
+                        "INSERT INTO meta VALUES (?, ?)",
+                        [("format", MEMORY_FORMAT), ("version", str(MEMORY_VERSION)), ("created", repr(time.time()))],
+                    )
                 elif meta.get("format") != MEMORY_FORMAT:
                     raise ScoutError(f"{self.path} is not a SCOUt memory file")
                 elif int(meta.get("version", 0)) != MEMORY_VERSION:
-                    raise ScoutError(f"{self.path} is memory format version {meta.get('version')}; "
-                                     f"this version reads {MEMORY_VERSION}")
+                    raise ScoutError(
+                        f"{self.path} is memory format version {meta.get('version')}; "
+                        f"this version reads {MEMORY_VERSION}"
+                    )
         except sqlite3.DatabaseError as exc:
             raise ScoutError(f"{self.path} is not a SCOUt memory file ({exc})") from None
         except OSError as exc:
@@ -90,11 +95,24 @@ class MemoryFile:
             if not memory.present.all():
                 raise ValueError("a batch must come from one agent (every SAR with every element)")
             data = np.ascontiguousarray(memory.rows_for(memory.elements), dtype="<f8").tobytes()
-            rows.append((time.time(), info["goal"], info.get("template", ""), json.dumps(list(info["sensors"])),
-                         json.dumps(memory.elements), memory.size, data, json.dumps(info.get("source", {}))))
+            rows.append(
+                (
+                    time.time(),
+                    info["goal"],
+                    info.get("template", ""),
+                    json.dumps(list(info["sensors"])),
+                    json.dumps(memory.elements),
+                    memory.size,
+                    data,
+                    json.dumps(info.get("source", {})),
+                )
+            )
         with closing(self._connect()) as db, db:
-            db.executemany("INSERT INTO batches (created, goal, template, sensors, elements, count, data, source) "
-                           "VALUES (?, ?, ?, ?, ?, ?, ?, ?)", rows)
+            db.executemany(
+                "INSERT INTO batches (created, goal, template, sensors, elements, count, data, source) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                rows,
+            )
             for key, value in (progress or {}).items():
                 db.execute("INSERT OR REPLACE INTO progress VALUES (?, ?)", (key, json.dumps(value)))
 

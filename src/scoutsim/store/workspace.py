@@ -91,7 +91,9 @@ class Workspace:
                 if row is None:
                     db.execute("INSERT INTO meta VALUES ('schema', ?)", (str(SCHEMA_VERSION),))
                 elif int(row[0]) != SCHEMA_VERSION:
-                    raise WorkspaceError(f"workspace {self.path} has schema {row[0]}, this version reads {SCHEMA_VERSION}")
+                    raise WorkspaceError(
+                        f"workspace {self.path} has schema {row[0]}, this version reads {SCHEMA_VERSION}"
+                    )
         except sqlite3.DatabaseError as exc:
             raise WorkspaceError(f"cannot open workspace {self.path}: {exc}") from None
         except OSError as exc:
@@ -103,15 +105,18 @@ class Workspace:
         db.execute("PRAGMA foreign_keys=ON")
         return db
 
-    def save(self, kind: str, name: str, body: dict[str, Any], summary: dict[str, Any] | None = None,
-             overwrite: bool = False) -> None:
+    def save(
+        self, kind: str, name: str, body: dict[str, Any], summary: dict[str, Any] | None = None, overwrite: bool = False
+    ) -> None:
         _check_kind(kind)
         check_name(name)
         text = json.dumps(body, separators=(",", ":"))
         with closing(self._connect()) as db, db:
             exists = db.execute("SELECT 1 FROM entries WHERE kind = ? AND name = ?", (kind, name)).fetchone()
             if exists and not overwrite:
-                raise WorkspaceError(f"a {kind} named {name!r} already exists in the workspace (use --force to replace it)")
+                raise WorkspaceError(
+                    f"a {kind} named {name!r} already exists in the workspace (use --force to replace it)"
+                )
             db.execute(
                 "INSERT OR REPLACE INTO entries (kind, name, created, summary, body) VALUES (?, ?, ?, ?, ?)",
                 (kind, name, time.time(), json.dumps(summary or {}), text),
@@ -148,8 +153,10 @@ class Workspace:
     def experiment(self, name: str) -> dict[str, Any] | None:
         check_name(name)
         with closing(self._connect()) as db:
-            row = db.execute("SELECT name, kind, spec, identity, status, created, finished, summary FROM experiments "
-                             "WHERE name = ?", (name,)).fetchone()
+            row = db.execute(
+                "SELECT name, kind, spec, identity, status, created, finished, summary FROM experiments WHERE name = ?",
+                (name,),
+            ).fetchone()
         if row is None:
             return None
         keys = ("name", "kind", "spec", "identity", "status", "created", "finished", "summary")
@@ -169,13 +176,17 @@ class Workspace:
                 if existing["identity"] == identity and not force:
                     return "done" if existing["status"] == "done" else "resume"
                 if existing["identity"] != identity and not force:
-                    raise WorkspaceError(f"experiment {name!r} is stored with another spec; use --force to replace "
-                                         "its results or give the new spec another name")
+                    raise WorkspaceError(
+                        f"experiment {name!r} is stored with another spec; use --force to replace "
+                        "its results or give the new spec another name"
+                    )
                 for table in ("experiment_units", "experiment_data"):
                     db.execute(f"DELETE FROM {table} WHERE experiment = ?", (name,))
                 db.execute("DELETE FROM experiments WHERE name = ?", (name,))
-            db.execute("INSERT INTO experiments VALUES (?, ?, ?, ?, 'running', ?, NULL, '{}')",
-                       (name, kind, json.dumps(spec), identity, time.time()))
+            db.execute(
+                "INSERT INTO experiments VALUES (?, ?, ?, ?, 'running', ?, NULL, '{}')",
+                (name, kind, json.dumps(spec), identity, time.time()),
+            )
         return "new"
 
     def store_unit(self, name: str, unit: int, rows: list[dict[str, Any]]) -> None:
@@ -204,8 +215,10 @@ class Workspace:
 
     def finish_experiment(self, name: str, summary: Any) -> None:
         with closing(self._connect()) as db, db:
-            db.execute("UPDATE experiments SET status = 'done', finished = ?, summary = ? WHERE name = ?",
-                       (time.time(), json.dumps(summary), name))
+            db.execute(
+                "UPDATE experiments SET status = 'done', finished = ?, summary = ? WHERE name = ?",
+                (time.time(), json.dumps(summary), name),
+            )
 
     def experiments(self) -> list[dict[str, Any]]:
         with closing(self._connect()) as db:

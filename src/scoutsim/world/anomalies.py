@@ -42,9 +42,15 @@ def place_cells(free: np.ndarray, count: int, rng: np.random.Generator) -> list[
     taken = {start}
     while len(cells) < count:
         options = sorted(
-            {(r + dr, c + dc) for r, c in cells for dr, dc in _NEIGHBOURS4
-             if 0 <= r + dr < free.shape[0] and 0 <= c + dc < free.shape[1]
-             and free[r + dr, c + dc] and (r + dr, c + dc) not in taken}
+            {
+                (r + dr, c + dc)
+                for r, c in cells
+                for dr, dc in _NEIGHBOURS4
+                if 0 <= r + dr < free.shape[0]
+                and 0 <= c + dc < free.shape[1]
+                and free[r + dr, c + dc]
+                and (r + dr, c + dc) not in taken
+            }
         )
         if not options:
             break
@@ -63,8 +69,9 @@ def distance_to_cells_ft(shape: tuple[int, int], cells: list[tuple[int, int]], s
     return np.sqrt(d2.min(axis=2)) * scale
 
 
-def sound_effect(ambient: np.ndarray, level_db: float, distance_ft: np.ndarray,
-                 reference_ft: float = 1.0) -> np.ndarray:
+def sound_effect(
+    ambient: np.ndarray, level_db: float, distance_ft: np.ndarray, reference_ft: float = 1.0
+) -> np.ndarray:
     """A point source of `level_db` at `reference_ft`, falling 20·log10(d) dB with
     distance and added to the ambient level as sound energy."""
     d = np.maximum(distance_ft, reference_ft) / reference_ft

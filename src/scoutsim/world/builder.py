@@ -10,10 +10,10 @@ from __future__ import annotations
 import numpy as np
 
 from scoutsim.errors import TemplateError
+from scoutsim.world.anomalies import place_cells
 from scoutsim.world.elements import ELEMENTS
 from scoutsim.world.template import TemplateBase
 from scoutsim.world.world import Anomaly, World
-from scoutsim.world.anomalies import place_cells
 
 
 def build_world(template: TemplateBase, seed: int) -> World:
@@ -45,6 +45,12 @@ def build_world(template: TemplateBase, seed: int) -> World:
         bounds = ELEMENTS[element]
         np.clip(values, bounds.lower_bound, bounds.upper_bound, out=values)
     return World(
-        name=template.name, height=height, width=width, scale=scale, layers=layers,
-        anomalies=placed, template=template.name, seed=int(seed),
+        name=template.name,
+        height=height,
+        width=width,
+        scale=scale,
+        layers=layers,
+        anomalies=placed,
+        template=template.name,
+        seed=int(seed),
     )

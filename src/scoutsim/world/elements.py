@@ -59,9 +59,7 @@ WATER_DEPTH = register_element(
 TEMPERATURE = register_element(
     ElementType("Temperature", "temperature", "degrees F", -200.0, 400.0, description="Air temperature")
 )
-DECIBEL = register_element(
-    ElementType("Decibel", "decibel", "dB", 0.0, 200.0, description="Sound level")
-)
+DECIBEL = register_element(ElementType("Decibel", "decibel", "dB", 0.0, 200.0, description="Sound level"))
 LATITUDE = register_element(
     ElementType("Latitude", "latitude", "degrees", -90.0, 90.0, radial=True, description="Geographic latitude")
 )

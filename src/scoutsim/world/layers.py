@@ -32,9 +32,9 @@ def smooth(layer: np.ndarray, radius: float, weight: float) -> np.ndarray:
     if reach == 0:
         return layer.copy()
     padded = np.zeros((height + 2 * reach, width + 2 * reach))
-    padded[reach:reach + height, reach:reach + width] = layer
+    padded[reach : reach + height, reach : reach + width] = layer
     inside = np.zeros_like(padded)
-    inside[reach:reach + height, reach:reach + width] = 1.0
+    inside[reach : reach + height, reach : reach + width] = 1.0
     total = weight * layer
     count = np.full(layer.shape, float(weight))
     for dr, dc in disc_offsets(radius, False):
@@ -79,7 +79,7 @@ def edge_depth(mask: np.ndarray) -> np.ndarray:
         for dr in (-1, 0, 1):
             for dc in (-1, 0, 1):
                 if dr or dc:
-                    touches |= padded[1 + dr:1 + dr + mask.shape[0], 1 + dc:1 + dc + mask.shape[1]]
+                    touches |= padded[1 + dr : 1 + dr + mask.shape[0], 1 + dc : 1 + dc + mask.shape[1]]
         rim = remaining & touches
         depth[rim] = ring
         remaining &= ~rim

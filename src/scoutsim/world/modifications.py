@@ -23,8 +23,9 @@ class TerrainModification(BaseModel):
     model_config = ConfigDict(extra="forbid", populate_by_name=True)
     elements: ClassVar[tuple[str, ...]]
 
-    def modify(self, layers: dict[str, np.ndarray], modified: np.ndarray, scale: float,
-               rng: np.random.Generator) -> None:
+    def modify(
+        self, layers: dict[str, np.ndarray], modified: np.ndarray, scale: float, rng: np.random.Generator
+    ) -> None:
         """Change `layers` in place and mark the changed cells in `modified`."""
         raise NotImplementedError
 
@@ -111,9 +112,7 @@ class ElevationModification(TerrainModification):
         5.0, alias="Deviation"
     )
     coverage: _percent("Share of the world the feature covers", 10.0, gt=0, le=100) = Field(10.0, alias="Coverage")
-    slope: _percent("Share of the feature's radius that is a gradient", 60.0, ge=0, le=100) = Field(
-        60.0, alias="Slope"
-    )
+    slope: _percent("Share of the feature's radius that is a gradient", 60.0, ge=0, le=100) = Field(60.0, alias="Slope")
 
     def modify(self, layers, modified, scale, rng) -> None:
         elevation = layers["Elevation"]
@@ -123,8 +122,9 @@ class ElevationModification(TerrainModification):
         offsets = np.zeros(elevation.shape)
         offsets[cells[0]] = self.modification
         if len(cells) > 1:
-            draws = rng.uniform(self.modification - self.deviation, self.modification + self.deviation,
-                                size=len(cells) - 1)
+            draws = rng.uniform(
+                self.modification - self.deviation, self.modification + self.deviation, size=len(cells) - 1
+            )
             rows, cols = zip(*cells[1:])
             offsets[list(rows), list(cols)] = draws
         mask = _mask_of(cells, elevation.shape)
@@ -178,9 +178,7 @@ class WaterStreamModification(TerrainModification):
     max_turn: Measure("degrees", 90.0, "Largest turn away from the first heading", ge=0, le=180) = Field(
         90.0, alias="Max Turn"
     )
-    wander: Measure("degrees", 30.0, "Largest change of heading per cell", ge=0, le=180) = Field(
-        30.0, alias="Wander"
-    )
+    wander: Measure("degrees", 30.0, "Largest change of heading per cell", ge=0, le=180) = Field(30.0, alias="Wander")
     bank_depth: _percent("Depth of the banks as a share of the channel depth", 50.0, ge=0, le=100) = Field(
         50.0, alias="Bank Depth"
     )
@@ -226,7 +224,7 @@ class WaterStreamModification(TerrainModification):
         draws = rng.uniform(self.depth - self.deviation, self.depth + self.deviation, size=depth.shape)
         values = np.where(channel, np.maximum(draws, 0.0), 0.0)
         padded = np.pad(channel, 1, constant_values=True)
-        interior = (padded[:-2, 1:-1] & padded[2:, 1:-1] & padded[1:-1, :-2] & padded[1:-1, 2:])
+        interior = padded[:-2, 1:-1] & padded[2:, 1:-1] & padded[1:-1, :-2] & padded[1:-1, 2:]
         values = np.where(channel & ~interior, values * self.bank_depth / 100.0, values)
         depth += values
         modified |= channel

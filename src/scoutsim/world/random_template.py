@@ -59,22 +59,36 @@ def random_template(name: str, height: int, width: int, seed: int = 0) -> Templa
         share = coverage()
         if share is not None:
             sign = 1.0 if rng.random() < 0.6 else -1.0
-            modifications.append({"terrain-modification": "Elevation Modification",
-                                  "Modification": sign * _uniform(rng, HILL_HEIGHT_FT, 1),
-                                  "Coverage": share, "Slope": _uniform(rng, (30.0, 90.0), 0)})
+            modifications.append(
+                {
+                    "terrain-modification": "Elevation Modification",
+                    "Modification": sign * _uniform(rng, HILL_HEIGHT_FT, 1),
+                    "Coverage": share,
+                    "Slope": _uniform(rng, (30.0, 90.0), 0),
+                }
+            )
     for _ in range(int(rng.integers(POOLS[0], POOLS[1] + 1))):
         share = coverage()
         if share is not None:
-            modifications.append({"terrain-modification": "Water Pool Modification",
-                                  "Max Depth": _uniform(rng, POOL_DEPTH_FT, 1),
-                                  "Coverage": share, "Slope": _uniform(rng, (40.0, 90.0), 0)})
+            modifications.append(
+                {
+                    "terrain-modification": "Water Pool Modification",
+                    "Max Depth": _uniform(rng, POOL_DEPTH_FT, 1),
+                    "Coverage": share,
+                    "Slope": _uniform(rng, (40.0, 90.0), 0),
+                }
+            )
     scale_ft = 10.0
     side_ft = min(height, width) * scale_ft
     if coverage_left > 0 and side_ft >= 80 and int(rng.integers(STREAMS[0], STREAMS[1] + 1)):
-        modifications.append({"terrain-modification": "Water Stream Modification",
-                              "Depth": _uniform(rng, (5.0, 25.0), 1),
-                              "Width": round(max(scale_ft, side_ft * float(rng.uniform(0.05, 0.15))), 1),
-                              "Length": round(side_ft * float(rng.uniform(0.5, 1.2)), 1)})
+        modifications.append(
+            {
+                "terrain-modification": "Water Stream Modification",
+                "Depth": _uniform(rng, (5.0, 25.0), 1),
+                "Width": round(max(scale_ft, side_ft * float(rng.uniform(0.05, 0.15))), 1),
+                "Length": round(side_ft * float(rng.uniform(0.5, 1.2)), 1),
+            }
+        )
     data = {
         "name": name,
         "height": height,
@@ -82,11 +96,15 @@ def random_template(name: str, height: int, width: int, seed: int = 0) -> Templa
         "scale": scale_ft,
         "elements": ["Elevation", "Water Depth", "Temperature", "Decibel"],
         "seeds": {
-            "Elevation": {"Average": _uniform(rng, ELEVATION_AVERAGE_FT, 1),
-                          "Deviation": _uniform(rng, ELEVATION_DEVIATION_FT)},
+            "Elevation": {
+                "Average": _uniform(rng, ELEVATION_AVERAGE_FT, 1),
+                "Deviation": _uniform(rng, ELEVATION_DEVIATION_FT),
+            },
             "Water Depth": {},
-            "Temperature": {"Average": _uniform(rng, TEMPERATURE_AVERAGE_F, 1),
-                            "Deviation": _uniform(rng, TEMPERATURE_DEVIATION_F)},
+            "Temperature": {
+                "Average": _uniform(rng, TEMPERATURE_AVERAGE_F, 1),
+                "Deviation": _uniform(rng, TEMPERATURE_DEVIATION_F),
+            },
             "Decibel": {"Average": _uniform(rng, DECIBEL_AVERAGE_DB, 1)},
         },
         "terrain-modifications": modifications,

@@ -65,9 +65,7 @@ class ElevationSeed(_UniformSmoothedSeed):
 @SEEDS.register("Temperature")
 class TemperatureSeed(_UniformSmoothedSeed):
     element: ClassVar[str] = "Temperature"
-    average: Measure("degrees F", 70.0, "Average (ambient) temperature", ge=-200, le=400) = Field(
-        70.0, alias="Average"
-    )
+    average: Measure("degrees F", 70.0, "Average (ambient) temperature", ge=-200, le=400) = Field(70.0, alias="Average")
     deviation: Measure("degrees F", 1.0, "Temperature deviation", ge=0, le=200) = Field(1.0, alias="Deviation")
 
     def _spread(self, scale: float) -> float:
@@ -115,9 +113,7 @@ class LongitudeSeed(ElementSeed):
     """Root longitude at column 0, increasing eastward by the cell scale in degrees."""
 
     element: ClassVar[str] = "Longitude"
-    root: Measure("degrees", 0.0, "Longitude of the grid's first column", ge=-180, le=180) = Field(
-        0.0, alias="Root"
-    )
+    root: Measure("degrees", 0.0, "Longitude of the grid's first column", ge=-180, le=180) = Field(0.0, alias="Root")
 
     def build_layer(self, height: int, width: int, scale: float, rng: np.random.Generator) -> np.ndarray:
         cols = np.ones((height, 1)) * np.arange(width, dtype=float)[None, :]

@@ -14,7 +14,7 @@ import json
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any, Optional, Union
+from typing import Annotated, Any, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator, model_validator
 
@@ -75,8 +75,10 @@ class TemplateBase(BaseModel):
                     raise ValueError(f"seeds: unknown element {key!r}; known: {', '.join(SEEDS.names())}")
                 if key not in elements:
                     raise ValueError(f"seeds: {key!r} has a seed but is not listed in elements")
-        for field, tag, registry in (("terrain-modifications", "terrain-modification", MODIFICATIONS),
-                                     ("anomalies", "anomaly", ANOMALIES)):
+        for field, tag, registry in (
+            ("terrain-modifications", "terrain-modification", MODIFICATIONS),
+            ("anomalies", "anomaly", ANOMALIES),
+        ):
             items = data.get(field, [])
             if not isinstance(items, list):
                 continue
@@ -92,7 +94,7 @@ class TemplateBase(BaseModel):
         return data
 
     @model_validator(mode="after")
-    def _check_size_and_needs(self) -> "TemplateBase":
+    def _check_size_and_needs(self) -> TemplateBase:
         if self.height * self.width > MAX_CELLS:
             raise ValueError(f"height × width = {self.height * self.width} exceeds the cap of {MAX_CELLS} cells")
         for index, modification in enumerate(self.terrain_modifications):
@@ -121,14 +123,12 @@ def _tagged_union(registry, tag: str):
     classes = [cls for _, cls in registry.items()]
     if len(classes) == 1:
         return classes[0]
-    return Annotated[Union[tuple(classes)], Field(discriminator="kind")]
+    return Annotated[Union[tuple(classes)], Field(discriminator="kind")]  # noqa: UP007 (a runtime union)
 
 
 @lru_cache(maxsize=8)
 def _template_model(versions: tuple[int, int, int]) -> type[TemplateBase]:
-    seed_fields = {
-        _field_name(element): (Optional[cls], Field(None, alias=element)) for element, cls in SEEDS.items()
-    }
+    seed_fields = {_field_name(element): (cls | None, Field(None, alias=element)) for element, cls in SEEDS.items()}
     seeds_model = create_model("Seeds", __config__=ConfigDict(extra="forbid", populate_by_name=True), **seed_fields)
     return create_model(
         "Template",
@@ -159,7 +159,7 @@ def format_validation_error(error: ValidationError) -> str:
         location = ".".join(str(part) for part in item["loc"]) or "template"
         message = item["msg"]
         if message.startswith("Value error, "):
-            message = message[len("Value error, "):]
+            message = message[len("Value error, ") :]
         lines.append(f"{location}: {message}")
     return "\n".join(lines)
 
@@ -205,6 +205,4 @@ def resolve_template(name_or_path: str) -> TemplateBase:
         return load_builtin_template(name_or_path)
     if Path(name_or_path).is_file():
         return load_template(name_or_path)
-    raise TemplateError(
-        f"template {name_or_path!r} is neither a built-in ({', '.join(BUILTIN_TEMPLATES)}) nor a file"
-    )
+    raise TemplateError(f"template {name_or_path!r} is neither a built-in ({', '.join(BUILTIN_TEMPLATES)}) nor a file")

@@ -81,9 +81,9 @@ class World:
         atomic_write_text(Path(path), self.to_json())
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "World":
+    def from_dict(cls, data: dict[str, Any]) -> World:
         if not isinstance(data, dict) or data.get("format") != WORLD_FORMAT:
-            raise ScoutError(f"not a world file (expected \"format\": \"{WORLD_FORMAT}\")")
+            raise ScoutError(f'not a world file (expected "format": "{WORLD_FORMAT}")')
         if data.get("version") != WORLD_VERSION:
             raise ScoutError(f"unsupported world file version {data.get('version')!r}; this is version {WORLD_VERSION}")
         try:
@@ -91,8 +91,9 @@ class World:
             from scoutsim.world.template import MAX_CELLS, MAX_SIDE
 
             if not (1 <= height <= MAX_SIDE and 1 <= width <= MAX_SIDE) or height * width > MAX_CELLS:
-                raise ScoutError(f"world size {height}x{width} is outside 1-{MAX_SIDE} per side "
-                                 f"and {MAX_CELLS} cells in all")
+                raise ScoutError(
+                    f"world size {height}x{width} is outside 1-{MAX_SIDE} per side and {MAX_CELLS} cells in all"
+                )
             layers = {}
             for name, values in data["layers"].items():
                 if name not in ELEMENTS:
@@ -104,7 +105,9 @@ class World:
                     raise ScoutError(f"world layer {name!r} has values that are not finite numbers")
                 layers[name] = array
             anomalies = [
-                Anomaly(item["anomaly"], tuple((int(r), int(c)) for r, c in item["cells"]), dict(item.get("parameters", {})))
+                Anomaly(
+                    item["anomaly"], tuple((int(r), int(c)) for r, c in item["cells"]), dict(item.get("parameters", {}))
+                )
                 for item in data.get("anomalies", [])
             ]
             for anomaly in anomalies:
@@ -115,14 +118,20 @@ class World:
             if not (np.isfinite(scale) and scale > 0):
                 raise ScoutError(f"world scale must be a positive number of feet per cell, got {data['scale']!r}")
             return cls(
-                name=str(data["name"]), height=height, width=width, scale=scale,
-                layers=layers, anomalies=anomalies, template=data.get("template"), seed=data.get("seed"),
+                name=str(data["name"]),
+                height=height,
+                width=width,
+                scale=scale,
+                layers=layers,
+                anomalies=anomalies,
+                template=data.get("template"),
+                seed=data.get("seed"),
             )
         except (AttributeError, KeyError, TypeError, ValueError) as exc:
             raise ScoutError(f"malformed world file: {exc!r}") from None
 
     @classmethod
-    def from_json(cls, text: str) -> "World":
+    def from_json(cls, text: str) -> World:
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
@@ -130,7 +139,7 @@ class World:
         return cls.from_dict(data)
 
     @classmethod
-    def load(cls, path: str | Path) -> "World":
+    def load(cls, path: str | Path) -> World:
         try:
             text = Path(path).read_text(encoding="utf-8")
         except OSError as exc:

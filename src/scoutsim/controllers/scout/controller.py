@@ -14,12 +14,12 @@ trainer persists them (`take_new_sars`).
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
 from scoutsim.agent.state import AgentState
-from scoutsim.controllers.scout.kernel import Comparison, PreparedMemory, Prediction, compare, predict
+from scoutsim.controllers.scout.kernel import Comparison, Prediction, PreparedMemory, compare, predict
 from scoutsim.controllers.scout.memory import MOVE_CODES, SCAN_BASE, Memory, encode_sars, select_for_memory
 from scoutsim.controllers.scout.weights import ScoutWeights
 
@@ -27,9 +27,14 @@ from scoutsim.controllers.scout.weights import ScoutWeights
 class ScoutController:
     name = "scout"
 
-    def __init__(self, memory: Memory | None = None, weights: ScoutWeights | None = None,
-                 sensors: Sequence[str] = (), training: bool = False,
-                 prepared: PreparedMemory | None = None) -> None:
+    def __init__(
+        self,
+        memory: Memory | None = None,
+        weights: ScoutWeights | None = None,
+        sensors: Sequence[str] = (),
+        training: bool = False,
+        prepared: PreparedMemory | None = None,
+    ) -> None:
         self.weights = weights or ScoutWeights()
         self.sensors = tuple(sensors)
         self.training = training
@@ -80,8 +85,9 @@ class ScoutController:
         actions = tuple(actions)
         codes = self._candidate_codes(actions, state)
         if prepared.size == 0:
-            comparison = Comparison(np.zeros(0, dtype=np.intp), np.zeros(0), np.zeros(0, dtype=np.intp),
-                                    np.zeros(0, dtype=np.intp))
+            comparison = Comparison(
+                np.zeros(0, dtype=np.intp), np.zeros(0), np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+            )
         else:
             comparison = compare(prepared, prepared.normalize_state(state), self.weights)
         return comparison, predict(prepared, comparison, actions, codes, self.weights)
@@ -113,7 +119,7 @@ class ScoutController:
         for i, action in enumerate(prediction.actions):
             times = self._history.get((state.row, state.col, action), 0)
             if times:
-                score[i] *= keep ** times
+                score[i] *= keep**times
         return score
 
     def shutdown(self, state_action_rewards: list) -> None:

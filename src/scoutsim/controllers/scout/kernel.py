@@ -27,8 +27,8 @@ from scoutsim.controllers.scout.memory import SCAN_BASE, Memory
 from scoutsim.controllers.scout.weights import ScoutWeights
 
 # quadrant storage order is north, south, west, east; clockwise order is N, E, S, W
-_CLOCKWISE = np.array([0, 2, 3, 1])      # storage index -> clockwise index
-_STORAGE = np.array([0, 3, 1, 2])        # clockwise index -> storage index
+_CLOCKWISE = np.array([0, 2, 3, 1])  # storage index -> clockwise index
+_STORAGE = np.array([0, 3, 1, 2])  # clockwise index -> storage index
 ORIENTATIONS = ("north-to-north", "north-to-west", "north-to-south", "north-to-east")
 """Orientation k compares the current quadrant at clockwise index j with the SAR's
 quadrant at clockwise index j - k; k = 1 matches the SAR's west with our north."""
@@ -97,7 +97,7 @@ class PreparedMemory:
         self.short = memory.short
         self.long = memory.long
 
-    def normalize_state(self, state: AgentState) -> "NormalizedState":
+    def normalize_state(self, state: AgentState) -> NormalizedState:
         """The current state over this memory's statistics; elements the memory has
         never seen get index -1 (every SAR then differs by 1 on them)."""
         index = np.array([self.vocabulary.get(e, -1) for e in state.element_types], dtype=np.int64)
@@ -121,14 +121,14 @@ class PreparedMemory:
 class NormalizedState:
     health: float
     energy: float
-    index: np.ndarray       # (C,) vocabulary index or -1
-    indicator: np.ndarray   # (C,) bool
+    index: np.ndarray  # (C,) vocabulary index or -1
+    indicator: np.ndarray  # (C,) bool
     hazard: np.ndarray
-    in_range: np.ndarray    # (C,)
+    in_range: np.ndarray  # (C,)
     immediates: np.ndarray  # (C,)
-    known: np.ndarray       # (C, 4)
-    average: np.ndarray     # (C, 4) NaN unknown
-    immediate: np.ndarray   # (C, 4) NaN unknown
+    known: np.ndarray  # (C, 4)
+    average: np.ndarray  # (C, 4) NaN unknown
+    immediate: np.ndarray  # (C, 4) NaN unknown
 
 
 @dataclass
@@ -156,18 +156,55 @@ def _option(x: float, y: float) -> float:
 
 
 @numba.njit(cache=True, nogil=True)
-def _compare(health, energy, present, indicator, hazard, in_range, immediates, known, average, immediate, action,
-             cur_health, cur_energy, cur_index, cur_indicator, cur_hazard, cur_in_range, cur_immediates, cur_known,
-             cur_average, cur_immediate, w, threshold, margin, pair_memory, rotate_move):
+def _compare(
+    health,
+    energy,
+    present,
+    indicator,
+    hazard,
+    in_range,
+    immediates,
+    known,
+    average,
+    immediate,
+    action,
+    cur_health,
+    cur_energy,
+    cur_index,
+    cur_indicator,
+    cur_hazard,
+    cur_in_range,
+    cur_immediates,
+    cur_known,
+    cur_average,
+    cur_immediate,
+    w,
+    threshold,
+    margin,
+    pair_memory,
+    rotate_move,
+):
     m_total = health.shape[0]
     c_total = cur_index.shape[0]
     out_index = np.empty(m_total, dtype=np.int64)
     out_difference = np.empty(m_total)
     out_action = np.empty(m_total, dtype=np.int64)
     out_orientation = np.empty(m_total, dtype=np.int64)
-    (w_health, w_energy, w_elements, w_quadrants, we_ind, we_haz, we_range, we_imm,
-     wq_ind, wq_haz, wq_known, wq_avg, wq_imm) = (w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7],
-                                                   w[8], w[9], w[10], w[11], w[12])
+    (
+        w_health,
+        w_energy,
+        w_elements,
+        w_quadrants,
+        we_ind,
+        we_haz,
+        we_range,
+        we_imm,
+        wq_ind,
+        wq_haz,
+        wq_known,
+        wq_avg,
+        wq_imm,
+    ) = (w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7], w[8], w[9], w[10], w[11], w[12])
     element_total = we_ind + we_haz + we_range + we_imm
     quadrant_total = wq_ind + wq_haz + wq_known + wq_avg + wq_imm
     scan_total = w_health + w_energy + w_elements
@@ -191,8 +228,12 @@ def _compare(health, energy, present, indicator, hazard, in_range, immediates, k
             ind = 1.0 if indicator[m, v] != cur_indicator[c] else 0.0
             haz = 1.0 if hazard[m, v] != cur_hazard[c] else 0.0
             if element_total > 0.0:
-                element_sum += (we_ind * ind + we_haz * haz + we_range * abs(cur_in_range[c] - in_range[m, v])
-                                + we_imm * abs(cur_immediates[c] - immediates[m, v])) / element_total
+                element_sum += (
+                    we_ind * ind
+                    + we_haz * haz
+                    + we_range * abs(cur_in_range[c] - in_range[m, v])
+                    + we_imm * abs(cur_immediates[c] - immediates[m, v])
+                ) / element_total
             flag = (wq_ind * ind + wq_haz * haz) / quadrant_total if quadrant_total > 0.0 else 0.0
             flags[c] = flag
             bound_sum += flag
@@ -221,10 +262,15 @@ def _compare(health, energy, present, indicator, hazard, in_range, immediates, k
                         continue
                     v = cur_index[c]
                     if quadrant_total > 0.0:
-                        total += flags[c] + (wq_known * abs(cur_known[c, q] - known[m, v, p])
-                                             + wq_avg * _option(cur_average[c, q], average[m, v, p])
-                                             + wq_imm * _option(cur_immediate[c, q], immediate[m, v, p])
-                                             ) / quadrant_total
+                        total += (
+                            flags[c]
+                            + (
+                                wq_known * abs(cur_known[c, q] - known[m, v, p])
+                                + wq_avg * _option(cur_average[c, q], average[m, v, p])
+                                + wq_imm * _option(cur_immediate[c, q], immediate[m, v, p])
+                            )
+                            / quadrant_total
+                        )
                 pairs[q, p] = total / c_total if c_total > 0 else 0.0
         best = 0
         best_value = 0.0
@@ -247,20 +293,55 @@ def _compare(health, energy, present, indicator, hazard, in_range, immediates, k
 
 
 def weight_vector(weights: ScoutWeights) -> np.ndarray:
-    return np.array([weights.health, weights.energy, weights.element_states, weights.quadrant_states,
-                     weights.element_indicator, weights.element_hazard, weights.element_percent_known_in_range,
-                     weights.element_immediates_known, weights.quadrant_indicator, weights.quadrant_hazard,
-                     weights.quadrant_percent_known, weights.quadrant_average_value,
-                     weights.quadrant_immediate_value], dtype=float)
+    return np.array(
+        [
+            weights.health,
+            weights.energy,
+            weights.element_states,
+            weights.quadrant_states,
+            weights.element_indicator,
+            weights.element_hazard,
+            weights.element_percent_known_in_range,
+            weights.element_immediates_known,
+            weights.quadrant_indicator,
+            weights.quadrant_hazard,
+            weights.quadrant_percent_known,
+            weights.quadrant_average_value,
+            weights.quadrant_immediate_value,
+        ],
+        dtype=float,
+    )
 
 
 def compare(prepared: PreparedMemory, state: NormalizedState, weights: ScoutWeights) -> Comparison:
     index, difference, action, orientation = _compare(
-        prepared.health, prepared.energy, prepared.present, prepared.indicator, prepared.hazard,
-        prepared.in_range, prepared.immediates, prepared.known, prepared.average, prepared.immediate,
-        prepared.action, float(state.health), float(state.energy), state.index, state.indicator, state.hazard,
-        state.in_range, state.immediates, state.known, state.average, state.immediate,
-        weight_vector(weights), float(weights.similarity_threshold), PRUNE_MARGIN, PAIR_MEMORY, ROTATE_MOVE)
+        prepared.health,
+        prepared.energy,
+        prepared.present,
+        prepared.indicator,
+        prepared.hazard,
+        prepared.in_range,
+        prepared.immediates,
+        prepared.known,
+        prepared.average,
+        prepared.immediate,
+        prepared.action,
+        float(state.health),
+        float(state.energy),
+        state.index,
+        state.indicator,
+        state.hazard,
+        state.in_range,
+        state.immediates,
+        state.known,
+        state.average,
+        state.immediate,
+        weight_vector(weights),
+        float(weights.similarity_threshold),
+        PRUNE_MARGIN,
+        PAIR_MEMORY,
+        ROTATE_MOVE,
+    )
     return Comparison(index, difference, action, orientation)
 
 
@@ -276,8 +357,9 @@ class Prediction:
     score: np.ndarray
 
 
-def predict(prepared: PreparedMemory, comparison: Comparison, actions: tuple[str, ...], codes: np.ndarray,
-            weights: ScoutWeights) -> Prediction:
+def predict(
+    prepared: PreparedMemory, comparison: Comparison, actions: tuple[str, ...], codes: np.ndarray, weights: ScoutWeights
+) -> Prediction:
     """Equations 4.6-4.7 and the action score (thesis 4.2.4). `codes` are the
     candidates' memory codes (-1: nothing in memory can match)."""
     size = SCAN_BASE + len(prepared.elements)
@@ -292,15 +374,20 @@ def predict(prepared: PreparedMemory, comparison: Comparison, actions: tuple[str
     with np.errstate(invalid="ignore", divide="ignore"):
         mean_short = np.where(n > 0, short[safe] / n, 0.0)
         mean_long = np.where(n > 0, long[safe] / n, 0.0)
-        confidence = np.where(n > 0, np.where(valid, similarity[safe], 0.0) / np.maximum(n, weights.minimum_similar), 0.0)
+        confidence = np.where(
+            n > 0, np.where(valid, similarity[safe], 0.0) / np.maximum(n, weights.minimum_similar), 0.0
+        )
     is_move = codes < SCAN_BASE
     is_move &= valid
     w_short = np.where(is_move, weights.movement_short_term, weights.scan_short_term)
     w_long = np.where(is_move, weights.movement_long_term, weights.scan_long_term)
     w_conf = np.where(is_move, weights.movement_confidence, weights.scan_confidence)
     total = w_short + w_long + w_conf
-    score = np.where(total > 0, (w_short * mean_short + w_long * mean_long + w_conf * confidence)
-                     / np.where(total > 0, total, 1.0), 0.0)
+    score = np.where(
+        total > 0,
+        (w_short * mean_short + w_long * mean_long + w_conf * confidence) / np.where(total > 0, total, 1.0),
+        0.0,
+    )
     return Prediction(actions, n, mean_short, mean_long, confidence, score)
 
 
@@ -308,6 +395,18 @@ def warm_up() -> None:
     """Compile (or load from numba's cache) the kernel now, on a one-SAR memory."""
     memory = Memory.from_rows(["Decibel"], np.zeros((1, 5 + 16)))
     prepared = PreparedMemory(memory)
-    state = AgentState(0, 0, 100.0, 100.0, ("Decibel",), np.zeros(1, dtype=bool), np.zeros(1, dtype=bool),
-                       np.zeros(1), np.zeros((1, 4)), np.zeros((1, 4)), np.zeros((1, 4)), np.zeros((1, 4)))
+    state = AgentState(
+        0,
+        0,
+        100.0,
+        100.0,
+        ("Decibel",),
+        np.zeros(1, dtype=bool),
+        np.zeros(1, dtype=bool),
+        np.zeros(1),
+        np.zeros((1, 4)),
+        np.zeros((1, 4)),
+        np.zeros((1, 4)),
+        np.zeros((1, 4)),
+    )
     compare(prepared, prepared.normalize_state(state), ScoutWeights())

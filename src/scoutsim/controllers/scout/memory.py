@@ -11,8 +11,8 @@ element v (scans are matched by element type, not by sensor name).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 
@@ -31,19 +31,19 @@ SAR_COLUMNS = 5
 @dataclass
 class Memory:
     elements: list[str]
-    health: np.ndarray        # (M,)
-    energy: np.ndarray        # (M,)
-    present: np.ndarray       # (M, V) bool
-    indicator: np.ndarray     # (M, V) bool
-    hazard: np.ndarray        # (M, V) bool
-    in_range: np.ndarray      # (M, V) percentKnownInSensorRange
-    immediates: np.ndarray    # (M, V) immediatesKnown
-    known: np.ndarray         # (M, V, 4) percentKnown
-    average: np.ndarray       # (M, V, 4) averageValueDifferential, NaN unknown
-    immediate: np.ndarray     # (M, V, 4) immediateValueDifferential, NaN unknown
-    action: np.ndarray        # (M,) int
-    short: np.ndarray         # (M,)
-    long: np.ndarray          # (M,)
+    health: np.ndarray  # (M,)
+    energy: np.ndarray  # (M,)
+    present: np.ndarray  # (M, V) bool
+    indicator: np.ndarray  # (M, V) bool
+    hazard: np.ndarray  # (M, V) bool
+    in_range: np.ndarray  # (M, V) percentKnownInSensorRange
+    immediates: np.ndarray  # (M, V) immediatesKnown
+    known: np.ndarray  # (M, V, 4) percentKnown
+    average: np.ndarray  # (M, V, 4) averageValueDifferential, NaN unknown
+    immediate: np.ndarray  # (M, V, 4) immediateValueDifferential, NaN unknown
+    action: np.ndarray  # (M,) int
+    short: np.ndarray  # (M,)
+    long: np.ndarray  # (M,)
 
     @property
     def size(self) -> int:
@@ -53,23 +53,30 @@ class Memory:
         return self.size
 
     @classmethod
-    def empty(cls, elements: Sequence[str] = ()) -> "Memory":
+    def empty(cls, elements: Sequence[str] = ()) -> Memory:
         return cls.from_rows(list(elements), np.zeros((0, SAR_COLUMNS + ELEMENT_COLUMNS * len(elements))))
 
     @classmethod
-    def from_rows(cls, elements: list[str], rows: np.ndarray) -> "Memory":
+    def from_rows(cls, elements: list[str], rows: np.ndarray) -> Memory:
         """A memory from a (M, 5 + 16 × len(elements)) matrix (the file layout) whose
         SARs all have exactly `elements`."""
         m, v = rows.shape[0], len(elements)
         block = rows[:, SAR_COLUMNS:].reshape(m, v, ELEMENT_COLUMNS)
         return cls(
             elements=list(elements),
-            health=rows[:, 0].copy(), energy=rows[:, 1].copy(),
+            health=rows[:, 0].copy(),
+            energy=rows[:, 1].copy(),
             present=np.ones((m, v), dtype=bool),
-            indicator=block[:, :, 0] != 0.0, hazard=block[:, :, 1] != 0.0,
-            in_range=block[:, :, 2].copy(), immediates=block[:, :, 3].copy(),
-            known=block[:, :, 4:8].copy(), average=block[:, :, 8:12].copy(), immediate=block[:, :, 12:16].copy(),
-            action=rows[:, 2].astype(np.int64), short=rows[:, 3].copy(), long=rows[:, 4].copy(),
+            indicator=block[:, :, 0] != 0.0,
+            hazard=block[:, :, 1] != 0.0,
+            in_range=block[:, :, 2].copy(),
+            immediates=block[:, :, 3].copy(),
+            known=block[:, :, 4:8].copy(),
+            average=block[:, :, 8:12].copy(),
+            immediate=block[:, :, 12:16].copy(),
+            action=rows[:, 2].astype(np.int64),
+            short=rows[:, 3].copy(),
+            long=rows[:, 4].copy(),
         )
 
     def rows_for(self, elements: list[str]) -> np.ndarray:
@@ -88,7 +95,7 @@ class Memory:
         return np.concatenate([head, block.reshape(m, -1)], axis=1)
 
     @staticmethod
-    def concatenate(parts: Sequence["Memory"]) -> "Memory":
+    def concatenate(parts: Sequence[Memory]) -> Memory:
         parts = [p for p in parts]
         if not parts:
             return Memory.empty()
@@ -98,21 +105,60 @@ class Memory:
                 if element not in vocabulary:
                     vocabulary.append(element)
         widened = [_remap(part, vocabulary) for part in parts]
-        fields = ("health", "energy", "present", "indicator", "hazard", "in_range", "immediates", "known",
-                  "average", "immediate", "action", "short", "long")
+        fields = (
+            "health",
+            "energy",
+            "present",
+            "indicator",
+            "hazard",
+            "in_range",
+            "immediates",
+            "known",
+            "average",
+            "immediate",
+            "action",
+            "short",
+            "long",
+        )
         return Memory(elements=vocabulary, **{f: np.concatenate([getattr(p, f) for p in widened]) for f in fields})
 
-    def subset(self, index: np.ndarray) -> "Memory":
-        fields = ("health", "energy", "present", "indicator", "hazard", "in_range", "immediates", "known",
-                  "average", "immediate", "action", "short", "long")
+    def subset(self, index: np.ndarray) -> Memory:
+        fields = (
+            "health",
+            "energy",
+            "present",
+            "indicator",
+            "hazard",
+            "in_range",
+            "immediates",
+            "known",
+            "average",
+            "immediate",
+            "action",
+            "short",
+            "long",
+        )
         return Memory(elements=list(self.elements), **{f: getattr(self, f)[index] for f in fields})
 
-    def equals(self, other: "Memory") -> bool:
+    def equals(self, other: Memory) -> bool:
         """Exact equality (NaN equal to NaN)."""
         if self.elements != other.elements or self.size != other.size:
             return False
-        fields = ("health", "energy", "present", "indicator", "hazard", "in_range", "immediates", "known",
-                  "average", "immediate", "action", "short", "long")
+        fields = (
+            "health",
+            "energy",
+            "present",
+            "indicator",
+            "hazard",
+            "in_range",
+            "immediates",
+            "known",
+            "average",
+            "immediate",
+            "action",
+            "short",
+            "long",
+        )
         return all(np.array_equal(getattr(self, f), getattr(other, f), equal_nan=True) for f in fields)
 
 
@@ -133,12 +179,20 @@ def _remap(part: Memory, vocabulary: list[str]) -> Memory:
     if scans.any():
         action[scans] = SCAN_BASE + np.asarray(where, dtype=np.int64)[action[scans] - SCAN_BASE]
     return Memory(
-        elements=list(vocabulary), health=part.health, energy=part.energy,
-        present=spread(part.present, False), indicator=spread(part.indicator, False),
-        hazard=spread(part.hazard, False), in_range=spread(part.in_range, 0.0),
-        immediates=spread(part.immediates, 0.0), known=spread(part.known, 0.0),
-        average=spread(part.average, np.nan), immediate=spread(part.immediate, np.nan),
-        action=action, short=part.short, long=part.long,
+        elements=list(vocabulary),
+        health=part.health,
+        energy=part.energy,
+        present=spread(part.present, False),
+        indicator=spread(part.indicator, False),
+        hazard=spread(part.hazard, False),
+        in_range=spread(part.in_range, 0.0),
+        immediates=spread(part.immediates, 0.0),
+        known=spread(part.known, 0.0),
+        average=spread(part.average, np.nan),
+        immediate=spread(part.immediate, np.nan),
+        action=action,
+        short=part.short,
+        long=part.long,
     )
 
 

@@ -45,15 +45,20 @@ class ScoutWeights(BaseModel):
     scan_long_term: float = Field(0.34, ge=0, description="Scan score: predicted long-term reward")
     scan_confidence: float = Field(1.0, ge=0, description="Scan score: confidence")
     # action selection
-    repetition_penalty: float = Field(0.1, ge=0, le=1,
-                                      description="Score share removed per earlier choice of the same action at the same cell")
-    similarity_threshold: float = Field(0.26, ge=0, description="A SAR qualifies when its state difference is below this")
-    minimum_similar_states: float = Field(10.0, ge=0, le=1000,
-                                          description="Confidence divisor floor (equation 4.7); rounded to an integer")
+    repetition_penalty: float = Field(
+        0.1, ge=0, le=1, description="Score share removed per earlier choice of the same action at the same cell"
+    )
+    similarity_threshold: float = Field(
+        0.26, ge=0, description="A SAR qualifies when its state difference is below this"
+    )
+    minimum_similar_states: float = Field(
+        10.0, ge=0, le=1000, description="Confidence divisor floor (equation 4.7); rounded to an integer"
+    )
     # memory selection (thesis 4.2.1) and training selection (SPEC)
     keep_last: int = Field(20, ge=0, description="SARs kept from the end of each training operation")
-    sample_fraction: float = Field(0.05, ge=0, le=1,
-                                   description="Share of the remaining SARs kept, sampled uniformly from index 0")
+    sample_fraction: float = Field(
+        0.05, ge=0, le=1, description="Share of the remaining SARs kept, sampled uniformly from index 0"
+    )
     roulette_floor: float = Field(0.1, ge=0, description="Added to every score in roulette selection while training")
 
     @property
@@ -61,7 +66,7 @@ class ScoutWeights(BaseModel):
         return int(round(self.minimum_similar_states))
 
     @classmethod
-    def load(cls, path: str | Path) -> "ScoutWeights":
+    def load(cls, path: str | Path) -> ScoutWeights:
         try:
             data = json.loads(Path(path).read_text(encoding="utf-8"))
         except OSError as exc:
@@ -79,16 +84,33 @@ class ScoutWeights(BaseModel):
     def save(self, path: str | Path) -> None:
         from scoutsim.store.files import atomic_write_text
 
-        atomic_write_text(Path(path), json.dumps({"format": WEIGHTS_FORMAT, "version": 1,
-                                                  "weights": self.model_dump()}, indent=2) + "\n")
+        atomic_write_text(
+            Path(path),
+            json.dumps({"format": WEIGHTS_FORMAT, "version": 1, "weights": self.model_dump()}, indent=2) + "\n",
+        )
 
 
 GENOME = (
-    "health", "energy", "element_states", "quadrant_states",
-    "element_indicator", "element_hazard", "element_percent_known_in_range", "element_immediates_known",
-    "quadrant_indicator", "quadrant_hazard", "quadrant_percent_known", "quadrant_average_value",
+    "health",
+    "energy",
+    "element_states",
+    "quadrant_states",
+    "element_indicator",
+    "element_hazard",
+    "element_percent_known_in_range",
+    "element_immediates_known",
+    "quadrant_indicator",
+    "quadrant_hazard",
+    "quadrant_percent_known",
+    "quadrant_average_value",
     "quadrant_immediate_value",
-    "movement_short_term", "movement_long_term", "movement_confidence",
-    "scan_short_term", "scan_long_term", "scan_confidence",
-    "repetition_penalty", "similarity_threshold", "minimum_similar_states",
+    "movement_short_term",
+    "movement_long_term",
+    "movement_confidence",
+    "scan_short_term",
+    "scan_long_term",
+    "scan_confidence",
+    "repetition_penalty",
+    "similarity_threshold",
+    "minimum_similar_states",
 )
