@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from scoutsim.errors import ScoutError
+from scoutsim.errors import Invalid
+from scoutsim.registry import Registry
 from scoutsim.world.elements import ELEMENTS
 
 
@@ -33,17 +34,26 @@ class Sensor(BaseModel):
     def _known_element(cls, value: str) -> str:
         if value not in ELEMENTS:
             raise ValueError(f"unknown element type {value!r}; known: {', '.join(ELEMENTS)}")
-        return value
+        return ELEMENTS.key(value)
 
 
-SENSORS: dict[str, Sensor] = {}
+def _check_sensor(name: str, sensor: Sensor) -> None:
+    if not isinstance(sensor, Sensor):
+        raise TypeError(f"{sensor!r} is not a Sensor")
+    if sensor.name != name:
+        raise TypeError(f"registered as {name!r} but named {sensor.name!r}")
+    if sensor.element_type not in ELEMENTS:
+        raise TypeError(f"measures {sensor.element_type!r}, which is not a registered element type")
+
+
+SENSORS: Registry[Sensor] = Registry("sensor", normalize=str.lower, validate=_check_sensor)
 
 
 def register_sensor(sensor: Sensor) -> Sensor:
-    if sensor.name in SENSORS:
-        raise ValueError(f"sensor {sensor.name!r} is already registered")
-    SENSORS[sensor.name] = sensor
-    return sensor
+    """Register a sensor under its name; its element type must be registered."""
+    return SENSORS.register(
+        sensor.name, sensor, description=f"measures {sensor.element_type} within {sensor.range:g} ft"
+    )
 
 
 register_sensor(Sensor(name="elevation", element_type="Elevation", range=30.0, energy_expense=0.5, hazard=True))
@@ -63,14 +73,9 @@ def resolve_sensors(names: str | list[str]) -> list[Sensor]:
     if isinstance(names, str):
         names = [part.strip() for part in names.split(",") if part.strip()]
     if not names:
-        raise ScoutError("no sensors given; known sensors: " + ", ".join(SENSORS))
-    chosen = []
-    for name in names:
-        key = name.lower()
-        if key not in SENSORS:
-            raise ScoutError(f"unknown sensor {name!r}; known sensors: {', '.join(SENSORS)}")
-        chosen.append(SENSORS[key])
+        raise Invalid("no sensors given; known sensors: " + ", ".join(SENSORS))
+    chosen = [SENSORS.get(name) for name in names]
     elements = [s.element_type for s in chosen]
     if len(set(elements)) != len(elements):
-        raise ScoutError("two sensors measure the same element type: " + ", ".join(names))
+        raise Invalid("two sensors measure the same element type: " + ", ".join(names))
     return chosen

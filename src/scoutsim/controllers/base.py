@@ -14,7 +14,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from scoutsim.agent.state import AgentState
-from scoutsim.errors import ScoutError
+from scoutsim.registry import Registry
 
 
 @runtime_checkable
@@ -38,18 +38,50 @@ class ControllerContext:
 
 
 ControllerFactory = Callable[[str | None, ControllerContext], Controller]
-CONTROLLERS: dict[str, tuple[ControllerFactory, str]] = {}
 
 
-def register_controller(name: str, description: str):
-    """Register a factory `f(argument, context) -> Controller`; `argument` is the text
-    after the colon in a controller spec such as 'scout:memory.scoutmem' (None when
-    absent)."""
+@dataclass(frozen=True)
+class ControllerType:
+    """A registered controller: its factory `f(argument, context) -> Controller` and
+    whether the web API may run it (`served`; a controller that loads code or files
+    the caller names stays on the command line). `argument` tells what the text after
+    the colon of a spec holds ("" when it takes none)."""
+
+    factory: ControllerFactory
+    served: bool = True
+    argument: str = ""
+
+
+def _check_controller(name: str, kind: ControllerType) -> None:
+    if not isinstance(kind, ControllerType) or not callable(kind.factory):
+        raise TypeError("register a factory function f(argument, context) -> Controller")
+    if ":" in name or name != name.strip().lower():
+        raise TypeError("a controller name is lower-case with no ':'")
+
+
+CONTROLLERS: Registry[ControllerType] = Registry(
+    "controller",
+    builtins=(
+        "scoutsim.controllers.random",
+        "scoutsim.controllers.scout",
+        "scoutsim.controllers.heuristic",
+        "scoutsim.controllers.policy",
+    ),
+    module_of=lambda kind: kind.factory.__module__,
+    normalize=lambda name: name.strip().lower(),
+    validate=_check_controller,
+)
+
+
+def register_controller(
+    name: str, description: str, *, served: bool = True, argument: str = ""
+) -> Callable[[ControllerFactory], ControllerFactory]:
+    """Register a factory `f(argument, context) -> Controller` (a decorator);
+    `argument` is the text after the colon in a controller spec such as
+    'scout:memory.scoutmem' (None when absent)."""
 
     def decorate(factory: ControllerFactory) -> ControllerFactory:
-        if name in CONTROLLERS:
-            raise ValueError(f"controller {name!r} is already registered")
-        CONTROLLERS[name] = (factory, description)
+        CONTROLLERS.register(name, ControllerType(factory, served, argument), description=description)
         return factory
 
     return decorate
@@ -58,7 +90,4 @@ def register_controller(name: str, description: str):
 def make_controller(spec: str, context: ControllerContext | None = None) -> Controller:
     """A controller from a spec 'name' or 'name:argument'."""
     name, _, argument = spec.partition(":")
-    key = name.strip().lower()
-    if key not in CONTROLLERS:
-        raise ScoutError(f"unknown controller {spec!r}; known controllers: {', '.join(CONTROLLERS)}")
-    return CONTROLLERS[key][0](argument or None, context or ControllerContext())
+    return CONTROLLERS.get(name).factory(argument or None, context or ControllerContext())

@@ -68,7 +68,12 @@ class ControllerAgent:
         return ACTION_INDEX[self.controller.select_action(sim.valid_actions(), sim.state())]
 
 
-@register_controller("policy", "an observation policy: policy:MODULE:NAME, NAME(observation, mask) -> action")
+@register_controller(
+    "policy",
+    "an observation policy: policy:MODULE:NAME, NAME(observation, mask) -> action",
+    served=False,
+    argument="MODULE:NAME",
+)
 def _make_policy(argument: str | None, context: ControllerContext) -> ObservationPolicyController:
     if not argument or ":" not in argument:
         raise ScoutError("the policy controller needs policy:MODULE:NAME")
@@ -117,7 +122,9 @@ def load_sb3_policy(path: str | Path) -> Policy:
     return policy
 
 
-@register_controller("sb3", "a Stable-Baselines3 policy: sb3:PATH (scout baseline train)")
+@register_controller(
+    "sb3", "a Stable-Baselines3 policy: sb3:PATH (scout baseline train)", served=False, argument="PATH"
+)
 def _make_sb3(argument: str | None, context: ControllerContext) -> ObservationPolicyController:
     if not argument:
         raise ScoutError("the sb3 controller needs a policy file: sb3:PATH")

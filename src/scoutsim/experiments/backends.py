@@ -15,8 +15,9 @@ import signal
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-from scoutsim.errors import ScoutError
+from scoutsim.errors import Invalid, ScoutError
 from scoutsim.experiments.units import MemoryRef, WorkUnit, run_unit
+from scoutsim.registry import Registry
 
 OnDone = Callable[[WorkUnit, list[dict]], None]
 
@@ -179,11 +180,31 @@ class RayBackend(Backend):
             self._ray.shutdown()
 
 
+BackendFactory = Callable[[int | None, str | None], Backend]
+"""`f(workers, address) -> Backend`."""
+
+
+def _check_backend(name: str, factory: BackendFactory) -> None:
+    if not callable(factory):
+        raise TypeError("register a factory f(workers, address) -> Backend")
+
+
+BACKENDS: Registry[BackendFactory] = Registry("backend", normalize=str.lower, validate=_check_backend)
+
+
+def _local(workers: int | None, address: str | None) -> Backend:
+    return SerialBackend() if workers == 1 else LocalBackend(workers)
+
+
+def _ray(workers: int | None, address: str | None) -> Backend:
+    return RayBackend(address, workers)
+
+
+BACKENDS.register("local", _local, description="a process pool on this machine (one worker: this process)")
+BACKENDS.register("ray", _ray, description="a Ray cluster (--address), or a local Ray instance for the run")
+
+
 def make_backend(name: str = "local", workers: int | None = None, address: str | None = None) -> Backend:
     if workers is not None and workers < 1:
-        raise ScoutError("--workers must be at least 1")
-    if name == "local":
-        return SerialBackend() if workers == 1 else LocalBackend(workers)
-    if name == "ray":
-        return RayBackend(address, workers)
-    raise ScoutError(f"unknown backend {name!r}; use local or ray")
+        raise Invalid("workers must be at least 1")
+    return BACKENDS.get(name)(workers, address)

@@ -36,7 +36,11 @@ DEFAULT_MAX_OPERATION_ACTIONS = 5000
 DEFAULT_MAX_BODY_BYTES = 32 * 1024 * 1024
 """Largest request body; a 256 × 256 world with six layers is about 9 MB of JSON."""
 MAX_SEED = 2**63 - 1
-SERVER_CONTROLLERS = ("random", "heuristic", "heuristic-fh", "heuristic-mw", "scout")
+def served_controllers() -> list[str]:
+    from scoutsim.controllers.base import CONTROLLERS
+
+    return [e.name for e in CONTROLLERS.entries() if e.item.served]
+
 """Controllers the API runs. `policy:` and `sb3:` load Python code or files named by
 the caller, so they stay on the command line."""
 MEMORY_SUFFIX = ".scoutmem"
@@ -106,7 +110,7 @@ class RunOperationRequest(_Request):
     world: str | None = Field(None, description="Or run in this saved world")
     seed: int = Field(0, ge=0, le=MAX_SEED, description="Seed of the world (from a template) and of the operation")
     goal: str = Field("find-human", description="find-human or map-water")
-    controller: str = Field("random", description=f"One of {', '.join(SERVER_CONTROLLERS)}")
+    controller: str = Field("random", description="A served controller (GET /api/components lists them)")
     memory: str | None = Field(None, description="scout only: name of a memory file in the memories folder")
     weights: str | None = Field(None, description="scout only: name of a weights file in the memories folder")
     sensors: list[str] = Field(["elevation", "water", "temperature", "decibel"], min_length=1, max_length=16)
@@ -291,8 +295,8 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
                 for name, cls in GOALS.items()
             ],
             "controllers": [
-                {"kind": "controllers", "name": name, "description": description, "served": name in SERVER_CONTROLLERS}
-                for name, (_, description) in CONTROLLERS.items()
+                {"kind": "controllers", "name": e.name, "description": e.description, "served": e.item.served}
+                for e in CONTROLLERS.entries()
             ],
         }
 
@@ -488,10 +492,10 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
                     409, f"an operation named {request.save!r} already exists (send force: true to replace it)"
                 )
         controller = request.controller.strip().lower()
-        if controller not in SERVER_CONTROLLERS:
+        if controller not in served_controllers():
             raise ApiError(
                 422,
-                f"controller {request.controller!r} is not served; served: {', '.join(SERVER_CONTROLLERS)}",
+                f"controller {request.controller!r} is not served; served: {', '.join(served_controllers())}",
                 [{"field": "body.controller", "message": "unknown controller"}],
             )
         spec = controller

@@ -9,6 +9,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, ClassVar
 
 from scoutsim.errors import ScoutError
+from scoutsim.registry import Registry, check_overrides, hook
 from scoutsim.world.layers import neighbours8
 
 if TYPE_CHECKING:
@@ -16,12 +17,16 @@ if TYPE_CHECKING:
 
 
 class Goal:
+    """A goal: `name`, the element types that indicate progress (`indicators`), and
+    `completion(sim)` in [0, 1]. Register a subclass with `register_goal`."""
+
     name: ClassVar[str]
     indicators: ClassVar[tuple[str, ...]]
 
     def attach(self, sim: Simulation) -> None:
         """Prepare per-world data; called once when the simulation is created."""
 
+    @hook
     def completion(self, sim: Simulation) -> float:
         raise NotImplementedError
 
@@ -63,11 +68,38 @@ class MapWater(Goal):
         return sim.known_fraction(self.element)
 
 
-GOALS: dict[str, type[Goal]] = {FindHuman.name: FindHuman, MapWater.name: MapWater}
+def _goal_key(name: str) -> str:
+    return name.strip().lower().replace("_", "-").replace(" ", "-")
+
+
+def _check_goal(name: str, cls: type[Goal]) -> None:
+    from scoutsim.world.elements import ELEMENTS
+
+    if not (isinstance(cls, type) and issubclass(cls, Goal)):
+        raise TypeError(f"{cls!r} is not a Goal subclass")
+    check_overrides(cls, "completion")
+    if getattr(cls, "name", None) != name:
+        raise TypeError(f"{cls.__name__}.name must be {name!r}")
+    indicators = getattr(cls, "indicators", None)
+    if not isinstance(indicators, tuple) or not indicators:
+        raise TypeError(f"{cls.__name__}.indicators must be a non-empty tuple of element types")
+    unknown = [e for e in indicators if e not in ELEMENTS]
+    if unknown:
+        raise TypeError(f"{cls.__name__}.indicators names unregistered element types {unknown}")
+
+
+GOALS: Registry[type[Goal]] = Registry("goal", normalize=_goal_key, validate=_check_goal)
+
+
+def register_goal(cls: type[Goal]) -> type[Goal]:
+    """Register a Goal subclass under its `name` (usable as a class decorator)."""
+    return GOALS.register(getattr(cls, "name", ""), cls)
+
+
+register_goal(FindHuman)
+register_goal(MapWater)
 
 
 def get_goal(name: str) -> Goal:
-    key = name.strip().lower().replace("_", "-").replace(" ", "-")
-    if key not in GOALS:
-        raise ScoutError(f"unknown goal {name!r}; known goals: {', '.join(GOALS)}")
-    return GOALS[key]()
+    """A new goal object by name ("find-human", "Map Water", ...)."""
+    return GOALS.get(name)()

@@ -12,6 +12,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from scoutsim.registry import hook
 from scoutsim.world.components import ANOMALIES
 from scoutsim.world.quantities import Measure
 
@@ -22,9 +23,11 @@ class AnomalySpec(BaseModel):
     model_config = ConfigDict(extra="forbid", populate_by_name=True)
     anomaly_name: ClassVar[str]
 
+    @hook
     def cell_count(self, scale: float) -> int:
         raise NotImplementedError
 
+    @hook
     def apply_effects(self, layers: dict[str, np.ndarray], cells: list[tuple[int, int]], scale: float) -> None:
         raise NotImplementedError
 

@@ -2,55 +2,60 @@
 
 A component is a pydantic model (its parameters, their bounds and JSON Schema come
 from one definition) with a class attribute naming it. Registering a new one makes
-it available to templates, the schema, the CLI and the web forms with no other edit.
+it available to templates, the schema, the CLI and the web forms with no other edit;
+a component that could not work is refused when it is registered.
 """
 
 from __future__ import annotations
 
-from typing import Generic, TypeVar
+from typing import Any
 
 from pydantic import BaseModel
 
-T = TypeVar("T", bound=type[BaseModel])
+from scoutsim.registry import Registry, check_overrides
 
 
-class Registry(Generic[T]):
-    def __init__(self, kind: str) -> None:
-        self.kind = kind
-        self._items: dict[str, T] = {}
-        self.version = 0  # bumped on every registration, so cached schemas know to rebuild
-
-    def register(self, name: str):
-        def decorate(cls: T) -> T:
-            if name in self._items:
-                raise ValueError(f"{self.kind} {name!r} is already registered")
-            self._items[name] = cls
-            self.version += 1
-            return cls
-
-        return decorate
-
-    def unregister(self, name: str) -> None:
-        self.get(name)
-        del self._items[name]
-        self.version += 1
-
-    def get(self, name: str) -> T:
-        try:
-            return self._items[name]
-        except KeyError:
-            raise KeyError(f"unknown {self.kind} {name!r}; known: {', '.join(self._items)}") from None
-
-    def names(self) -> list[str]:
-        return list(self._items)
-
-    def items(self) -> list[tuple[str, T]]:
-        return list(self._items.items())
-
-    def __contains__(self, name: object) -> bool:
-        return name in self._items
+def _model(cls: Any) -> None:
+    if not (isinstance(cls, type) and issubclass(cls, BaseModel)):
+        raise TypeError(f"{cls!r} is not a pydantic model class")
 
 
-SEEDS: Registry = Registry("element seed")
-MODIFICATIONS: Registry = Registry("terrain modification")
-ANOMALIES: Registry = Registry("anomaly")
+def _tagged(name: str, cls: Any) -> None:
+    field = cls.model_fields.get("kind")
+    if field is None or field.default != name:
+        raise TypeError(f"{cls.__name__} needs a field 'kind' whose default is {name!r}")
+
+
+def _check_seed(name: str, cls: Any) -> None:
+    from scoutsim.world.elements import ELEMENTS
+
+    _model(cls)
+    check_overrides(cls, "build_layer")
+    if name not in ELEMENTS:
+        raise TypeError(f"no element type {name!r} is registered (register_element registers both)")
+    if getattr(cls, "element", None) != name:
+        raise TypeError(f"{cls.__name__}.element must be {name!r}")
+
+
+def _check_modification(name: str, cls: Any) -> None:
+    from scoutsim.world.elements import ELEMENTS
+
+    _model(cls)
+    _tagged(name, cls)
+    check_overrides(cls, "modify")
+    unknown = [e for e in getattr(cls, "elements", ()) if e not in ELEMENTS]
+    if unknown:
+        raise TypeError(f"{cls.__name__}.elements names unregistered element types {unknown}")
+
+
+def _check_anomaly(name: str, cls: Any) -> None:
+    _model(cls)
+    _tagged(name, cls)
+    check_overrides(cls, "cell_count", "apply_effects")
+
+
+SEEDS: Registry[Any] = Registry("element seed", builtins=("scoutsim.world.seeds",), validate=_check_seed)
+MODIFICATIONS: Registry[Any] = Registry(
+    "terrain modification", builtins=("scoutsim.world.modifications",), validate=_check_modification
+)
+ANOMALIES: Registry[Any] = Registry("anomaly", builtins=("scoutsim.world.anomalies",), validate=_check_anomaly)

@@ -1,12 +1,22 @@
 """Element types (thesis 3.2, appendix A-3/A-4): measurable attributes of a world.
 
 Each element type is registered once; a world holds one numpy layer per element
-type named in its template. Adding an element type is one `register_element` call.
+type named in its template. Adding an element type is one `register_element` call,
+which takes the element and its seed together (the thesis's six are registered in
+`scoutsim.world.seeds`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from scoutsim.errors import RegistrationError
+from scoutsim.registry import Registry
+from scoutsim.world.components import SEEDS
+
+if TYPE_CHECKING:
+    from scoutsim.world.seeds import ElementSeed
 
 
 @dataclass(frozen=True, slots=True)
@@ -28,41 +38,34 @@ class ElementType:
     description: str = ""
 
 
-ELEMENTS: dict[str, ElementType] = {}
+def _element_aliases(element: ElementType) -> tuple[str, ...]:
+    return (element.key, element.name)
 
 
-def register_element(element: ElementType) -> ElementType:
-    if element.name in ELEMENTS:
-        raise ValueError(f"element type {element.name!r} is already registered")
-    ELEMENTS[element.name] = element
+ELEMENTS: Registry[ElementType] = Registry("element type", builtins=("scoutsim.world.seeds",), aliases=_element_aliases)
+
+
+def register_element(element: ElementType, seed: type[ElementSeed]) -> ElementType:
+    """Register an element type with the seed that starts its layer; both or neither.
+
+    The seed class's `element` must be the element's name. A world can then hold the
+    element's layer, a template can seed it, and a sensor can measure it."""
+    if not isinstance(element, ElementType):
+        raise RegistrationError(f"{element!r} is not an ElementType")
+    if getattr(seed, "element", None) != element.name:
+        raise RegistrationError(
+            f"element type {element.name!r} refused: its seed {getattr(seed, '__name__', seed)!r} "
+            f"must have element = {element.name!r}"
+        )
+    ELEMENTS.register(element.name, element, description=element.description)
+    try:
+        SEEDS.register(element.name, seed)
+    except RegistrationError:
+        ELEMENTS.unregister(element.name)
+        raise
     return element
 
 
 def get_element(name: str) -> ElementType:
     """Look an element type up by its name ("Water Depth") or key ("water_depth")."""
-    if name in ELEMENTS:
-        return ELEMENTS[name]
-    lowered = name.strip().lower()
-    for element in ELEMENTS.values():
-        if lowered in (element.key, element.name.lower()):
-            return element
-    known = ", ".join(ELEMENTS)
-    raise KeyError(f"unknown element type {name!r}; known: {known}")
-
-
-ELEVATION = register_element(
-    ElementType("Elevation", "elevation", "ft", -500.0, 500.0, description="Height of the ground")
-)
-WATER_DEPTH = register_element(
-    ElementType("Water Depth", "water_depth", "ft", 0.0, 1000.0, description="Depth of standing or running water")
-)
-TEMPERATURE = register_element(
-    ElementType("Temperature", "temperature", "degrees F", -200.0, 400.0, description="Air temperature")
-)
-DECIBEL = register_element(ElementType("Decibel", "decibel", "dB", 0.0, 200.0, description="Sound level"))
-LATITUDE = register_element(
-    ElementType("Latitude", "latitude", "degrees", -90.0, 90.0, radial=True, description="Geographic latitude")
-)
-LONGITUDE = register_element(
-    ElementType("Longitude", "longitude", "degrees", -180.0, 180.0, radial=True, description="Geographic longitude")
-)
+    return ELEMENTS.get(name)

@@ -12,6 +12,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from scoutsim.registry import hook
 from scoutsim.world.components import MODIFICATIONS
 from scoutsim.world.layers import edge_depth
 from scoutsim.world.quantities import Measure
@@ -23,6 +24,7 @@ class TerrainModification(BaseModel):
     model_config = ConfigDict(extra="forbid", populate_by_name=True)
     elements: ClassVar[tuple[str, ...]]
 
+    @hook
     def modify(
         self, layers: dict[str, np.ndarray], modified: np.ndarray, scale: float, rng: np.random.Generator
     ) -> None:

@@ -12,7 +12,8 @@ from typing import ClassVar
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from scoutsim.world.components import SEEDS
+from scoutsim.registry import hook
+from scoutsim.world.elements import ElementType, register_element
 from scoutsim.world.layers import smooth
 from scoutsim.world.quantities import Measure
 
@@ -25,6 +26,7 @@ class ElementSeed(BaseModel):
     model_config = ConfigDict(extra="forbid", populate_by_name=True)
     element: ClassVar[str]
 
+    @hook
     def build_layer(self, height: int, width: int, scale: float, rng: np.random.Generator) -> np.ndarray:
         raise NotImplementedError
 
@@ -48,7 +50,6 @@ class _UniformSmoothedSeed(ElementSeed):
         return smooth(layer, self.smoothing_radius, self.smoothing_weight)
 
 
-@SEEDS.register("Elevation")
 class ElevationSeed(_UniformSmoothedSeed):
     """Listing 1: each cell uniform in average ± deviation × scale, then smoothed."""
 
@@ -62,7 +63,6 @@ class ElevationSeed(_UniformSmoothedSeed):
         return self.deviation * scale
 
 
-@SEEDS.register("Temperature")
 class TemperatureSeed(_UniformSmoothedSeed):
     element: ClassVar[str] = "Temperature"
     average: Measure("degrees F", 70.0, "Average (ambient) temperature", ge=-200, le=400) = Field(70.0, alias="Average")
@@ -72,7 +72,6 @@ class TemperatureSeed(_UniformSmoothedSeed):
         return self.deviation
 
 
-@SEEDS.register("Decibel")
 class DecibelSeed(ElementSeed):
     """Ambient sound level everywhere, with optional uniform deviation (no smoothing)."""
 
@@ -86,7 +85,6 @@ class DecibelSeed(ElementSeed):
         return rng.uniform(self.average - self.deviation, self.average + self.deviation, size=(height, width))
 
 
-@SEEDS.register("Water Depth")
 class WaterDepthSeed(ElementSeed):
     """No water until a water modification adds some (SPEC)."""
 
@@ -96,7 +94,6 @@ class WaterDepthSeed(ElementSeed):
         return np.zeros((height, width))
 
 
-@SEEDS.register("Latitude")
 class LatitudeSeed(ElementSeed):
     """Root latitude at row 0, increasing southward by the cell scale in degrees."""
 
@@ -108,7 +105,6 @@ class LatitudeSeed(ElementSeed):
         return self.root - rows * scale / FEET_PER_DEGREE_LATITUDE
 
 
-@SEEDS.register("Longitude")
 class LongitudeSeed(ElementSeed):
     """Root longitude at column 0, increasing eastward by the cell scale in degrees."""
 
@@ -118,3 +114,26 @@ class LongitudeSeed(ElementSeed):
     def build_layer(self, height: int, width: int, scale: float, rng: np.random.Generator) -> np.ndarray:
         cols = np.ones((height, 1)) * np.arange(width, dtype=float)[None, :]
         return self.root + cols * scale / FEET_PER_DEGREE_LATITUDE
+
+
+# The thesis's element types (appendix A-3/A-4), each with its seed.
+register_element(
+    ElementType("Elevation", "elevation", "ft", -500.0, 500.0, description="Height of the ground"), ElevationSeed
+)
+register_element(
+    ElementType("Water Depth", "water_depth", "ft", 0.0, 1000.0, description="Depth of standing or running water"),
+    WaterDepthSeed,
+)
+register_element(
+    ElementType("Temperature", "temperature", "degrees F", -200.0, 400.0, description="Air temperature"),
+    TemperatureSeed,
+)
+register_element(ElementType("Decibel", "decibel", "dB", 0.0, 200.0, description="Sound level"), DecibelSeed)
+register_element(
+    ElementType("Latitude", "latitude", "degrees", -90.0, 90.0, radial=True, description="Geographic latitude"),
+    LatitudeSeed,
+)
+register_element(
+    ElementType("Longitude", "longitude", "degrees", -180.0, 180.0, radial=True, description="Geographic longitude"),
+    LongitudeSeed,
+)

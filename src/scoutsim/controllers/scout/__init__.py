@@ -43,7 +43,7 @@ def _weights_from(path: str | None) -> ScoutWeights:
     return ScoutWeights.load(path) if path else ScoutWeights()
 
 
-@register_controller("scout", "SCOUt memory-based controller: scout:MEMORY[@WEIGHTS]")
+@register_controller("scout", "SCOUt memory-based controller: scout:MEMORY[@WEIGHTS]", argument="MEMORY[@WEIGHTS]")
 def _make_scout(argument: str | None, context: ControllerContext) -> ScoutController:
     if not argument:
         raise ScoutError("the scout controller needs a memory file: scout:MEMORY or scout:MEMORY@WEIGHTS")
