@@ -36,10 +36,13 @@ DEFAULT_MAX_OPERATION_ACTIONS = 5000
 DEFAULT_MAX_BODY_BYTES = 32 * 1024 * 1024
 """Largest request body; a 256 × 256 world with six layers is about 9 MB of JSON."""
 MAX_SEED = 2**63 - 1
+
+
 def served_controllers() -> list[str]:
     from scoutsim.controllers.base import CONTROLLERS
 
     return [e.name for e in CONTROLLERS.entries() if e.item.served]
+
 
 """Controllers the API runs. `policy:` and `sb3:` load Python code or files named by
 the caller, so they stay on the command line."""
