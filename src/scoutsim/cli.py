@@ -1057,7 +1057,10 @@ def main() -> None:
     try:
         app()
     except ScoutError as exc:
-        err.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
+        from scoutsim.errors import AlreadyExists
+
+        text = str(exc) + (" (use --force to replace it)" if isinstance(exc, AlreadyExists) else "")
+        err.print(f"[bold red]error:[/] {escape(text)}", highlight=False, soft_wrap=True)
         sys.exit(2)
 
 

@@ -27,7 +27,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from scoutsim import __version__
-from scoutsim.errors import ScoutError, TemplateError, WorkspaceError
+from scoutsim.errors import AlreadyExists, NotFound, ScoutError, TemplateError, WorkspaceError
 from scoutsim.store.workspace import Workspace, check_name
 from scoutsim.world.template import MAX_SIDE
 
@@ -150,10 +150,10 @@ def _name(name: str) -> str:
 
 def _workspace_error(exc: WorkspaceError) -> ApiError:
     text = str(exc)
-    if text.startswith("no "):
+    if isinstance(exc, NotFound):
         return ApiError(404, text)
-    if "already exists" in text:
-        return ApiError(409, text.replace(" (use --force to replace it)", " (send force: true to replace it)"))
+    if isinstance(exc, AlreadyExists):
+        return ApiError(409, f"{text} (send force: true to replace it)")
     return ApiError(400, text)
 
 

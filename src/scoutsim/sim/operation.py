@@ -95,27 +95,17 @@ def record_operation(
     max_actions: int | None = None,
     label: str | None = None,
 ) -> OperationResult:
-    """One operation as `scout run` and the web server run it: the default agent with
-    `sensors`, the controller built from its spec, and the metadata a log needs to be
-    replayed (template, seeds, goal, controller `label`, sensors, variation, start)."""
-    from scoutsim.agent import default_agent, resolve_sensors
-    from scoutsim.controllers import ControllerContext, make_controller
-    from scoutsim.sim.goals import get_goal
-    from scoutsim.sim.rewards import variation as reward_variation
+    """One operation in `world` as `scout run` and the web server run it, through the
+    composition layer (`scoutsim.compose.build_operation`)."""
+    from scoutsim.compose import OperationConfig, build_operation
 
-    agent = default_agent(resolve_sensors(sensors))
-    the_goal = get_goal(goal)
-    names = tuple(s.name for s in agent.sensors)
-    controller = make_controller(controller_spec, ControllerContext(the_goal.name, names))
-    sim = Simulation(world, agent, the_goal, seed=seed, rewards=reward_variation(variation), max_actions=max_actions)
-    metadata = {
-        "template": world.template,
-        "world_seed": world.seed,
-        "seed": seed,
-        "goal": the_goal.name,
-        "controller": label or controller_spec,
-        "sensors": list(names),
-        "variation": variation,
-        "start": list(sim.start),
-    }
-    return run_operation(sim, controller, metadata)
+    config = OperationConfig.of(
+        goal=goal,
+        sensors=sensors,
+        seed=seed,
+        variation=variation,
+        max_actions=max_actions,
+        controller=controller_spec,
+        label=label,
+    )
+    return build_operation(config, world=world).run()

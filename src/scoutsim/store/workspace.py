@@ -17,7 +17,7 @@ from contextlib import closing
 from pathlib import Path
 from typing import Any
 
-from scoutsim.errors import WorkspaceError
+from scoutsim.errors import EntryExists, EntryNotFound, InvalidName, UnknownName, WorkspaceError
 
 KINDS = ("template", "world", "operation")
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
@@ -68,7 +68,7 @@ def default_workspace_path() -> Path:
 
 def check_name(name: str) -> str:
     if not isinstance(name, str) or not NAME_PATTERN.match(name) or ".." in name:
-        raise WorkspaceError(
+        raise InvalidName(
             f"invalid name {name!r}: use 1-64 letters, digits, '_', '-' or '.', starting with a letter or digit"
         )
     return name
@@ -76,7 +76,7 @@ def check_name(name: str) -> str:
 
 def _check_kind(kind: str) -> str:
     if kind not in KINDS:
-        raise WorkspaceError(f"unknown kind {kind!r}; kinds: {', '.join(KINDS)}")
+        raise UnknownName("entry kind", kind, KINDS)
     return kind
 
 
@@ -114,9 +114,7 @@ class Workspace:
         with closing(self._connect()) as db, db:
             exists = db.execute("SELECT 1 FROM entries WHERE kind = ? AND name = ?", (kind, name)).fetchone()
             if exists and not overwrite:
-                raise WorkspaceError(
-                    f"a {kind} named {name!r} already exists in the workspace (use --force to replace it)"
-                )
+                raise EntryExists(f"a {kind} named {name!r} already exists in the workspace")
             db.execute(
                 "INSERT OR REPLACE INTO entries (kind, name, created, summary, body) VALUES (?, ?, ?, ?, ?)",
                 (kind, name, time.time(), json.dumps(summary or {}), text),
@@ -132,7 +130,7 @@ class Workspace:
         with closing(self._connect()) as db:
             row = db.execute("SELECT body FROM entries WHERE kind = ? AND name = ?", (kind, name)).fetchone()
         if row is None:
-            raise WorkspaceError(f"no {kind} named {name!r} in the workspace {self.path}")
+            raise EntryNotFound(f"no {kind} named {name!r} in the workspace {self.path}")
         return row[0]
 
     def exists(self, kind: str, name: str) -> bool:
@@ -146,7 +144,7 @@ class Workspace:
         with closing(self._connect()) as db, db:
             cursor = db.execute("DELETE FROM entries WHERE kind = ? AND name = ?", (kind, name))
         if cursor.rowcount == 0:
-            raise WorkspaceError(f"no {kind} named {name!r} in the workspace {self.path}")
+            raise EntryNotFound(f"no {kind} named {name!r} in the workspace {self.path}")
 
     # ----- experiments: the results store -----
 
@@ -176,9 +174,9 @@ class Workspace:
                 if existing["identity"] == identity and not force:
                     return "done" if existing["status"] == "done" else "resume"
                 if existing["identity"] != identity and not force:
-                    raise WorkspaceError(
-                        f"experiment {name!r} is stored with another spec; use --force to replace "
-                        "its results or give the new spec another name"
+                    raise EntryExists(
+                        f"experiment {name!r} is stored with another spec; replace its results "
+                        "or give the new spec another name"
                     )
                 for table in ("experiment_units", "experiment_data"):
                     db.execute(f"DELETE FROM {table} WHERE experiment = ?", (name,))
@@ -200,7 +198,7 @@ class Workspace:
 
     def experiment_rows(self, name: str) -> list[dict[str, Any]]:
         if self.experiment(name) is None:
-            raise WorkspaceError(f"no experiment named {name!r} in the workspace {self.path}")
+            raise EntryNotFound(f"no experiment named {name!r} in the workspace {self.path}")
         units = self.stored_units(name)
         return [row for unit in sorted(units) for row in units[unit]]
 

@@ -1,0 +1,40 @@
+"""The composition layer: typed descriptions of operations and batches, the one
+builder that turns them into Simulations and controllers, the one resolver for
+templates, worlds and memories, and every default in one place (`defaults`)."""
+
+from scoutsim.compose import defaults
+from scoutsim.compose.config import (
+    AgentConfig,
+    BatchConfig,
+    Operation,
+    OperationConfig,
+    agent_for,
+    build_operation,
+    build_world,
+    controller_context,
+    resolve_controller_spec,
+    rewards_for,
+    simulation,
+    validation_message,
+)
+from scoutsim.compose.resolve import MEMORY_SUFFIX, WEIGHTS_SUFFIX, Resolver, TemplateRef
+
+__all__ = [
+    "MEMORY_SUFFIX",
+    "WEIGHTS_SUFFIX",
+    "AgentConfig",
+    "BatchConfig",
+    "Operation",
+    "OperationConfig",
+    "Resolver",
+    "TemplateRef",
+    "agent_for",
+    "build_operation",
+    "build_world",
+    "controller_context",
+    "defaults",
+    "resolve_controller_spec",
+    "rewards_for",
+    "simulation",
+    "validation_message",
+]

@@ -1,0 +1,257 @@
+"""The composition layer: one typed description of an operation and of a batch, and
+the one function that turns it into a Simulation and a controller.
+
+Every face builds operations through here: `scout run` and the server
+(`run_operation_config`), replay (`OperationConfig.from_log`), the experiments
+(`BatchConfig`, `operation_parts`) and the Gymnasium env (`agent_for`,
+`rewards_for`). Field defaults come from `scoutsim.compose.defaults`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Annotated, Any
+
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from scoutsim.compose import defaults
+from scoutsim.compose.resolve import Resolver, TemplateRef
+from scoutsim.errors import Invalid, ScoutError
+
+if TYPE_CHECKING:
+    from scoutsim.agent.body import AgentSpec
+    from scoutsim.controllers.base import Controller, ControllerContext
+    from scoutsim.sim.operation import OperationResult
+    from scoutsim.sim.rewards import RewardConfig
+    from scoutsim.sim.simulation import Simulation
+    from scoutsim.world.world import World
+
+MAX_SEED = 2**63 - 1
+
+
+def _sensor_names(value: object) -> tuple[str, ...]:
+    from scoutsim.agent.sensors import resolve_sensors
+
+    names = defaults.parse_sensors(value)
+    try:
+        return tuple(s.name for s in resolve_sensors(list(names)))
+    except ScoutError as exc:
+        raise ValueError(str(exc)) from None
+
+
+def _goal_name(value: object) -> str:
+    from scoutsim.sim.goals import GOALS
+
+    if not isinstance(value, str):
+        raise ValueError("give a goal name")
+    try:
+        return GOALS.key(value)
+    except ScoutError as exc:
+        raise ValueError(str(exc)) from None
+
+
+Sensors = Annotated[tuple[str, ...], BeforeValidator(_sensor_names)]
+"""Sensor names, validated against the sensor registry; a comma-separated string is accepted."""
+GoalName = Annotated[str, BeforeValidator(_goal_name)]
+"""A registered goal's name; other spellings ("Find Human") are normalised."""
+
+
+def agent_for(sensors: tuple[str, ...] | str) -> AgentSpec:
+    """The thesis's agent (appendix E-1) with these sensors."""
+    from scoutsim.agent.body import default_agent
+    from scoutsim.agent.sensors import resolve_sensors
+
+    return default_agent(resolve_sensors(list(defaults.parse_sensors(sensors))))
+
+
+def rewards_for(variation: int) -> RewardConfig:
+    """The long-term reward set-up (thesis 5.3.2) of `variation` 0, 1 or 2."""
+    from scoutsim.sim.rewards import variation as reward_variation
+
+    try:
+        return reward_variation(variation)
+    except ValueError as exc:
+        raise Invalid(str(exc)) from None
+
+
+class _Config(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class AgentConfig(_Config):
+    """What every operation of a run shares: the goal, the agent's sensors, the
+    reward set-up and the action cap."""
+
+    goal: GoalName = Field(defaults.GOAL, description="A registered goal (find-human, map-water, ...)")
+    sensors: Sensors = Field(defaults.SENSORS, description="The agent's sensors, by registered name")
+    variation: int = Field(defaults.VARIATION, ge=0, le=2, description="Long-term reward set-up (thesis 5.3.2)")
+    max_actions: int | None = Field(defaults.MAX_ACTIONS, ge=1, description="Stop after this many actions")
+
+    def agent(self) -> AgentSpec:
+        return agent_for(self.sensors)
+
+    def rewards(self) -> RewardConfig:
+        return rewards_for(self.variation)
+
+
+class OperationConfig(AgentConfig):
+    """One operation: where (a template and a world seed, or a saved world), with
+    what agent and goal, from which seed, and under which controller."""
+
+    template: TemplateRef | None = Field(None, description="Template name, file, saved name or object")
+    world: str | None = Field(None, description="Or a world file or saved world instead of a template")
+    world_seed: int | None = Field(None, ge=0, le=MAX_SEED, description="World seed (default: the seed)")
+    seed: int = Field(defaults.SEED, ge=0, le=MAX_SEED, description="Seed of the operation (and of the world)")
+    controller: str = Field(defaults.CONTROLLER, min_length=1, description="Controller spec: name or name:argument")
+    label: str | None = Field(None, description="How logs and results name the controller (default: its spec)")
+    start: tuple[int, int] | None = Field(None, description="Start cell (default: drawn from the seed)")
+
+    @field_validator("controller")
+    @classmethod
+    def _known_controller(cls, value: str) -> str:
+        from scoutsim.controllers.base import CONTROLLERS
+
+        name = value.partition(":")[0]
+        if name not in CONTROLLERS:
+            raise ValueError(f"unknown controller {value!r}; known: {', '.join(CONTROLLERS.names())}")
+        return value
+
+    @model_validator(mode="after")
+    def _one_place(self) -> OperationConfig:
+        if self.template is not None and self.world is not None:
+            raise ValueError("give a template (with a seed) or a world, not both")
+        return self
+
+    @classmethod
+    def of(cls, **fields: Any) -> OperationConfig:
+        """Validate `fields` into a config; a bad one raises `Invalid` naming it."""
+        try:
+            return cls(**fields)
+        except ValidationError as exc:
+            raise Invalid(validation_message(exc)) from None
+
+    @classmethod
+    def from_log(cls, log: dict[str, Any]) -> OperationConfig:
+        """The operation an operation log records (its world is the log's own)."""
+        try:
+            return cls(
+                template=log.get("template"),
+                world_seed=log.get("world_seed"),
+                seed=log["seed"],
+                goal=log["goal"],
+                sensors=log["sensors"],
+                variation=log.get("variation", defaults.VARIATION),
+                start=tuple(log["start"]),
+            )
+        except KeyError as exc:
+            raise Invalid(f"operation log has no {exc.args[0]!r}; it cannot be replayed") from None
+        except (TypeError, ValidationError) as exc:
+            text = validation_message(exc) if isinstance(exc, ValidationError) else str(exc)
+            raise Invalid(f"operation log: {text}") from None
+
+    @property
+    def effective_world_seed(self) -> int:
+        return self.seed if self.world_seed is None else self.world_seed
+
+
+class BatchConfig(AgentConfig):
+    """A batch: `worlds` worlds per template and `per_world` operations in each, every
+    controller on the identical operations; every seed derives from `seed`."""
+
+    templates: tuple[str, ...] = Field(defaults.TEMPLATES, min_length=1, description="Templates of the batch")
+    worlds: int = Field(defaults.WORLDS, ge=1, description="Worlds per template")
+    per_world: int = Field(defaults.PER_WORLD, ge=1, description="Operations (start cells) per world")
+    seed: int = Field(defaults.SEED, ge=0, le=MAX_SEED, description="Seed of every world and operation")
+
+
+def validation_message(exc: ValidationError) -> str:
+    """One line per bad field: `field: message`."""
+    parts = []
+    for error in exc.errors():
+        where = ".".join(str(p) for p in error["loc"]) or "config"
+        parts.append(f"{where}: {str(error['msg']).removeprefix('Value error, ')}")
+    return "; ".join(parts)
+
+
+@dataclass
+class Operation:
+    """A configured operation, ready to run: the world, the Simulation, the
+    controller and the metadata its log records."""
+
+    config: OperationConfig
+    world: World
+    sim: Simulation
+    controller: Controller
+
+    @property
+    def metadata(self) -> dict[str, Any]:
+        c = self.config
+        return {
+            "template": self.world.template,
+            "world_seed": self.world.seed,
+            "seed": c.seed,
+            "goal": c.goal,
+            "controller": c.label or c.controller,
+            "sensors": list(c.sensors),
+            "variation": c.variation,
+            "start": list(self.sim.start),
+        }
+
+    def run(self) -> OperationResult:
+        from scoutsim.sim.operation import run_operation
+
+        return run_operation(self.sim, self.controller, self.metadata)
+
+
+def build_world(config: OperationConfig, resolver: Resolver | None = None) -> World:
+    """The world `config` runs in: its saved world, or its template built from the world seed."""
+    from scoutsim.world.builder import build_world as build
+
+    resolver = resolver or Resolver()
+    if config.world is not None:
+        return resolver.world(config.world)
+    return build(resolver.template(config.template or defaults.TEMPLATE), config.effective_world_seed)
+
+
+def simulation(config: AgentConfig, world: World, seed: int, start: tuple[int, int] | None = None) -> Simulation:
+    """The Simulation of one operation of `config` in `world` from `seed`."""
+    from scoutsim.sim.goals import get_goal
+    from scoutsim.sim.simulation import Simulation
+
+    return Simulation(
+        world,
+        config.agent(),
+        get_goal(config.goal),
+        seed=seed,
+        rewards=config.rewards(),
+        max_actions=config.max_actions,
+        start=start,
+    )
+
+
+def controller_context(config: AgentConfig) -> ControllerContext:
+    """What a controller factory may know of `config`: the goal and the sensor names."""
+    from scoutsim.controllers.base import ControllerContext
+
+    return ControllerContext(config.goal, tuple(config.sensors))
+
+
+def build_operation(config: OperationConfig, resolver: Resolver | None = None, world: World | None = None) -> Operation:
+    """`config` as a ready Simulation and controller (the world built or loaded
+    unless given)."""
+    from scoutsim.controllers.base import make_controller
+
+    world = world if world is not None else build_world(config, resolver)
+    sim = simulation(config, world, config.seed, config.start)
+    controller = make_controller(resolve_controller_spec(config.controller, resolver), controller_context(config))
+    return Operation(config, world, sim, controller)
+
+
+def resolve_controller_spec(spec: str, resolver: Resolver | None) -> str:
+    """A scout spec's memory and weights names as file paths; other specs as given."""
+    name, _, argument = spec.partition(":")
+    if name.strip().lower() != "scout" or not argument or resolver is None:
+        return spec
+    memory, _, weights = argument.partition("@")
+    resolved = f"scout:{resolver.memory(memory)}"
+    return resolved + (f"@{resolver.weights(weights)}" if weights else "")

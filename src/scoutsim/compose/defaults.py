@@ -1,0 +1,63 @@
+"""Every default of an operation, a batch, a training run and a tuning run, once.
+
+The composition models (`OperationConfig`, `BatchConfig`), the experiment specs,
+the CLI options, the API request models and the Gymnasium env read their defaults
+from here (the models' field defaults are these names), so a default is changed in
+one place and every face follows. Values are the thesis's (chapter 5, table 4.1)
+or SPEC.md's where the thesis is silent.
+"""
+
+from __future__ import annotations
+
+from scoutsim.agent.sensors import DEFAULT_SENSOR_NAMES
+
+TEMPLATE = "EASY"
+"""Template of a single operation when none is given."""
+TEMPLATES: tuple[str, ...] = ("EASY", "MEDIUM", "HARD")
+"""Templates of a batch, a training run and the study (thesis 5.0)."""
+GOAL = "find-human"
+SENSORS: tuple[str, ...] = DEFAULT_SENSOR_NAMES
+"""The four sensors of appendix E-1."""
+SEED = 0
+VARIATION = 2
+"""Long-term reward set-up (thesis 5.3.2): 2, goal weight 1.5, the thesis's choice."""
+MAX_ACTIONS: int | None = None
+"""No action cap unless one is asked for."""
+CONTROLLER = "random"
+
+WORLDS = 200
+"""Worlds per template in an evaluation (thesis 5.4)."""
+PER_WORLD = 5
+"""Operations (start cells) per world in an evaluation (thesis 5.4)."""
+
+ITERATIONS = 30
+"""Training iterations (thesis 5.3)."""
+TEST_OPERATIONS = 20
+"""Iteration-test operations per template (thesis 5.3)."""
+TRAINING_TEMPLATES: tuple[str, ...] = TEMPLATES
+
+POPULATION = 10
+GENERATIONS = 50
+MUTANTS = 5
+CROSSOVERS = 5
+ELITE = 2
+MUTATION_PROBABILITY = 0.4
+"""Per-gene mutation probability of the GA (SPEC)."""
+TUNE_MAX_ACTIONS = 75
+"""Action cap of GA fitness operations (SPEC)."""
+TUNE_OPERATIONS: dict[str, int] = {"EASY": 25, "MEDIUM": 15, "HARD": 10}
+"""GA fitness operations per template (SPEC)."""
+
+
+def tune_operations() -> dict[str, int]:
+    """A fresh copy of `TUNE_OPERATIONS` (for mutable defaults)."""
+    return dict(TUNE_OPERATIONS)
+
+
+def parse_sensors(value: object) -> tuple[str, ...]:
+    """Sensor names from a comma-separated string or a sequence of names."""
+    if isinstance(value, str):
+        return tuple(part.strip() for part in value.split(",") if part.strip())
+    if isinstance(value, (list, tuple)):
+        return tuple(str(part).strip() for part in value)
+    raise ValueError("sensors: give a comma-separated string or a list of sensor names")
