@@ -21,7 +21,7 @@ import warnings
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from importlib.metadata import entry_points
-from typing import Generic, TypeVar, overload
+from typing import Any, Generic, TypeVar, overload
 
 from scoutsim.errors import RegistrationError, UnknownName
 
@@ -41,7 +41,7 @@ class Entry(Generic[T]):
     source: str
 
 
-_plugin_state = {"loaded": False, "loading": None}
+_plugin_state: dict[str, Any] = {"loaded": False, "loading": None}
 
 
 def _current_source() -> str:

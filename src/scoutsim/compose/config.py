@@ -10,7 +10,7 @@ Every face builds operations through here: `scout run` and the server
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any, Self
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, field_validator, model_validator
 
@@ -19,6 +19,8 @@ from scoutsim.compose.resolve import Resolver, TemplateRef
 from scoutsim.errors import Invalid, ScoutError
 
 if TYPE_CHECKING:
+    import numpy as np
+
     from scoutsim.agent.body import AgentSpec
     from scoutsim.controllers.base import Controller, ControllerContext
     from scoutsim.sim.operation import OperationResult
@@ -77,6 +79,14 @@ def rewards_for(variation: int) -> RewardConfig:
 class _Config(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
+    @classmethod
+    def of(cls, **fields: Any) -> Self:
+        """Validate `fields` into a config; a bad one raises `Invalid` naming it."""
+        try:
+            return cls(**fields)
+        except ValidationError as exc:
+            raise Invalid(validation_message(exc)) from None
+
 
 class AgentConfig(_Config):
     """What every operation of a run shares: the goal, the agent's sensors, the
@@ -121,14 +131,6 @@ class OperationConfig(AgentConfig):
         if self.template is not None and self.world is not None:
             raise ValueError("give a template (with a seed) or a world, not both")
         return self
-
-    @classmethod
-    def of(cls, **fields: Any) -> OperationConfig:
-        """Validate `fields` into a config; a bad one raises `Invalid` naming it."""
-        try:
-            return cls(**fields)
-        except ValidationError as exc:
-            raise Invalid(validation_message(exc)) from None
 
     @classmethod
     def from_log(cls, log: dict[str, Any]) -> OperationConfig:
@@ -213,8 +215,15 @@ def build_world(config: OperationConfig, resolver: Resolver | None = None) -> Wo
     return build(resolver.template(config.template or defaults.TEMPLATE), config.effective_world_seed)
 
 
-def simulation(config: AgentConfig, world: World, seed: int, start: tuple[int, int] | None = None) -> Simulation:
-    """The Simulation of one operation of `config` in `world` from `seed`."""
+def simulation(
+    config: AgentConfig,
+    world: World,
+    seed: int | np.random.SeedSequence,
+    start: tuple[int, int] | None = None,
+    rewards: RewardConfig | None = None,
+) -> Simulation:
+    """The Simulation of one operation of `config` in `world` from `seed`; `rewards`
+    replaces the set-up of `config.variation` (the Gymnasium env takes any)."""
     from scoutsim.sim.goals import get_goal
     from scoutsim.sim.simulation import Simulation
 
@@ -223,7 +232,7 @@ def simulation(config: AgentConfig, world: World, seed: int, start: tuple[int, i
         config.agent(),
         get_goal(config.goal),
         seed=seed,
-        rewards=config.rewards(),
+        rewards=rewards if rewards is not None else config.rewards(),
         max_actions=config.max_actions,
         start=start,
     )

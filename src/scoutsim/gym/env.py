@@ -17,14 +17,13 @@ always holds the valid actions for the next step.
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from scoutsim.agent.body import default_agent
-from scoutsim.agent.sensors import resolve_sensors
+from scoutsim.compose import AgentConfig, Resolver, defaults, simulation
 from scoutsim.errors import ScoutError
 from scoutsim.render import draw_ansi, draw_rgb
 from scoutsim.sim.goals import get_goal
@@ -32,17 +31,17 @@ from scoutsim.sim.observation import ACTIONS, CLIP, OBSERVATION_SIZE, action_mas
 from scoutsim.sim.rewards import RewardConfig
 from scoutsim.sim.simulation import Simulation
 from scoutsim.world.builder import build_world
-from scoutsim.world.template import resolve_template
+from scoutsim.world.world import World
 
 
 class ScoutEnv(gym.Env):
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "ansi"], "render_fps": 8}
+    metadata = {"render_modes": ["rgb_array", "ansi"], "render_fps": 8}  # noqa: RUF012 (gymnasium's own attribute)
 
     def __init__(
         self,
-        template: str = "EASY",
-        goal: str = "find-human",
-        sensors: str = "elevation,water,temperature,decibel",
+        template: str = defaults.TEMPLATE,
+        goal: str = defaults.GOAL,
+        sensors: str = ",".join(defaults.SENSORS),
         max_steps: int = 500,
         long_term_weight: float = 1.0,
         invalid_action_reward: float = 0.0,
@@ -55,9 +54,10 @@ class ScoutEnv(gym.Env):
         if max_steps < 1:
             raise ScoutError("max_steps must be at least 1")
         self.template_name = template
-        self.template = resolve_template(template)
-        self.goal = get_goal(goal)
-        self.agent = default_agent(resolve_sensors(sensors))
+        self.template = Resolver().template(template)
+        self.config = AgentConfig.of(goal=goal, sensors=sensors)
+        self.goal = get_goal(self.config.goal)
+        self.agent = self.config.agent()
         self.max_steps = max_steps
         self.long_term_weight = long_term_weight
         self.invalid_action_reward = invalid_action_reward
@@ -66,9 +66,16 @@ class ScoutEnv(gym.Env):
         self.render_mode = render_mode
         self.observation_space = spaces.Box(low=-CLIP, high=CLIP, shape=(OBSERVATION_SIZE,), dtype=np.float32)
         self.action_space = spaces.Discrete(len(ACTIONS))
-        self.sim: Simulation | None = None
-        self.world = None
+        self._sim: Simulation | None = None
+        self.world: World | None = None
         self._steps = 0
+
+    @property
+    def sim(self) -> Simulation:
+        """The operation of the current episode."""
+        if self._sim is None:
+            raise ScoutError("call reset() before step()")
+        return self._sim
 
     # the world and operation of an episode
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -77,13 +84,11 @@ class ScoutEnv(gym.Env):
         world_seed = int(options.get("world_seed", self.np_random.integers(0, 2**31 - 1)))
         operation_seed = int(options.get("seed", self.np_random.integers(0, 2**31 - 1)))
         self.world = build_world(self.template, world_seed)
-        self.sim = Simulation(self.world, self.agent, self.goal, seed=operation_seed, rewards=self.rewards)
+        self._sim = simulation(self.config, self.world, operation_seed, rewards=self.rewards)
         self._steps = 0
         return self._observation(), self._info(world_seed=world_seed, seed=operation_seed)
 
     def step(self, action):
-        if self.sim is None:
-            raise ScoutError("call reset() before step()")
         if self.sim.done:
             raise ScoutError("the episode has ended; call reset()")
         index = int(action)
@@ -97,7 +102,7 @@ class ScoutEnv(gym.Env):
         else:
             event = self.sim.step(name)
             reward = float(event.short_term_reward) - self.step_reward_offset
-            if self.sim.done:
+            if self.sim.end is not None:
                 reward += self.long_term_weight * float(self.sim.end.long_term_reward)
         terminated = self.sim.done
         truncated = not terminated and self._steps >= self.max_steps
@@ -110,21 +115,21 @@ class ScoutEnv(gym.Env):
     def _observation(self) -> np.ndarray:
         return encode(self.sim.state(), self.rewards.max_health, self.rewards.max_energy)
 
-    def _info(self, **extra) -> dict[str, Any]:
-        info = {
+    def _info(self, **extra: Any) -> dict[str, Any]:
+        info: dict[str, Any] = {
             "action_mask": action_mask(self.sim.valid_actions()),
             "goal_completion": self.sim.goal_completion() * 100.0,
             "health": self.sim.health,
             "energy": self.sim.energy,
             "actions": len(self.sim.events),
         }
-        if self.sim.done:
+        if self.sim.end is not None:
             info["end_reason"] = self.sim.end.reason
         info.update(extra)
         return info
 
     def render(self):
-        if self.sim is None or self.render_mode is None:
+        if self._sim is None or self.world is None or self.render_mode is None:
             return None
         if self.render_mode == "ansi":
             return draw_ansi(self.world, self.sim)
@@ -140,9 +145,11 @@ class ActionMaskObservation(gym.ObservationWrapper):
         self.observation_space = spaces.Dict(
             {
                 "observation": env.observation_space,
-                "action_mask": spaces.MultiBinary(int(env.action_space.n)),
+                "action_mask": spaces.MultiBinary(len(ACTIONS)),
             }
         )
 
     def observation(self, observation):
-        return {"observation": observation, "action_mask": self.env.unwrapped.action_masks().astype(np.int8)}
+        env = self.env.unwrapped
+        assert isinstance(env, ScoutEnv), "ActionMaskObservation wraps a ScoutEnv"
+        return {"observation": observation, "action_mask": env.action_masks().astype(np.int8)}

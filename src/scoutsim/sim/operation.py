@@ -25,7 +25,7 @@ class StateActionReward:
     state: Any
     action: str
     short_term_reward: float
-    long_term_reward: float
+    long_term_reward: float | None
 
 
 @dataclass

@@ -15,11 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from scoutsim.agent import default_agent, resolve_sensors
+from scoutsim.compose import OperationConfig, simulation
 from scoutsim.errors import ScoutError
-from scoutsim.sim.goals import get_goal
-from scoutsim.sim.rewards import variation as reward_variation
-from scoutsim.sim.simulation import Simulation
 from scoutsim.world.world import World
 
 
@@ -46,18 +43,10 @@ def knowledge(log: dict[str, Any], world: World | None = None) -> dict[str, Any]
     events = _field(log, "events")
     if not isinstance(events, list):
         raise ScoutError("operation log: 'events' must be a list")
-    try:
-        rewards = reward_variation(int(log.get("variation", 2)))
-    except (TypeError, ValueError) as exc:
-        raise ScoutError(f"operation log: {exc}") from None
-    sim = Simulation(
-        world,
-        default_agent(resolve_sensors(",".join(sensors))),
-        get_goal(str(_field(log, "goal"))),
-        seed=int(_field(log, "seed")),
-        rewards=rewards,
-        start=(start[0], start[1]),
-    )
+    for key in ("seed", "goal"):
+        _field(log, key)
+    config = OperationConfig.from_log(log)
+    sim = simulation(config, world, config.seed, config.start)
     first = np.full((len(sim.element_types), world.height, world.width), -1, dtype=np.int64)
     known = sim.known_mask()
     first[known] = 0
