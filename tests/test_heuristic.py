@@ -513,3 +513,58 @@ def test_heuristic_mw_beats_random_on_easy_map_water():
     heuristic = _mean_completion("EASY", "map-water", HeuristicMW)
     baseline = _mean_completion("EASY", "map-water", RandomController)
     assert heuristic > baseline
+
+
+# ---------- an agent's own sensors ----------
+
+
+def _with_sonar(range_ft):
+    """The default sensors with `water` replaced by a second water-depth sensor that
+    no registry knows."""
+    from scoutsim.agent import Sensor
+
+    sonar = Sensor(name="sonar", element_type="Water Depth", range=range_ft, energy_expense=1.0, hazard=True)
+    return [sonar if s.name == "water" else s for s in resolve_sensors("elevation,water,temperature,decibel")]
+
+
+@pytest.mark.parametrize("name", ["heuristic-fh", "heuristic-mw"])
+@pytest.mark.parametrize("goal", ["find-human", "map-water"])
+def test_a_sensor_given_only_in_the_agent_spec_runs_whole_operations(name, goal):
+    sensors = _with_sonar(2.0)
+    names = tuple(s.name for s in sensors)
+    w = build_world(load_builtin_template("EASY"), 4)
+    controller = make_controller(name, ControllerContext(goal=goal, sensors=names))
+    result = run_operation(Simulation(w, default_agent(sensors), get_goal(goal), seed=4), controller)
+    actions = [e.action for e in result.events]
+    assert result.end is not None and result.end.actions == len(actions)
+    assert "scan:sonar" in actions and set(actions) <= set(STEP) | {f"scan:{n}" for n in names}
+
+
+@pytest.mark.parametrize("name", ["heuristic-fh", "heuristic-mw"])
+def test_a_renamed_twin_of_the_water_sensor_makes_the_same_choices(name):
+    w = build_world(load_builtin_template("EASY"), 2)
+    goal = "map-water" if name == "heuristic-mw" else "find-human"
+    plain = run_operation(Simulation(w, default_agent(), get_goal(goal), seed=2), make_controller(name))
+    twin = _with_sonar(1.0)
+    context = ControllerContext(goal=goal, sensors=tuple(s.name for s in twin))
+    renamed = run_operation(Simulation(w, default_agent(twin), get_goal(goal), seed=2), make_controller(name, context))
+    assert [e.action.replace("scan:sonar", "scan:water") for e in renamed.events] == [e.action for e in plain.events]
+    assert renamed.end.goal_completion == plain.end.goal_completion
+
+
+def test_without_a_context_a_sensor_registered_after_the_controller_is_found():
+    from scoutsim.agent.sensors import SENSORS, register_sensor
+
+    controller = HeuristicMW()  # no context: scans are matched through the registry when first seen
+    sensors = _with_sonar(2.0)
+    sim = Simulation(
+        build_world(load_builtin_template("EASY"), 3), default_agent(sensors), get_goal("map-water"), seed=3
+    )
+    with pytest.raises(ScoutError, match="scan:sonar"):
+        controller.scores(sim.valid_actions(), sim.state())
+    register_sensor(sensors[1])
+    try:
+        result = run_operation(sim, controller)
+    finally:
+        SENSORS.unregister("sonar")
+    assert "scan:sonar" in {e.action for e in result.events}

@@ -206,3 +206,36 @@ def test_repetition_penalty_compounds_per_earlier_choice_at_the_same_cell():
     assert np.array_equal(controller.penalized(prediction, moved), raw)  # another cell: no penalty
     controller.setup(10, 10, np.random.default_rng(0))
     assert np.array_equal(controller.penalized(prediction, state), raw)  # a new operation forgets
+
+
+def _sonar_operation(seed=5):
+    from scoutsim.agent import Sensor, default_agent, resolve_sensors
+    from scoutsim.sim import Simulation, get_goal
+    from scoutsim.world import build_world, load_builtin_template
+
+    sonar = Sensor(name="sonar", element_type="Water Depth", range=2.0, energy_expense=1.0, hazard=True)
+    sensors = [sonar if s.name == "water" else s for s in resolve_sensors("elevation,water,temperature,decibel")]
+    world = build_world(load_builtin_template("EASY"), seed)
+    return Simulation(world, default_agent(sensors), get_goal("map-water"), seed=seed), tuple(s.name for s in sensors)
+
+
+def test_training_with_a_sensor_only_the_agent_spec_knows_stores_its_scans():
+    from scoutsim.sim import run_operation
+
+    sim, names = _sonar_operation()
+    controller = ScoutController(Memory.empty(), sensors=names, training=True)
+    result = run_operation(sim, controller)
+    scans = [e.action for e in result.events if e.action == "scan:sonar"]
+    assert scans
+    memory = controller.memory
+    water = 4 + memory.elements.index("Water Depth")
+    assert memory.size > 0 and (memory.action >= 0).all() and water in memory.action.tolist()
+
+
+def test_training_without_the_sensors_names_refuses_a_sensor_no_registry_knows():
+    from scoutsim.errors import ScoutError
+    from scoutsim.sim import run_operation
+
+    sim, _ = _sonar_operation()
+    with pytest.raises(ScoutError, match="build the scout controller with its sensors' names"):
+        run_operation(sim, ScoutController(Memory.empty(), training=True))

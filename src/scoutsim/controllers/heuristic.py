@@ -49,8 +49,9 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -156,23 +157,44 @@ class HeuristicMWConfig(_HeuristicConfig):
     )
 
 
+ConfigT = TypeVar("ConfigT", bound=_HeuristicConfig)
+
+
 class _Plan:
     """What one sensor set needs: per scan action its row, per sub-score its row (or
-    None when the agent lacks the sensor)."""
+    None when the agent lacks the sensor).
+
+    The state's rows are in the order of the agent's sensors, so with the sensors'
+    names (the controller's context) `scan:<name>` is row i of the i-th sensor; a
+    sensor the agent was given need not be registered anywhere. Without the names
+    (a controller built with no context), a scan is matched through the sensor
+    registry by its element type when it is first seen."""
 
     __slots__ = ("decibel", "element_types", "elevation", "scan_row", "temperature", "water")
 
-    def __init__(self, element_types: tuple[str, ...]) -> None:
+    def __init__(self, element_types: tuple[str, ...], sensors: tuple[str, ...] = ()) -> None:
         self.element_types = element_types
         row = {element: e for e, element in enumerate(element_types)}
         self.scan_row: dict[str, int] = {}
-        for name, sensor in SENSORS.items():
-            if sensor.element_type in row:
-                self.scan_row[f"scan:{name}"] = row[sensor.element_type]
+        if len(sensors) == len(element_types):
+            self.scan_row = {f"scan:{name}": e for e, name in enumerate(sensors)}
         self.elevation = row.get(ELEVATION)
         self.water = row.get(WATER)
         self.decibel = row.get(DECIBEL)
         self.temperature = row.get(TEMPERATURE)
+
+    def row_of_scan(self, action: str) -> int | None:
+        """The state row `action` scans, or None if it is not a scan by one of the
+        state's sensors."""
+        e = self.scan_row.get(action)
+        if e is not None:
+            return e
+        kind, _, name = action.partition(":")
+        sensor = SENSORS.find(name) if kind == "scan" else None
+        if sensor is None or sensor.element_type not in self.element_types:
+            return None
+        e = self.scan_row[action] = self.element_types.index(sensor.element_type)
+        return e
 
 
 class _Heuristic:
@@ -181,7 +203,8 @@ class _Heuristic:
     name = "heuristic"
     config: _HeuristicConfig
 
-    def __init__(self) -> None:
+    def __init__(self, sensors: Sequence[str] = ()) -> None:
+        self.sensors = tuple(sensors)
         self._history: dict[tuple[int, int], set[str]] = {}
         self._plan: _Plan | None = None
         self._plans: dict[tuple[str, ...], _Plan] = {}
@@ -246,7 +269,12 @@ class _Heuristic:
             else:
                 e = plan.scan_row.get(action)
                 if e is None:
-                    raise ScoutError(f"action {action!r} is neither a move nor a scan by one of the state's sensors")
+                    e = plan.row_of_scan(action)
+                if e is None:
+                    raise ScoutError(
+                        f"action {action!r} is neither a move nor a scan by one of the state's sensors "
+                        "(build the controller with its sensors' names: ControllerContext(sensors=...))"
+                    )
                 if scan_known is None:
                     scan_known = (state.percent_known_in_range.tolist(), state.immediates_known.tolist())
                 # algorithm 4, the weights pre-divided by their total
@@ -261,7 +289,7 @@ class _Heuristic:
     def _plan_for(self, element_types: tuple[str, ...]) -> _Plan:
         plan = self._plans.get(element_types)
         if plan is None:
-            plan = self._plans[element_types] = _Plan(element_types)
+            plan = self._plans[element_types] = _Plan(element_types, self.sensors)
         # keep the state's own tuple so the identity check in select_action hits
         plan.element_types = element_types
         self._plan = plan
@@ -310,9 +338,9 @@ class HeuristicFH(_Heuristic):
 
     name = "heuristic-fh"
 
-    def __init__(self, config: HeuristicFHConfig | None = None) -> None:
+    def __init__(self, config: HeuristicFHConfig | None = None, sensors: Sequence[str] = ()) -> None:
         self.config = config or HeuristicFHConfig()
-        super().__init__()
+        super().__init__(sensors)
         c = self.config
         total = c.movement_weight_total
         self._w = (
@@ -328,13 +356,14 @@ class HeuristicFH(_Heuristic):
         self, row: int | None, immediate: list[list[float]], average: list[list[float]] | None, inverse_scale: float
     ) -> list[float]:
         """0.5 + 0.5·tanh(d / scale) per quadrant, d the immediate differential if
-        known, else the average one; neutral if neither is known."""
+        known, else the average one; neutral if neither is known. `average` is None
+        only when the agent has neither sensor that reads it (row None too)."""
         neutral = self._neutral
-        if row is None:
+        if row is None or average is None:
             return [neutral] * 4
         out = []
         imm = immediate[row]
-        avg = average[row] if average is not None else None
+        avg = average[row]
         for q in range(4):
             d = imm[q]
             if d != d:
@@ -364,9 +393,9 @@ class HeuristicMW(_Heuristic):
 
     name = "heuristic-mw"
 
-    def __init__(self, config: HeuristicMWConfig | None = None) -> None:
+    def __init__(self, config: HeuristicMWConfig | None = None, sensors: Sequence[str] = ()) -> None:
         self.config = config or HeuristicMWConfig()
-        super().__init__()
+        super().__init__(sensors)
         c = self.config
         total = c.movement_weight_total
         self._w = (c.elevation_weight / total, c.water_weight / total)
@@ -404,7 +433,7 @@ def _load_overrides(argument: str | None, controller: str) -> dict:
     return data
 
 
-def _configure(cls: type[_HeuristicConfig], overrides: dict, argument: str | None) -> _HeuristicConfig:
+def _configure(cls: type[ConfigT], overrides: dict, argument: str | None) -> ConfigT:
     try:
         return cls(**overrides)
     except ValidationError as exc:
@@ -412,25 +441,31 @@ def _configure(cls: type[_HeuristicConfig], overrides: dict, argument: str | Non
         raise ScoutError(f"bad heuristic config {argument!r}: {problems}") from None
 
 
-def make_heuristic_fh(argument: str | None = None) -> HeuristicFH:
-    return HeuristicFH(_configure(HeuristicFHConfig, _load_overrides(argument, "heuristic-fh"), argument))
+def make_heuristic_fh(argument: str | None = None, sensors: Sequence[str] = ()) -> HeuristicFH:
+    """HeuristicFH with the config overrides in the JSON file `argument`; `sensors`
+    are the agent's sensor names in order (its scans are `scan:<name>`)."""
+    return HeuristicFH(_configure(HeuristicFHConfig, _load_overrides(argument, "heuristic-fh"), argument), sensors)
 
 
-def make_heuristic_mw(argument: str | None = None) -> HeuristicMW:
-    return HeuristicMW(_configure(HeuristicMWConfig, _load_overrides(argument, "heuristic-mw"), argument))
+def make_heuristic_mw(argument: str | None = None, sensors: Sequence[str] = ()) -> HeuristicMW:
+    """HeuristicMW, as `make_heuristic_fh`."""
+    return HeuristicMW(_configure(HeuristicMWConfig, _load_overrides(argument, "heuristic-mw"), argument), sensors)
 
 
 @register_controller("heuristic-fh", "HeuristicFH: scores actions for Find Human (thesis 4.1)")
 def _make_fh(argument: str | None, context: ControllerContext) -> HeuristicFH:
-    return make_heuristic_fh(argument)
+    return make_heuristic_fh(argument, context.sensors)
 
 
 @register_controller("heuristic-mw", "HeuristicMW: scores actions for Map Water (thesis 4.1)")
 def _make_mw(argument: str | None, context: ControllerContext) -> HeuristicMW:
-    return make_heuristic_mw(argument)
+    return make_heuristic_mw(argument, context.sensors)
 
 
-_BY_GOAL = {"find-human": make_heuristic_fh, "map-water": make_heuristic_mw}
+_BY_GOAL: dict[str, Callable[[str | None, Sequence[str]], _Heuristic]] = {
+    "find-human": make_heuristic_fh,
+    "map-water": make_heuristic_mw,
+}
 
 
 @register_controller("heuristic", "the heuristic for the goal: HeuristicFH for find-human, HeuristicMW for map-water")
@@ -439,4 +474,4 @@ def _make_for_goal(argument: str | None, context: ControllerContext) -> _Heurist
     factory = _BY_GOAL.get(goal)
     if factory is None:
         raise ScoutError(f"no heuristic for goal {context.goal!r}; heuristics exist for {', '.join(_BY_GOAL)}")
-    return factory(argument)
+    return factory(argument, context.sensors)

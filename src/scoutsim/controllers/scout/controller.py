@@ -66,7 +66,8 @@ class ScoutController:
         codes = self._codes.get(key)
         if codes is None:
             prepared = self.prepared()
-            element_of = dict(zip(self.sensors, state.element_types))
+            names = self.sensors or _registered_names(state.element_types)
+            element_of = {name: element for name, element in zip(names, state.element_types) if name is not None}
             values = []
             for action in actions:
                 code = MOVE_CODES.get(action)
@@ -126,7 +127,7 @@ class ScoutController:
         if not self.training or not state_action_rewards:
             return
         kept = select_for_memory(state_action_rewards, self.weights.keep_last, self.weights.sample_fraction)
-        batch = encode_sars(kept, self.sensors or _sensor_names(state_action_rewards))
+        batch = encode_sars(kept, self.sensors or _sensor_names(kept))
         self._new.append(batch)
         self._memory = Memory.concatenate([self._memory, batch]) if self._memory.size else batch
 
@@ -136,8 +137,30 @@ class ScoutController:
         return new
 
 
-def _sensor_names(sars: list) -> tuple[str, ...]:
+def _registered_names(element_types: Sequence[str]) -> tuple[str | None, ...]:
+    """For a controller built without its sensors' names: per element type, the
+    first registered sensor that reads it (None if none does). A controller given
+    the names (the factory passes the context's) never needs this, so an agent's own
+    sensor that no registry knows works there."""
     from scoutsim.agent.sensors import SENSORS
 
-    by_element = {s.element_type: s.name for s in SENSORS.values()}
-    return tuple(by_element[e] for e in sars[0].state.element_types)
+    by_element: dict[str, str] = {}
+    for name, sensor in SENSORS.items():
+        by_element.setdefault(sensor.element_type, name)
+    return tuple(by_element.get(e) for e in element_types)
+
+
+def _sensor_names(sars: list) -> tuple[str, ...]:
+    """`_registered_names` for the SARs' states, refusing a scan among them by a sensor
+    it does not name (the scan could not be stored in the memory). An element type no
+    registered sensor reads keeps the empty name, which no scan action carries."""
+    from scoutsim.errors import ScoutError
+
+    names = _registered_names(sars[0].state.element_types)
+    unknown = sorted({sar.action for sar in sars if sar.action.startswith("scan:")} - {f"scan:{n}" for n in names})
+    if unknown:
+        raise ScoutError(
+            f"cannot store {', '.join(unknown)}: no registered sensor of the state's element types has that name; "
+            "build the scout controller with its sensors' names"
+        )
+    return tuple(name or "" for name in names)
