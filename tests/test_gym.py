@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
-import gymnasium as gym
+import json
+import subprocess
+import sys
+
 import numpy as np
 import pytest
+
+gym = pytest.importorskip("gymnasium")
+
 from gymnasium.utils.env_checker import check_env
 
 import scoutsim.gym  # noqa: F401  (registers the ids)
@@ -153,8 +159,13 @@ def test_observation_policies_run_as_controllers_on_identical_operations():
     assert {e.action for e in result.events} == {"scan:decibel"}
     fallback = make_controller("policy:tests.policies:always_scan_decibel")
     agent = default_agent(resolve_sensors("elevation,water"))
-    result = run_operation(Simulation(world, agent, get_goal("find-human"), seed=3), fallback)
-    assert result.events[0].action == "north" or result.events[0].action in ACTIONS
+    sim = Simulation(world, agent, get_goal("find-human"), seed=3)
+    sim.reset()
+    first_valid = next(a for a in ACTIONS if a in sim.valid_actions())
+    result = run_operation(sim, fallback)
+    # without a decibel sensor every choice is invalid and replaced by the first valid action
+    assert result.events[0].action == first_valid
+    assert "scan:decibel" not in {e.action for e in result.events}
     assert fallback.invalid_choices == len(result.events)
 
 
@@ -192,3 +203,20 @@ def test_step_reward_offset_and_long_term_weight_shape_the_reward():
     _, r_plain, *_ = plain.step(ACTIONS.index("scan:decibel"))
     _, r_shaped, *_ = shaped.step(ACTIONS.index("scan:decibel"))
     assert r_shaped == pytest.approx(r_plain - 1.0)
+
+
+def test_make_with_the_module_prefix_needs_no_import_first():
+    """Gymnasium 1.x reads no plugin entry points; `module:id` imports the module."""
+    script = (
+        "import json, sys, gymnasium as gym\n"
+        "assert 'scoutsim' not in sys.modules\n"
+        "env = gym.make('scoutsim.gym:SCOUt/FindHuman-EASY-v0')\n"
+        "observation, _ = env.reset(seed=7)\n"
+        "print(json.dumps([env.spec.id, observation.tolist()]))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    env_id, observation = json.loads(done.stdout)
+    expected, _ = gym.make("SCOUt/FindHuman-EASY-v0").reset(seed=7)
+    assert env_id == "SCOUt/FindHuman-EASY-v0"
+    assert np.array_equal(np.asarray(observation, dtype=expected.dtype), expected)

@@ -1,7 +1,9 @@
 """Gymnasium face of SCOUt: `ScoutEnv` and its registered ids.
 
 Importing this module registers `SCOUt/FindHuman-EASY-v0` … `SCOUt/MapWater-HARD-v0`
-and the generic `SCOUt/Scout-v0` (kwargs template, goal, sensors, ...).
+and the generic `SCOUt/Scout-v0` (kwargs template, goal, sensors, ...). Gymnasium 1.x
+has no plugin entry points; it imports the module named before the colon of an id,
+so `gymnasium.make("scoutsim.gym:SCOUt/FindHuman-EASY-v0")` needs no import first.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ __all__ = [
 
 
 def register_envs() -> None:
+    """Register the ids (idempotent; done on import)."""
     for name, goal in GOAL_IDS.items():
         for template in TEMPLATES:
             env_id = f"SCOUt/{name}-{template}-v0"
