@@ -13,6 +13,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from scoutsim.registry import hook
+from scoutsim.rules import THESIS_RULES, Rules
 from scoutsim.world.components import ANOMALIES
 from scoutsim.world.quantities import Measure
 
@@ -30,6 +31,13 @@ class AnomalySpec(BaseModel):
     @hook
     def apply_effects(self, layers: dict[str, np.ndarray], cells: list[tuple[int, int]], scale: float) -> None:
         raise NotImplementedError
+
+    def apply_effects_under(
+        self, layers: dict[str, np.ndarray], cells: list[tuple[int, int]], scale: float, rules: Rules
+    ) -> None:
+        """`apply_effects` under a rule set; an anomaly that a rule switch changes
+        overrides this (a plugin's anomaly needs only `apply_effects`)."""
+        self.apply_effects(layers, cells, scale)
 
     def parameters(self) -> dict[str, float]:
         return self.model_dump(by_alias=True, exclude={"kind"}, mode="python")
@@ -82,6 +90,12 @@ def sound_effect(
     return 10.0 * np.log10(10.0 ** (ambient / 10.0) + 10.0 ** (source / 10.0))
 
 
+def sound_everywhere(level_db: float, distance_ft: np.ndarray) -> np.ndarray:
+    """W3 (scout-2018): every cell takes `level_db` − 6·|log2 d| dB, d the distance in
+    feet (1 ft at the source's own cells); the ambient level is replaced."""
+    return level_db - 6.0 * np.abs(np.log2(np.maximum(distance_ft, 1.0)))
+
+
 def heat_effect(ambient: np.ndarray, heat: float, distance_ft: np.ndarray, body_radius_ft: float) -> np.ndarray:
     """The body's cells take `heat`; elsewhere the excess over ambient falls with the
     square of distance beyond the body's radius."""
@@ -104,8 +118,18 @@ class Human(AnomalySpec):
         return max(1, math.ceil(self.area / scale - 1e-9))
 
     def apply_effects(self, layers, cells, scale) -> None:
+        self.apply_effects_under(layers, cells, scale, THESIS_RULES)
+
+    def apply_effects_under(self, layers, cells, scale, rules) -> None:
         distance = distance_to_cells_ft(next(iter(layers.values())).shape, cells, scale)
         if "Decibel" in layers:
-            layers["Decibel"][:] = sound_effect(layers["Decibel"], self.sound, distance)
+            if rules.on("W3"):
+                layers["Decibel"][:] = sound_everywhere(self.sound, distance)
+            else:
+                layers["Decibel"][:] = sound_effect(layers["Decibel"], self.sound, distance)
         if "Temperature" in layers:
-            layers["Temperature"][:] = heat_effect(layers["Temperature"], self.heat, distance, self.area / 2.0)
+            if rules.on("W2"):
+                rows, cols = zip(*cells)
+                layers["Temperature"][list(rows), list(cols)] = self.heat
+            else:
+                layers["Temperature"][:] = heat_effect(layers["Temperature"], self.heat, distance, self.area / 2.0)

@@ -13,6 +13,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from scoutsim.registry import hook
+from scoutsim.rules import THESIS_RULES, Rules
 from scoutsim.world.components import MODIFICATIONS
 from scoutsim.world.layers import edge_depth
 from scoutsim.world.quantities import Measure
@@ -30,6 +31,18 @@ class TerrainModification(BaseModel):
     ) -> None:
         """Change `layers` in place and mark the changed cells in `modified`."""
         raise NotImplementedError
+
+    def modify_under(
+        self,
+        layers: dict[str, np.ndarray],
+        modified: np.ndarray,
+        scale: float,
+        rng: np.random.Generator,
+        rules: Rules,
+    ) -> None:
+        """`modify` under a rule set; a modification that a rule switch changes
+        overrides this (a plugin's modification needs only `modify`)."""
+        self.modify(layers, modified, scale, rng)
 
 
 def _random_free_cell(free: np.ndarray, rng: np.random.Generator) -> tuple[int, int] | None:
@@ -117,6 +130,9 @@ class ElevationModification(TerrainModification):
     slope: _percent("Share of the feature's radius that is a gradient", 60.0, ge=0, le=100) = Field(60.0, alias="Slope")
 
     def modify(self, layers, modified, scale, rng) -> None:
+        self.modify_under(layers, modified, scale, rng, THESIS_RULES)
+
+    def modify_under(self, layers, modified, scale, rng, rules) -> None:
         elevation = layers["Elevation"]
         cells = grow_feature(~modified, target_size(self.coverage, *elevation.shape), rng)
         if not cells:
@@ -130,7 +146,11 @@ class ElevationModification(TerrainModification):
             rows, cols = zip(*cells[1:])
             offsets[list(rows), list(cols)] = draws
         mask = _mask_of(cells, elevation.shape)
-        elevation += offsets * slope_profile(mask, self.slope)
+        if rules.on("W4"):  # sheer: no slope blending, the start cell set to the modification
+            elevation += offsets
+            elevation[cells[0]] = self.modification
+        else:
+            elevation += offsets * slope_profile(mask, self.slope)
         modified |= mask
 
 
@@ -148,6 +168,9 @@ class WaterPoolModification(TerrainModification):
     )
 
     def modify(self, layers, modified, scale, rng) -> None:
+        self.modify_under(layers, modified, scale, rng, THESIS_RULES)
+
+    def modify_under(self, layers, modified, scale, rng, rules) -> None:
         depth = layers["Water Depth"]
         cells = grow_feature(~modified, target_size(self.coverage, *depth.shape), rng)
         if not cells:
@@ -157,8 +180,18 @@ class WaterPoolModification(TerrainModification):
         rows, cols = zip(*cells)
         values[list(rows), list(cols)] = np.maximum(core, 0.0)
         mask = _mask_of(cells, depth.shape)
-        depth += values * slope_profile(mask, self.slope)
+        depth += values if rules.on("W5") else values * slope_profile(mask, self.slope)
         modified |= mask
+
+
+def _shift(values: np.ndarray, dr: int, dc: int) -> np.ndarray:
+    """`values` moved by (dr, dc): out[r, c] = values[r - dr, c - dc], 0 off the grid."""
+    out = np.zeros_like(values)
+    height, width = values.shape
+    out[max(dr, 0) : height + min(dr, 0), max(dc, 0) : width + min(dc, 0)] = values[
+        max(-dr, 0) : height + min(-dr, 0), max(-dc, 0) : width + min(-dc, 0)
+    ]
+    return out
 
 
 def _round_half_up(x: float) -> int:
@@ -185,20 +218,27 @@ class WaterStreamModification(TerrainModification):
         50.0, alias="Bank Depth"
     )
 
-    def modify(self, layers, modified, scale, rng) -> None:
-        depth = layers["Water Depth"]
-        height, width = depth.shape
-        start = _random_free_cell(~modified, rng)
-        if start is None:
-            return
-        steps = max(1, _round_half_up(self.length / scale))
-        channel_width = max(1, _round_half_up(self.width / scale))
+    def _lay_channel(
+        self,
+        modified: np.ndarray,
+        start: tuple[int, int],
+        channel_width: int,
+        length_cells: float,
+        max_turn_degrees: float | None,
+        wander_degrees: float,
+        rng: np.random.Generator,
+    ) -> np.ndarray:
+        """The channel's cells: from `start`, one cell a step along a heading that
+        changes by up to ±`wander` a step (within `max_turn` of the first heading, if
+        given), `channel_width` cells across, until the edge or an earlier modification."""
+        height, width = modified.shape
+        steps = max(1, _round_half_up(length_cells))
         first_heading = rng.uniform(0.0, 2.0 * math.pi)
         heading = first_heading
-        max_turn = math.radians(self.max_turn)
-        wander = math.radians(self.wander)
+        max_turn = None if max_turn_degrees is None else math.radians(max_turn_degrees)
+        wander = math.radians(wander_degrees)
         position = (float(start[0]), float(start[1]))
-        channel = np.zeros(depth.shape, dtype=bool)
+        channel = np.zeros(modified.shape, dtype=bool)
         across = np.linspace(-(channel_width - 1) / 2.0, (channel_width - 1) / 2.0, channel_width)
 
         def lay(point: tuple[float, float], angle: float) -> None:
@@ -214,7 +254,8 @@ class WaterStreamModification(TerrainModification):
         for _ in range(steps - 1):
             for _attempt in range(8):
                 turn = heading + rng.uniform(-wander, wander)
-                turn = min(max(turn, first_heading - max_turn), first_heading + max_turn)
+                if max_turn is not None:
+                    turn = min(max(turn, first_heading - max_turn), first_heading + max_turn)
                 candidate = (position[0] + math.sin(turn), position[1] + math.cos(turn))
                 cell = (_round_half_up(candidate[0]), _round_half_up(candidate[1]))
                 if 0 <= cell[0] < height and 0 <= cell[1] < width and not modified[cell] and cell != current:
@@ -223,6 +264,49 @@ class WaterStreamModification(TerrainModification):
                 break
             heading, position, current = turn, candidate, cell
             lay(position, heading)
+        return channel
+
+    def modify_under(self, layers, modified, scale, rng, rules) -> None:
+        if rules.on("W6"):
+            self._modify_2018(layers, modified, scale, rng)
+        else:
+            self.modify(layers, modified, scale, rng)
+
+    def _modify_2018(self, layers, modified, scale, rng) -> None:
+        """W6 (scout-2018): the channel, widened by 1–2 cells on each side, wanders up to ±90° per
+        step with no bound on its total turn; each of its cells is `depth` plus a draw
+        in depth ± deviation deep, with no shallow banks; then every dry 4-neighbour
+        of the channel takes the mean depth of its channel neighbours."""
+        depth = layers["Water Depth"]
+        start = _random_free_cell(~modified, rng)
+        if start is None:
+            return
+        extra = int(rng.integers(1, 3))
+        channel_width = max(1, _round_half_up(self.width / scale)) + 2 * extra  # 1–2 cells on each side
+        channel = self._lay_channel(modified, start, channel_width, self.length / scale, None, 90.0, rng)
+        draws = rng.uniform(self.depth - self.deviation, self.depth + self.deviation, size=depth.shape)
+        values = np.where(channel, self.depth + draws, 0.0)
+        total = np.zeros(depth.shape)
+        count = np.zeros(depth.shape)
+        for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+            shifted_values = _shift(values, dr, dc)
+            shifted_channel = _shift(channel.astype(float), dr, dc)
+            total += shifted_values
+            count += shifted_channel
+        banks = (count > 0) & ~channel & ~modified
+        values = np.where(banks, total / np.maximum(count, 1.0), values)
+        depth += values
+        modified |= channel | banks
+
+    def modify(self, layers, modified, scale, rng) -> None:
+        depth = layers["Water Depth"]
+        start = _random_free_cell(~modified, rng)
+        if start is None:
+            return
+        channel_width = max(1, _round_half_up(self.width / scale))
+        channel = self._lay_channel(
+            modified, start, channel_width, self.length / scale, self.max_turn, self.wander, rng
+        )
         draws = rng.uniform(self.depth - self.deviation, self.depth + self.deviation, size=depth.shape)
         values = np.where(channel, np.maximum(draws, 0.0), 0.0)
         padded = np.pad(channel, 1, constant_values=True)

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from scoutsim.errors import ScoutError
+from scoutsim.rules import THESIS_RULES, Rules
 from scoutsim.world.elements import ELEMENTS
 
 WORLD_FORMAT = "scoutsim.world"
@@ -40,6 +41,8 @@ class World:
     anomalies: list[Anomaly]
     template: str | None = None
     seed: int | None = None
+    rules: Rules = field(default_factory=lambda: THESIS_RULES)
+    """The rule set the world was built under (its world switches, W1–W7, shaped it)."""
 
     def layer(self, element: str) -> np.ndarray:
         try:
@@ -62,6 +65,7 @@ class World:
             "name": self.name,
             "template": self.template,
             "seed": self.seed,
+            "rules": self.rules.to_dict(),
             "height": self.height,
             "width": self.width,
             "scale": self.scale,
@@ -126,6 +130,7 @@ class World:
                 anomalies=anomalies,
                 template=data.get("template"),
                 seed=data.get("seed"),
+                rules=Rules.coerce(data.get("rules")),
             )
         except (AttributeError, KeyError, TypeError, ValueError) as exc:
             raise ScoutError(f"malformed world file: {exc!r}") from None
