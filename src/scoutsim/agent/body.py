@@ -6,6 +6,7 @@ SPEC.md's value.
 
 from __future__ import annotations
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from scoutsim.agent.sensors import Sensor, default_sensors
@@ -48,11 +49,22 @@ class Durability(BaseModel):
     damage_per_unit: float = Field(1.0, ge=0, description="Health lost per unit beyond a threshold")
 
     def damage(self, value: float) -> float:
-        beyond = 0.0
-        if self.damage_upper_threshold is not None and value > self.damage_upper_threshold:
-            beyond = value - self.damage_upper_threshold
-        elif self.damage_lower_threshold is not None and value < self.damage_lower_threshold:
-            beyond = self.damage_lower_threshold - value
+        """The damage at one value of the element (`damages` of one value)."""
+        return float(self.damages(np.asarray(value, dtype=float)))
+
+    def damages(self, values: np.ndarray) -> np.ndarray:
+        """Equation 3.2 per value, the one implementation (the simulation's damage
+        table is this over the world's layer): each threshold a value is beyond costs
+        |v − threshold| × (1 − resistance) × damage_per_unit. When the thresholds do
+        not overlap (lower ≤ upper, as the thesis's) at most one applies; when they
+        do, a value between them is beyond both and pays both. NaN costs nothing."""
+        beyond = np.zeros(np.shape(values))
+        if self.damage_upper_threshold is not None:
+            upper = self.damage_upper_threshold
+            beyond += np.where(values > upper, values - upper, 0.0)
+        if self.damage_lower_threshold is not None:
+            lower = self.damage_lower_threshold
+            beyond += np.where(values < lower, lower - values, 0.0)
         return beyond * (1.0 - self.damage_resistance) * self.damage_per_unit
 
     @model_validator(mode="after")

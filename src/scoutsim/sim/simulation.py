@@ -150,17 +150,7 @@ class Simulation:
             layer = self.world.layers.get(durability.element_type)
             if layer is None:
                 continue
-            values = layer.ravel()
-            beyond = np.zeros(self.cells)
-            if durability.damage_upper_threshold is not None:
-                beyond = np.where(
-                    values > durability.damage_upper_threshold, values - durability.damage_upper_threshold, beyond
-                )
-            if durability.damage_lower_threshold is not None:
-                beyond = np.where(
-                    values < durability.damage_lower_threshold, durability.damage_lower_threshold - values, beyond
-                )
-            damage += beyond * (1.0 - durability.damage_resistance) * durability.damage_per_unit
+            damage += durability.damages(layer.ravel())
         self._cell_damage = damage.tolist()
         self.hazard_cells = damage > 0
         if "Water Depth" in self.world.layers:
