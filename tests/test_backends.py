@@ -71,15 +71,16 @@ def ray_listeners() -> set[tuple[str, str]]:
     return found
 
 
+@pytest.mark.ray
+@pytest.mark.slow
 def test_rows_are_identical_for_one_worker_the_pool_and_ray(memory, tmp_path):
+    ray = pytest.importorskip("ray")
     serial = rows_with(SerialBackend(), memory, tmp_path, "serial")
     assert len(serial) == 200 * 4
     pool = rows_with(LocalBackend(), memory, tmp_path, "pool")
     assert pool == serial
 
     assert os.environ.get("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER") == "0"  # set by conftest before any import of ray
-    import ray
-
     before = ray_listeners()
     ray.init(
         num_cpus=2,

@@ -6,6 +6,9 @@ import json
 
 import pytest
 
+pytest.importorskip("stable_baselines3")
+pytestmark = pytest.mark.rl
+
 from scoutsim.baselines import BaselineSettings, train_baseline
 from scoutsim.controllers import make_controller
 from scoutsim.errors import ScoutError

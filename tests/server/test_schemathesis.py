@@ -32,7 +32,9 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-import schemathesis
+
+schemathesis = pytest.importorskip("schemathesis")
+
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 from schemathesis.checks import not_a_server_error

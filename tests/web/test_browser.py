@@ -8,10 +8,12 @@ import httpx
 import numpy as np
 import pytest
 
+pytest.importorskip("playwright")
+
 from scoutsim.world import build_world, load_builtin_template, parse_template
 from tests.web.conftest import shot
 
-pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
+pytestmark = [pytest.mark.browser, pytest.mark.filterwarnings("ignore::DeprecationWarning")]
 
 
 def fmt(value: float, digits: int = 2) -> str:
