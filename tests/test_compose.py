@@ -129,3 +129,23 @@ def test_saved_worlds_resolve_by_name(tmp_path):
     assert op.world.to_dict() == world.to_dict()
     with pytest.raises(NotFound, match="'w6' is not a world file or a saved world"):
         build_operation(OperationConfig.of(world="w6"), Resolver(workspace=workspace))
+
+
+def test_the_rule_set_is_part_of_the_operation_and_its_log():
+    config = OperationConfig.of(template="HARD", seed=2, rules={"profile": "thesis", "W6": "on"})
+    op = build_operation(config)
+    assert op.world.rules.enabled == {"W6"} and op.controller is not None
+    log = op.run().to_log()
+    assert log["rules"]["on"] == ["W6"] and log["rules"]["label"] == "thesis with W6=on"
+    assert OperationConfig.from_log(log).rules == config.rules
+    assert OperationConfig.of().rules.is_thesis
+
+
+def test_a_world_built_under_other_world_switches_is_refused():
+    from scoutsim.rules import Rules
+
+    world = build_world(load_builtin_template("EASY"), 1, Rules.parse("thesis", ["W1=on"]))
+    with pytest.raises(Invalid, match="world switches differ"):
+        build_operation(OperationConfig.of(), world=world)
+    with pytest.raises(Invalid, match="unknown rule set 'nope'"):
+        OperationConfig.of(rules="nope")

@@ -17,6 +17,7 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationEr
 from scoutsim.compose import defaults
 from scoutsim.compose.resolve import Resolver, TemplateRef
 from scoutsim.errors import Invalid, ScoutError
+from scoutsim.rules import THESIS_RULES, Rules
 
 if TYPE_CHECKING:
     import numpy as np
@@ -41,6 +42,13 @@ def _sensor_names(value: object) -> tuple[str, ...]:
         raise ValueError(str(exc)) from None
 
 
+def _rules(value: object) -> Rules:
+    try:
+        return Rules.coerce(value)
+    except ScoutError as exc:
+        raise ValueError(str(exc)) from None
+
+
 def _goal_name(value: object) -> str:
     from scoutsim.sim.goals import GOALS
 
@@ -55,6 +63,8 @@ def _goal_name(value: object) -> str:
 Sensors = Annotated[tuple[str, ...], BeforeValidator(_sensor_names)]
 """Sensor names, validated against the sensor registry; a comma-separated string is accepted."""
 GoalName = Annotated[str, BeforeValidator(_goal_name)]
+RuleSet = Annotated[Rules, BeforeValidator(_rules)]
+"""A rule set: a `Rules`, a profile name, or a table {"profile": ..., "W6": "off"}."""
 """A registered goal's name; other spellings ("Find Human") are normalised."""
 
 
@@ -96,6 +106,9 @@ class AgentConfig(_Config):
     sensors: Sensors = Field(defaults.SENSORS, description="The agent's sensors, by registered name")
     variation: int = Field(defaults.VARIATION, ge=0, le=2, description="Long-term reward set-up (thesis 5.3.2)")
     max_actions: int | None = Field(defaults.MAX_ACTIONS, ge=1, description="Stop after this many actions")
+    rules: RuleSet = Field(
+        default_factory=lambda: THESIS_RULES, description="Rule set: thesis (default) or scout-2018, with overrides"
+    )
 
     def agent(self) -> AgentSpec:
         return agent_for(self.sensors)
@@ -143,6 +156,7 @@ class OperationConfig(AgentConfig):
                 goal=log["goal"],
                 sensors=log["sensors"],
                 variation=log.get("variation", defaults.VARIATION),
+                rules=log.get("rules"),
                 start=tuple(log["start"]),
             )
         except KeyError as exc:
@@ -196,6 +210,7 @@ class Operation:
             "controller": c.label or c.controller,
             "sensors": list(c.sensors),
             "variation": c.variation,
+            "rules": c.rules.to_dict(),
             "start": list(self.sim.start),
         }
 
@@ -212,7 +227,20 @@ def build_world(config: OperationConfig, resolver: Resolver | None = None) -> Wo
     resolver = resolver or Resolver()
     if config.world is not None:
         return resolver.world(config.world)
-    return build(resolver.template(config.template or defaults.TEMPLATE), config.effective_world_seed)
+    return build(resolver.template(config.template or defaults.TEMPLATE), config.effective_world_seed, config.rules)
+
+
+def check_world_rules(world: World, rules: Rules) -> None:
+    """Refuse to run an operation under one rule set in a world built under another's
+    world switches (W1–W7): its numbers would mix the two."""
+    ours = sorted(c for c in rules.enabled if c.startswith("W"))
+    theirs = sorted(c for c in world.rules.enabled if c.startswith("W"))
+    if ours != theirs:
+        raise Invalid(
+            f"world {world.name!r} was built under the rules {world.rules.label()!r} and the operation runs under "
+            f"{rules.label()!r}; their world switches differ ({', '.join(theirs) or 'none'} against "
+            f"{', '.join(ours) or 'none'}): build the world under the operation's rules"
+        )
 
 
 def simulation(
@@ -242,7 +270,7 @@ def controller_context(config: AgentConfig) -> ControllerContext:
     """What a controller factory may know of `config`: the goal and the sensor names."""
     from scoutsim.controllers.base import ControllerContext
 
-    return ControllerContext(config.goal, tuple(config.sensors))
+    return ControllerContext(config.goal, tuple(config.sensors), config.rules)
 
 
 def build_operation(config: OperationConfig, resolver: Resolver | None = None, world: World | None = None) -> Operation:
@@ -251,6 +279,7 @@ def build_operation(config: OperationConfig, resolver: Resolver | None = None, w
     from scoutsim.controllers.base import make_controller
 
     world = world if world is not None else build_world(config, resolver)
+    check_world_rules(world, config.rules)
     sim = simulation(config, world, config.seed, config.start)
     controller = make_controller(resolve_controller_spec(config.controller, resolver), controller_context(config))
     return Operation(config, world, sim, controller)

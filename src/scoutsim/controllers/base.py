@@ -15,6 +15,7 @@ import numpy as np
 
 from scoutsim.agent.state import AgentState
 from scoutsim.registry import Registry
+from scoutsim.rules import THESIS_RULES, Rules
 
 
 @runtime_checkable
@@ -35,6 +36,8 @@ class ControllerContext:
 
     goal: str = "find-human"
     sensors: tuple[str, ...] = ()
+    rules: Rules = THESIS_RULES
+    """The operation's rule set (a controller switch such as A1 or C6 acts on it)."""
 
 
 ControllerFactory = Callable[[str | None, ControllerContext], Controller]

@@ -128,7 +128,7 @@ class Rules(BaseModel):
         try:
             return cls(profile=profile, overrides=table)
         except ValidationError as exc:
-            raise Invalid(f"rules: {validation_message(exc)}") from None
+            raise Invalid(validation_message(exc)) from None
 
     @classmethod
     def coerce(cls, value: object) -> Rules:
