@@ -1,0 +1,111 @@
+"""How the API answers an error: JSON `{"detail": message, "errors": [{"field",
+"message"}]}`, with the status chosen from the error's kind in one table (`STATUS`).
+
+Routes let the library's `ScoutError`s propagate; the handler installed by
+`install_handlers` answers them. `ApiError` is for the server's own checks (a field
+combination, a cap), which name their status and the fields at fault.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from scoutsim.errors import AlreadyExists, DependencyMissing, Invalid, InvalidName, NotFound, ScoutError
+
+STATUS: tuple[tuple[type[ScoutError], int], ...] = (
+    (InvalidName, 400),
+    (NotFound, 404),
+    (AlreadyExists, 409),
+    (DependencyMissing, 501),
+    (Invalid, 422),
+    (ScoutError, 422),
+)
+"""The HTTP status of each error kind; the first kind an error is an instance of wins
+(`InvalidName` is also `Invalid`, `TemplateError` and `UnknownName` are `Invalid`)."""
+REPLACE_HINT = " (send force: true to replace it)"
+"""Added to an `AlreadyExists` message: how to ask for the replacement."""
+
+FieldErrors = list[dict[str, str]]
+
+
+class ApiError(Exception):
+    """An error answered as JSON: {"detail": message, "errors": [{"field", "message"}]}."""
+
+    def __init__(self, status: int, message: str, errors: FieldErrors | None = None) -> None:
+        super().__init__(message)
+        self.status = status
+        self.message = message
+        self.errors = errors or []
+
+    @classmethod
+    def of(cls, exc: ScoutError, prefix: str = "", field: str | None = None) -> ApiError:
+        """`exc` answered with the status of its kind; `prefix` says where it arose and
+        `field` names the field at fault (an invalid name is the `name` field's)."""
+        text = str(exc)
+        if field is None and isinstance(exc, InvalidName):
+            field = "name"
+        errors = [{"field": field, "message": text}] if field is not None else []
+        hint = REPLACE_HINT if isinstance(exc, AlreadyExists) else ""
+        return cls(status_for(exc), f"{prefix}{text}{hint}", errors)
+
+
+def status_for(exc: ScoutError) -> int:
+    return next(status for kind, status in STATUS if isinstance(exc, kind))
+
+
+def clean(message: str) -> str:
+    """A pydantic message without its "Value error, " prefix."""
+    return message.removeprefix("Value error, ")
+
+
+def field_path(loc: Sequence[Any]) -> str:
+    return ".".join(str(part) for part in loc) or "body"
+
+
+def _reply(error: ApiError) -> JSONResponse:
+    return JSONResponse({"detail": error.message, "errors": error.errors}, status_code=error.status)
+
+
+async def _api_error(_: Request, exc: Exception) -> JSONResponse:
+    assert isinstance(exc, ApiError)
+    return _reply(exc)
+
+
+async def _scout_error(_: Request, exc: Exception) -> JSONResponse:
+    assert isinstance(exc, ScoutError)
+    return _reply(ApiError.of(exc))
+
+
+async def _http_error(_: Request, exc: Exception) -> JSONResponse:
+    assert isinstance(exc, StarletteHTTPException)
+    return JSONResponse(
+        {"detail": str(exc.detail), "errors": []},
+        status_code=exc.status_code,
+        headers=getattr(exc, "headers", None),
+    )
+
+
+async def _invalid_request(_: Request, exc: Exception) -> JSONResponse:
+    assert isinstance(exc, RequestValidationError)
+    errors = [
+        {"field": field_path(e.get("loc", ())), "message": clean(str(e.get("msg", "invalid")))} for e in exc.errors()
+    ]
+    if any(e.get("type") == "json_invalid" for e in exc.errors()):
+        return JSONResponse({"detail": "malformed JSON in the request body", "errors": errors}, status_code=400)
+    text = "; ".join(f"{e['field']}: {e['message']}" for e in errors)
+    return JSONResponse({"detail": f"invalid request: {text}", "errors": errors}, status_code=422)
+
+
+def install_handlers(app: FastAPI) -> None:
+    """Answer every error as JSON: the server's own, the library's, HTTP's and the
+    request models'."""
+    app.add_exception_handler(ApiError, _api_error)
+    app.add_exception_handler(ScoutError, _scout_error)
+    app.add_exception_handler(StarletteHTTPException, _http_error)
+    app.add_exception_handler(RequestValidationError, _invalid_request)

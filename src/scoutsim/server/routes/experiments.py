@@ -1,0 +1,78 @@
+"""The results store: experiments, their tables and curves, and their report pages."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from fastapi import APIRouter
+from fastapi.responses import HTMLResponse, Response
+
+from scoutsim.errors import NotFound
+from scoutsim.server.deps import WorkspaceDep
+from scoutsim.server.errors import ApiError
+from scoutsim.server.responses import json_response
+from scoutsim.store.workspace import Workspace
+
+router = APIRouter()
+
+
+def _experiment(workspace: Workspace, name: str) -> dict[str, Any]:
+    entry = workspace.experiment(name)
+    if entry is None:
+        raise NotFound(f"no experiment named {name!r} in the workspace")
+    return entry
+
+
+@router.get("/api/experiments", summary="Experiments in the results store")
+def list_experiments(workspace: WorkspaceDep) -> Response:
+    return json_response(
+        [
+            {
+                "name": e["name"],
+                "kind": e["kind"],
+                "status": e["status"],
+                "created": e["created"],
+                "finished": e["finished"],
+                "description": e["spec"].get("description", ""),
+            }
+            for e in workspace.experiments()
+        ]
+    )
+
+
+@router.get("/api/experiments/{name}", summary="An experiment's spec and results (tables, curves, GA history)")
+def get_experiment(name: str, workspace: WorkspaceDep) -> Response:
+    from scoutsim.experiments.batch import averages
+    from scoutsim.reports.report import TEMPLATE_ORDER, overall
+
+    entry = _experiment(workspace, name)
+    reply: dict[str, Any] = {k: entry[k] for k in ("name", "kind", "status", "created", "finished", "spec", "summary")}
+    data = workspace.data(entry["name"])
+    if entry["kind"] == "evaluate":
+        rows = workspace.experiment_rows(entry["name"])
+        table = averages(rows) if rows else []
+        table.sort(key=lambda r: (TEMPLATE_ORDER.get(r["template"], 9), r["template"]))
+        reply.update(operations=len(rows), table=table, overall=overall(table) if table else [])
+    elif entry["kind"] == "train":
+        reply["curves"] = data.get("curves", [])
+    elif entry["kind"] == "tune":
+        reply["ga"] = data.get("ga", {})
+    return json_response(reply)
+
+
+@router.get(
+    "/api/experiments/{name}/report",
+    summary="The experiment's report page (tables and plots, HTML)",
+    response_class=HTMLResponse,
+)
+def get_report(name: str, workspace: WorkspaceDep) -> Response:
+    from scoutsim.reports.report import build_report
+
+    entry = _experiment(workspace, name)
+    if entry["status"] != "done":
+        raise ApiError(409, f"experiment {name!r} has not finished; its report is made when it has")
+    with tempfile.TemporaryDirectory(prefix="scout-report-") as folder:
+        page = build_report(workspace, [entry["name"]], Path(folder), title=f"SCOUt: {entry['name']}")
+        return HTMLResponse(page.read_text(encoding="utf-8"))

@@ -1,0 +1,17 @@
+"""The server's own status."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter
+from fastapi.responses import Response
+
+from scoutsim import __version__
+from scoutsim.server.deps import WorkspaceDep
+from scoutsim.server.responses import json_response
+
+router = APIRouter()
+
+
+@router.get("/api/health", summary="Server status")
+def health(workspace: WorkspaceDep) -> Response:
+    return json_response({"status": "ok", "version": __version__, "workspace": str(workspace.path)})

@@ -1,0 +1,179 @@
+"""Operations: run one (through the composition layer), the saved logs, what the
+agent knew at each event, and the memories a `scout` controller may use."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from fastapi import APIRouter
+from fastapi.responses import Response
+
+from scoutsim.compose import MEMORY_SUFFIX, WEIGHTS_SUFFIX, OperationConfig, Resolver
+from scoutsim.errors import EntryExists, InvalidName, ScoutError
+from scoutsim.server.deps import ResolverDep, SettingsDep, WorkspaceDep
+from scoutsim.server.errors import ApiError
+from scoutsim.server.models import RunOperationRequest
+from scoutsim.server.responses import json_response
+from scoutsim.server.validation import built_world, resolve_template
+from scoutsim.store.workspace import Workspace, check_name
+
+if TYPE_CHECKING:
+    from scoutsim.world.world import World
+
+router = APIRouter()
+
+
+def served_controllers() -> list[str]:
+    """Controllers the API runs (the registry's `served` flag). `policy:` and `sb3:`
+    load Python code or files named by the caller, so they stay on the command line."""
+    from scoutsim.controllers.base import CONTROLLERS
+
+    return [e.name for e in CONTROLLERS.entries() if e.item.served]
+
+
+def _is_name(name: str) -> bool:
+    try:
+        check_name(name)
+    except InvalidName:
+        return False
+    return True
+
+
+@router.get("/api/memories", summary="Memory and weights files in the memories folder")
+def list_memories(resolver: ResolverDep) -> Response:
+    found = []
+    memories = resolver.memories
+    if memories is not None and memories.is_dir():
+        for path in sorted(memories.iterdir()):
+            for suffix, kind in ((MEMORY_SUFFIX, "memory"), (WEIGHTS_SUFFIX, "weights")):
+                stem = path.name[: -len(suffix)]
+                if path.name.endswith(suffix) and path.is_file() and _is_name(stem):
+                    found.append({"name": stem, "kind": kind, "bytes": path.stat().st_size})
+    return json_response(found)
+
+
+# ----- running one -----
+
+
+def _check_place(request: RunOperationRequest) -> None:
+    if (request.template is None) == (request.world is None):
+        raise ApiError(
+            422,
+            "give exactly one of template (with seed) or world (a saved world's name)",
+            [{"field": "body.template", "message": "give template or world"}],
+        )
+
+
+def _check_free(workspace: Workspace, name: str, force: bool) -> None:
+    """Refuse a taken save name before the operation runs, not after."""
+    check_name(name)
+    if workspace.exists("operation", name) and not force:
+        raise EntryExists(f"an operation named {name!r} already exists")
+
+
+def _controller(request: RunOperationRequest, resolver: Resolver) -> tuple[str, str]:
+    """The controller spec (a scout's memory and weights by name, checked to be in
+    the memories folder) and the label its log records."""
+    served = served_controllers()
+    controller = request.controller.strip().lower()
+    if controller not in served:
+        raise ApiError(
+            422,
+            f"controller {request.controller!r} is not served; served: {', '.join(served)}",
+            [{"field": "body.controller", "message": "unknown controller"}],
+        )
+    if controller != "scout":
+        if request.memory is not None or request.weights is not None:
+            raise ApiError(422, "memory and weights are for the scout controller only")
+        return controller, controller
+    if request.memory is None:
+        raise ApiError(
+            422,
+            "the scout controller needs a memory (the name of a memory file)",
+            [{"field": "body.memory", "message": "required for scout"}],
+        )
+    resolver.memory(request.memory)  # refused now, before the world is built
+    label = spec = f"scout:{request.memory}"
+    if request.weights is not None:
+        resolver.weights(request.weights)
+        spec += f"@{request.weights}"
+    return spec, label
+
+
+def _world(request: RunOperationRequest, workspace: Workspace) -> World:
+    from scoutsim.world import World
+
+    if request.world is not None:
+        return World.from_dict(workspace.load("world", request.world))
+    return built_world(resolve_template(workspace, request.template), request.seed)
+
+
+def _config(request: RunOperationRequest, controller: str, label: str, cap: int) -> OperationConfig:
+    """The operation's description, its action cap no higher than the server's."""
+    if request.max_actions is not None and request.max_actions > cap:
+        raise ApiError(
+            422,
+            f"max_actions {request.max_actions} is over this server's cap of {cap}",
+            [{"field": "body.max_actions", "message": f"at most {cap}"}],
+        )
+    return OperationConfig.of(
+        goal=request.goal,
+        sensors=",".join(request.sensors),
+        seed=request.seed,
+        variation=request.variation,
+        max_actions=request.max_actions or cap,
+        controller=controller,
+        label=label,
+    )
+
+
+@router.post("/api/operations/run", summary="Run one operation; returns its log and what the agent knew")
+def run_operation_route(
+    request: RunOperationRequest, workspace: WorkspaceDep, resolver: ResolverDep, settings: SettingsDep
+) -> Response:
+    from scoutsim.compose import build_operation
+    from scoutsim.sim.replay import knowledge
+
+    _check_place(request)
+    if request.save is not None:
+        _check_free(workspace, request.save, request.force)
+    controller, label = _controller(request, resolver)
+    world = _world(request, workspace)
+    config = _config(request, controller, label, settings.max_operation_actions)
+    try:
+        result = build_operation(config, resolver, world=world).run()
+    except ValueError as exc:
+        raise ApiError(422, str(exc)) from None
+    body = result.to_log(world)
+    if request.save is not None:
+        workspace.save("operation", request.save, body, result.entry_summary, overwrite=request.force)
+    return json_response(
+        {"name": request.save, "summary": result.summary, "log": body, "knowledge": knowledge(body, world)}
+    )
+
+
+# ----- saved logs -----
+
+
+@router.get("/api/operations", summary="Saved operations")
+def list_operations(workspace: WorkspaceDep) -> Response:
+    return json_response(workspace.list("operation"))
+
+
+@router.get("/api/operations/{name}", summary="A saved operation's log (with its world)")
+def get_operation(name: str, workspace: WorkspaceDep) -> Response:
+    return Response(workspace.load_text("operation", name), media_type="application/json")  # as stored: logs are big
+
+
+@router.get(
+    "/api/operations/{name}/knowledge",
+    summary="What the agent knew at each event: per element, the event that first revealed each cell",
+)
+def get_knowledge(name: str, workspace: WorkspaceDep) -> Response:
+    from scoutsim.sim.replay import knowledge
+
+    log = workspace.load("operation", name)
+    try:
+        return json_response(knowledge(log))
+    except ScoutError as exc:
+        raise ApiError.of(exc, f"operation {name!r}: ") from None

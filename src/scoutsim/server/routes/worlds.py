@@ -1,0 +1,65 @@
+"""Worlds: random, built from a template, and saved in the workspace."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from fastapi import APIRouter
+from fastapi.responses import Response
+
+from scoutsim.errors import ScoutError, TemplateError
+from scoutsim.server.deps import WorkspaceDep
+from scoutsim.server.errors import ApiError
+from scoutsim.server.models import BuildWorldRequest, RandomWorldRequest, SaveWorldRequest
+from scoutsim.server.responses import json_response
+from scoutsim.server.validation import built_world, resolve_template
+from scoutsim.store.workspace import check_name
+
+if TYPE_CHECKING:
+    from scoutsim.world.template import TemplateBase
+
+router = APIRouter()
+
+
+def _world_reply(template: TemplateBase, seed: int) -> Response:
+    return json_response({"template": template.to_json_dict(), "world": built_world(template, seed).to_dict()})
+
+
+@router.post("/api/worlds/random", summary="A random world: name and size given, the rest chosen by the server")
+def random_world(request: RandomWorldRequest) -> Response:
+    from scoutsim.world.random_template import random_template
+
+    try:
+        template = random_template(request.name, request.height, request.width, request.seed)
+    except TemplateError as exc:
+        raise ApiError.of(exc, "invalid random world: ") from None
+    return _world_reply(template, request.seed)
+
+
+@router.post("/api/worlds/build", summary="Build a world from a template (name or object) and a seed")
+def build(request: BuildWorldRequest, workspace: WorkspaceDep) -> Response:
+    return _world_reply(resolve_template(workspace, request.template), request.seed)
+
+
+@router.get("/api/worlds", summary="Saved worlds")
+def list_worlds(workspace: WorkspaceDep) -> Response:
+    return json_response(workspace.list("world"))
+
+
+@router.get("/api/worlds/{name}", summary="A saved world")  # as stored: no parse
+def get_world(name: str, workspace: WorkspaceDep) -> Response:
+    return Response(workspace.load_text("world", name), media_type="application/json")
+
+
+@router.post("/api/worlds", status_code=201, summary="Save a world in the workspace")
+def save_world(request: SaveWorldRequest, workspace: WorkspaceDep) -> Response:
+    from scoutsim.world import World
+
+    name = check_name(request.name)
+    try:
+        world = World.from_dict(request.world)
+    except ScoutError as exc:
+        raise ApiError.of(exc, "world: ", field="world") from None
+    summary = {"template": world.template, "seed": world.seed, "size": f"{world.height}x{world.width}"}
+    workspace.save("world", name, world.to_dict(), summary, overwrite=request.force)
+    return json_response({"saved": name, "kind": "world"}, 201)
