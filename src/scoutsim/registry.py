@@ -17,6 +17,7 @@ registry is read.
 from __future__ import annotations
 
 import importlib
+import sys
 import warnings
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
@@ -46,7 +47,9 @@ _plugin_state: dict[str, Any] = {"loaded": False, "loading": None}
 
 def _current_source() -> str:
     loading = _plugin_state["loading"]
-    return loading if isinstance(loading, str) else "scoutsim"
+    if not isinstance(loading, str) or _scoutsim_importing():
+        return "scoutsim"  # a built-in module, imported for the first time by a plugin
+    return loading
 
 
 def load_plugins() -> list[str]:
@@ -70,6 +73,18 @@ def load_plugins() -> list[str]:
         finally:
             _plugin_state["loading"] = None
     return loaded
+
+
+def _scoutsim_importing() -> bool:
+    """Whether a scoutsim module is being imported right now. A registry read then (a
+    built-in's registration checking another registry) must not load plugins: their
+    code imports scoutsim modules that are only half defined, and would find the
+    built-ins half registered. Plugins load at the first read after the imports."""
+    return any(
+        (name == "scoutsim" or name.startswith("scoutsim."))
+        and getattr(getattr(module, "__spec__", None), "_initializing", False)
+        for name, module in list(sys.modules.items())
+    )
 
 
 def hook(method: Callable[..., object]) -> Callable[..., object]:
@@ -175,7 +190,8 @@ class Registry(Generic[T]):
 
     def _ensure_loaded(self) -> None:
         self._load_builtins()
-        load_plugins()
+        if not _plugin_state["loaded"] and not _scoutsim_importing():
+            load_plugins()
 
     def _key(self, name: str) -> str:
         self._ensure_loaded()

@@ -17,6 +17,12 @@ Differentials are divided by the slot's scale (`SCALES`: 10 ft, 10 ft, 10 °F, 1
 and clipped to ±`CLIP`; an unknown value is 0 with its known flag 0. A slot whose
 sensor the agent lacks is all zeros, so agents with fewer sensors fit the same space.
 
+Sensors of other element types (a plugin's, see docs/extending.md) have no slot:
+`encode` skips them and no action scans with them, so an agent that carries one as
+well as some of the four gets exactly the observation it would get without it. The
+agent still carries the sensor in the simulation, and a controller (which sees the
+whole AgentState) can use it.
+
 Actions (Discrete(8)): 0-3 move north, south, west, east; 4-7 scan with the slot's
 sensor (elevation, water, temperature, decibel).
 """
@@ -41,13 +47,14 @@ ACTION_INDEX = {action: i for i, action in enumerate(ACTIONS)}
 
 
 def encode(state: AgentState, max_health: float = 100.0, max_energy: float = 100.0) -> np.ndarray:
+    """The observation vector of `state`; elements without a slot are left out."""
     out = np.zeros(OBSERVATION_SIZE, dtype=np.float32)
     out[0] = state.health / max_health
     out[1] = state.energy / max_energy
     immediates = state.immediates_known
     for e, element in enumerate(state.element_types):
         if element not in SLOT_ELEMENTS:
-            continue
+            continue  # no slot (a plugin's element type): not part of the observation
         slot = SLOT_ELEMENTS.index(element)
         base = 2 + SLOT_SIZE * slot
         scale = SCALES[slot]

@@ -34,8 +34,14 @@ def _normalise_unit(unit: str) -> str:
     return text.strip()
 
 
+def accepted_units(unit: str) -> frozenset[str]:
+    """The spellings a field in `unit` accepts: the aliases above, or, for a unit they
+    do not list (a plugin's element in its own unit), the unit itself in any case."""
+    return UNIT_ALIASES.get(unit) or frozenset({_normalise_unit(unit)})
+
+
 def _parse_quantity(unit: str):
-    accepted = UNIT_ALIASES[unit]
+    accepted = accepted_units(unit)
 
     def parse(raw: Any) -> Any:
         if isinstance(raw, dict):
@@ -83,7 +89,7 @@ def Measure(unit: str, default: float, description: str, **bounds: float) -> Any
         "description": description,
         "default": {"value": default, "unit": unit},
         "x-unit": unit,
-        "x-units-accepted": sorted(UNIT_ALIASES[unit] | {unit}),
+        "x-units-accepted": sorted(accepted_units(unit) | {unit}),
     }
     return Annotated[
         float,
