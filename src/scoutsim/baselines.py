@@ -39,6 +39,7 @@ def train_baseline(
     try:
         import torch
         from stable_baselines3 import DQN, PPO
+        from stable_baselines3.common.base_class import BaseAlgorithm
         from stable_baselines3.common.callbacks import BaseCallback
         from stable_baselines3.common.env_util import make_vec_env
     except ImportError:
@@ -65,6 +66,7 @@ def train_baseline(
                 on_progress(self.num_timesteps, settings.timesteps)
             return True
 
+    model: BaseAlgorithm
     if settings.algo == "ppo":
         model = PPO(
             "MlpPolicy",

@@ -8,7 +8,15 @@ from __future__ import annotations
 import time
 
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TaskID,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
 
 
 class ProgressReporter:
@@ -20,7 +28,7 @@ class ProgressReporter:
         self.plain_every_s = plain_every_s
         self.terminal = console.is_terminal
         self._bar: Progress | None = None
-        self._task = None
+        self._task: TaskID | None = None
         self.total = 0
         self.done = 0
         self._started = 0.0
@@ -67,6 +75,8 @@ class ProgressReporter:
         if description is not None:
             self.description = description
         if self._bar is not None:
+            if self._task is None:
+                raise RuntimeError("advance() before start()")
             self._bar.update(
                 self._task, advance=count, description=self.description, rate=f"{self.rate():.1f} {self.unit}/s"
             )

@@ -122,6 +122,8 @@ class AgentState:
     def immediates_known(self) -> np.ndarray:
         """Per element, how many of the four side neighbours' values are known."""
         if self._immediates_known is None:
+            if self.immediate_values is None:
+                raise ValueError("immediates_known needs the state's immediate_values")
             self._immediates_known = (~np.isnan(self.immediate_values)).sum(axis=1)
         return self._immediates_known
 

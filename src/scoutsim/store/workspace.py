@@ -221,7 +221,8 @@ class Workspace:
     def experiments(self) -> list[dict[str, Any]]:
         with closing(self._connect()) as db:
             names = [r[0] for r in db.execute("SELECT name FROM experiments ORDER BY created").fetchall()]
-        return [self.experiment(n) for n in names]
+        found = (self.experiment(n) for n in names)
+        return [entry for entry in found if entry is not None]  # one removed since the query is left out
 
     def list(self, kind: str | None = None) -> list[dict[str, Any]]:
         query = "SELECT kind, name, created, summary FROM entries"
