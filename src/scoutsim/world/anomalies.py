@@ -7,7 +7,7 @@ element layers around it. Effects whose element is absent from the world are ski
 from __future__ import annotations
 
 import math
-from typing import ClassVar, Literal
+from typing import TYPE_CHECKING, ClassVar, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -23,6 +23,9 @@ _NEIGHBOURS4 = ((-1, 0), (1, 0), (0, -1), (0, 1))
 class AnomalySpec(BaseModel):
     model_config = ConfigDict(extra="forbid", populate_by_name=True)
     anomaly_name: ClassVar[str]
+    if TYPE_CHECKING:
+        # each registered subclass declares it as a Literal field (the registry refuses one without)
+        kind: str
 
     @hook
     def cell_count(self, scale: float) -> int:

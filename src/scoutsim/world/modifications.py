@@ -7,7 +7,7 @@ that no earlier modification changed; the cells it changes join `modified`.
 from __future__ import annotations
 
 import math
-from typing import ClassVar, Literal
+from typing import TYPE_CHECKING, ClassVar, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -24,6 +24,9 @@ _NEIGHBOURS8 = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1
 class TerrainModification(BaseModel):
     model_config = ConfigDict(extra="forbid", populate_by_name=True)
     elements: ClassVar[tuple[str, ...]]
+    if TYPE_CHECKING:
+        # each registered subclass declares it as a Literal field (the registry refuses one without)
+        kind: str
 
     @hook
     def modify(

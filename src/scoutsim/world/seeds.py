@@ -7,7 +7,7 @@ in docs/worlds.md.
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -33,6 +33,9 @@ class ElementSeed(BaseModel):
 
 class _UniformSmoothedSeed(ElementSeed):
     """Uniform draws in average ± spread, then `smoothing_passes` smoothing passes."""
+
+    if TYPE_CHECKING:
+        average: float  # each subclass declares it with its own unit and bounds
 
     smoothing_radius: Measure("cells", 3, "Smoothing radius (cells)", ge=0, le=10) = Field(
         3.0, alias="Smoothing Radius", description="Radius of the smoothing pass, in cells (SPEC: 3)"

@@ -14,16 +14,17 @@ import json
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any, Union
+from types import GenericAlias
+from typing import TYPE_CHECKING, Annotated, Any, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator, model_validator
 
 from scoutsim.errors import TemplateError
-from scoutsim.world import anomalies as _anomalies  # noqa: F401  (registers components)
-from scoutsim.world import modifications as _modifications  # noqa: F401
-from scoutsim.world import seeds as _seeds  # noqa: F401
+from scoutsim.world import seeds as _seeds  # noqa: F401  (registers components)
+from scoutsim.world.anomalies import AnomalySpec  # (and registers the built-in anomalies)
 from scoutsim.world.components import ANOMALIES, MODIFICATIONS, SEEDS
 from scoutsim.world.elements import ELEMENTS
+from scoutsim.world.modifications import TerrainModification  # (and the built-in modifications)
 from scoutsim.world.quantities import Measure
 
 MAX_SIDE = 256
@@ -44,6 +45,11 @@ class TemplateBase(BaseModel):
         DEFAULT_SCALE_FT, description="Feet per cell"
     )
     elements: list[str] = Field(min_length=1, description="Element types present in the world")
+    if TYPE_CHECKING:
+        # the fields `template_model()` adds from the registries
+        seeds: BaseModel
+        terrain_modifications: list[TerrainModification]
+        anomalies: list[AnomalySpec]
 
     @field_validator("height", "width", mode="before")
     @classmethod
@@ -69,7 +75,9 @@ class TemplateBase(BaseModel):
             return data
         seeds = data.get("seeds", {})
         if isinstance(seeds, dict):
-            elements = data.get("elements") if isinstance(data.get("elements"), list) else []
+            elements = data.get("elements")
+            if not isinstance(elements, list):
+                elements = []
             for key in seeds:
                 if key not in SEEDS:
                     raise ValueError(f"seeds: unknown element {key!r}; known: {', '.join(SEEDS.names())}")
@@ -128,17 +136,19 @@ def _tagged_union(registry, tag: str):
 
 @lru_cache(maxsize=8)
 def _template_model(versions: tuple[int, int, int]) -> type[TemplateBase]:
-    seed_fields = {_field_name(element): (cls | None, Field(None, alias=element)) for element, cls in SEEDS.items()}
+    seed_fields: dict[str, Any] = {
+        _field_name(element): (cls | None, Field(None, alias=element)) for element, cls in SEEDS.items()
+    }
     seeds_model = create_model("Seeds", __config__=ConfigDict(extra="forbid", populate_by_name=True), **seed_fields)
     return create_model(
         "Template",
         __base__=TemplateBase,
         seeds=(seeds_model, Field(default_factory=seeds_model, description="Element seeds, keyed by element name")),
         terrain_modifications=(
-            list[_tagged_union(MODIFICATIONS, "terrain-modification")],
+            GenericAlias(list, _tagged_union(MODIFICATIONS, "terrain-modification")),
             Field(default_factory=list, alias="terrain-modifications", description="Applied in order"),
         ),
-        anomalies=(list[_tagged_union(ANOMALIES, "anomaly")], Field(default_factory=list)),
+        anomalies=(GenericAlias(list, _tagged_union(ANOMALIES, "anomaly")), Field(default_factory=list)),
     )
 
 
