@@ -27,6 +27,7 @@ from typing import Any, Generic, TypeVar, overload
 from scoutsim.errors import RegistrationError, UnknownName
 
 T = TypeVar("T")
+F = TypeVar("F", bound=Callable[..., Any])
 
 PLUGIN_GROUP = "scoutsim.plugins"
 
@@ -87,7 +88,7 @@ def _scoutsim_importing() -> bool:
     )
 
 
-def hook(method: Callable[..., object]) -> Callable[..., object]:
+def hook(method: F) -> F:
     """Mark a base-class method that every registered subclass must override."""
     method.__scout_hook__ = True  # type: ignore[attr-defined]
     return method

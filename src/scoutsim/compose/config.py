@@ -263,6 +263,7 @@ def simulation(
         rewards=rewards if rewards is not None else config.rewards(),
         max_actions=config.max_actions,
         start=start,
+        rules=config.rules,
     )
 
 

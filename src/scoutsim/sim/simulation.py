@@ -20,30 +20,13 @@ from scoutsim.agent.body import AgentSpec
 from scoutsim.agent.geometry import MOVES, disc_radius_cells, grid_geometry
 from scoutsim.agent.state import AgentState
 from scoutsim.errors import ScoutError
+from scoutsim.rules import THESIS_RULES, Rules
+from scoutsim.sim import rules2018
 from scoutsim.sim.events import Event, LongTermEvent
 from scoutsim.sim.goals import Goal
 from scoutsim.sim.rewards import RewardConfig, long_term_reward, propagate
+from scoutsim.sim.start import SeedLike, draw_start, operation_streams
 from scoutsim.world.world import World
-
-START_CLEARANCE_CELLS = 3
-"""SPEC: the start cell has no anomaly within this many cells (Chebyshev)."""
-
-SeedLike = int | np.random.SeedSequence
-
-
-def _seed_sequence(seed: SeedLike) -> np.random.SeedSequence:
-    if isinstance(seed, np.random.SeedSequence):
-        return seed
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ScoutError(f"seed must be a non-negative integer, got {seed!r}")
-    return np.random.SeedSequence(int(seed))
-
-
-def operation_streams(seed: SeedLike) -> tuple[np.random.Generator, np.random.Generator]:
-    """Independent generators for the start cell and for the controller."""
-    root = _seed_sequence(seed)
-    start, controller = root.spawn(2)
-    return np.random.default_rng(start), np.random.default_rng(controller)
 
 
 class Simulation:
@@ -56,6 +39,7 @@ class Simulation:
         rewards: RewardConfig | None = None,
         max_actions: int | None = None,
         start: tuple[int, int] | None = None,
+        rules: Rules | None = None,
     ) -> None:
         if max_actions is not None and max_actions < 1:
             raise ScoutError("max_actions must be at least 1 (or None for no cap)")
@@ -70,6 +54,11 @@ class Simulation:
         self.rewards = rewards or RewardConfig()
         self.max_actions = max_actions
         self.seed = seed
+        self.rules = rules or THESIS_RULES
+        self._switches = self.rules.enabled
+        self._a3 = "A3" in self._switches
+        self._a4 = "A4" in self._switches
+        self._state_switches = tuple(sorted(c for c in self._switches if c in ("S1", "S2", "S3", "S4")))
         self._start_rng, _ = operation_streams(seed)  # reset() makes the controller's stream
         self._prepare_tables()
         goal.attach(self)
@@ -114,9 +103,14 @@ class Simulation:
         self._options: dict[int, tuple] = {}
 
     def _options_at(self, index: int) -> tuple:
-        """Actions possible at a cell ignoring energy, their costs, and the largest cost."""
-        options = [(MOVES[q], self._move_cost[index][q]) for q in range(4) if self._move_dest[index][q] != self.cells]
-        options += list(zip(self._scan_actions, self._scan_cost))
+        """Actions possible at a cell ignoring energy, their costs, and the largest
+        cost (under A4 a move needs no energy: its cost there is 0)."""
+        moves = [(MOVES[q], self._move_cost[index][q]) for q in range(4) if self._move_dest[index][q] != self.cells]
+        if self._a4:
+            moves = [(action, 0.0) for action, _ in moves]
+        options = moves + list(zip(self._scan_actions, self._scan_cost))
+        if "A2" in self._switches:
+            options = rules2018.order_actions(options)
         entry = (tuple(a for a, _ in options), tuple(options), max(c for _, c in options))
         self._options[index] = entry
         return entry
@@ -126,6 +120,8 @@ class Simulation:
         height, width, scale = world.height, world.width, world.scale
         elevation = world.layers.get("Elevation", np.zeros((height, width)))
         dest = self.geometry.neighbours
+        if "S2" in self._switches:  # each move goes where the 2018 software sent it
+            dest = dest[:, list(rules2018.S2_MOVES)]
         flat = np.append(elevation.ravel(), np.nan)
         rise = flat[dest] - flat[:-1, None]
         rise = np.where(np.isnan(rise), 0.0, rise)
@@ -143,36 +139,26 @@ class Simulation:
         self._move_cost = cost.tolist()
         self._move_fails = fails.tolist()
         self._fall_damage = fall.tolist()
+        self._move_cells = (distance_ft / scale).tolist()
 
     def _prepare_damage(self) -> None:
         damage = np.zeros(self.cells)
         for durability in self.agent.durabilities:
             layer = self.world.layers.get(durability.element_type)
-            if layer is None:
+            if layer is None or (self._a3 and durability.element_type == "Water Depth"):
                 continue
             damage += durability.damages(layer.ravel())
         self._cell_damage = damage.tolist()
+        if self._a3:  # water damage by the time spent in it instead
+            depth = self.world.layers.get("Water Depth", np.zeros((self.world.height, self.world.width))).ravel()
+            rate, lethal = rules2018.shallow_water_rates(depth)
+            self._shallow_rate, self._lethal = rate.tolist(), lethal.tolist()
         self.hazard_cells = damage > 0
         if "Water Depth" in self.world.layers:
             self.hazard_cells |= self.world.layers["Water Depth"].ravel() > 0
 
     def _draw_start(self) -> tuple[int, int]:
-        """SPEC: a random cell with no hazard and no anomaly within 3 cells; if the
-        world has none, the clearance and then the hazard rule are dropped."""
-        world = self.world
-        anomaly = world.anomaly_mask()
-        near = np.zeros_like(anomaly)
-        rows = np.arange(world.height)[:, None]
-        cols = np.arange(world.width)[None, :]
-        for r, c in zip(*np.nonzero(anomaly)):
-            near |= np.maximum(np.abs(rows - r), np.abs(cols - c)) <= START_CLEARANCE_CELLS
-        safe = ~self.hazard_cells.reshape(world.height, world.width)
-        for candidates in (safe & ~near, safe & ~anomaly, ~anomaly):
-            flat = np.flatnonzero(candidates)
-            if flat.size:
-                index = int(flat[int(self._start_rng.random() * flat.size)])
-                return divmod(index, world.width)
-        raise ScoutError(f"world {world.name!r} has no cell an agent can start on")
+        return draw_start(self.world, self.hazard_cells, self._cell_damage, self._start_rng, self._switches)
 
     # ---------- operation ----------
 
@@ -257,6 +243,11 @@ class Simulation:
         here = internal.take(here_index)
         average = totals[n:, :4] * geometry.reciprocal.take(counts.astype(np.intp)) - here
         neighbours = internal.take(neighbour_index)
+        in_range, known, immediate = totals[:n, 8:].diagonal(), totals[:n, 4:8], neighbours - here
+        if self._state_switches:
+            in_range, known, average, immediate, neighbours = rules2018.transform_state(
+                ~np.isnan(here[:, 0]), in_range, known, average, immediate, neighbours, self._state_switches
+            )
         r, c = divmod(position, self._width)
         return AgentState(
             r,
@@ -266,10 +257,10 @@ class Simulation:
             self.element_types,
             self._indicator,
             self._hazard,
-            totals[:n, 8:].diagonal(),
-            totals[:n, 4:8],
+            in_range,
+            known,
             average,
-            neighbours - here,
+            immediate,
             neighbours,
         )
 
@@ -280,14 +271,14 @@ class Simulation:
         if kind is None:
             raise ScoutError(f"unknown action {action!r}; actions: {', '.join(self._action_kind)}")
         state = self._state if self._state is not None else self.state()
-        position = self.position
+        position = origin = self.position
         is_move, slot = kind
         if is_move:
             dest = self._move_dest[position][slot]
             if dest == self.cells:
                 raise ScoutError(f"action {action!r} would leave the grid")
             cost = self._move_cost[position][slot]
-            if cost > self.energy:
+            if cost > self.energy and not self._a4:
                 raise ScoutError(f"action {action!r} costs {cost:.3f} energy; the agent has {self.energy:.3f}")
             if self._move_fails[position][slot]:
                 success, damage, action_share = False, 0.0, 0.0
@@ -304,6 +295,8 @@ class Simulation:
             success, damage = True, 0.0
             action_share = self._scan(slot, position)
         damage += self._cell_damage[position]
+        if self._a3:
+            damage += self._shallow_damage(position, is_move, slot, origin)
         health_before, energy_before = self.health, self.energy
         health = health_before - damage
         energy = energy_before - cost
@@ -335,6 +328,13 @@ class Simulation:
         ):
             self._finish(self._end_reason())
         return event
+
+    def _shallow_damage(self, position: int, is_move: bool, slot: int, origin: int) -> float:
+        """A3: 5 health a second in water 0.25–1 ft deep, all of it in deeper water."""
+        if self._lethal[position]:
+            return self.health
+        seconds = rules2018.action_seconds(is_move, self._move_cells[origin][slot] if is_move else 1.0)
+        return self._shallow_rate[position] * seconds
 
     def _scan(self, slot: int, position: int) -> float:
         """Copy the true values of the sensor's disc into the internal map; return the
@@ -378,4 +378,5 @@ class Simulation:
         """End the operation now (a face's own limit); rewards are assigned as usual."""
         if self.end is None:
             self._finish(reason)
+        assert self.end is not None  # _finish sets it
         return self.end

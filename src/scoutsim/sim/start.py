@@ -1,0 +1,62 @@
+"""Where and from which random streams an operation starts (SPEC "start cell")."""
+
+from __future__ import annotations
+
+from collections.abc import Collection, Sequence
+
+import numpy as np
+
+from scoutsim.errors import ScoutError
+from scoutsim.sim import rules2018
+from scoutsim.world.world import World
+
+START_CLEARANCE_CELLS = 3
+"""SPEC: the start cell has no anomaly within this many cells (Chebyshev)."""
+
+SeedLike = int | np.random.SeedSequence
+
+
+def _seed_sequence(seed: SeedLike) -> np.random.SeedSequence:
+    if isinstance(seed, np.random.SeedSequence):
+        return seed
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ScoutError(f"seed must be a non-negative integer, got {seed!r}")
+    return np.random.SeedSequence(int(seed))
+
+
+def operation_streams(seed: SeedLike) -> tuple[np.random.Generator, np.random.Generator]:
+    """Independent generators for the start cell and for the controller."""
+    root = _seed_sequence(seed)
+    start, controller = root.spawn(2)
+    return np.random.default_rng(start), np.random.default_rng(controller)
+
+
+def draw_start(
+    world: World,
+    hazard_cells: np.ndarray,
+    cell_damage: Sequence[float],
+    rng: np.random.Generator,
+    switches: Collection[str] = (),
+) -> tuple[int, int]:
+    """SPEC: a random cell with no hazard and no anomaly within 3 cells; if the
+    world has none, the clearance and then the hazard rule are dropped. Under W7
+    (scout-2018) the row and column are drawn by A1 and water up to 0.25 ft is allowed."""
+    anomaly = world.anomaly_mask()
+    near = np.zeros_like(anomaly)
+    rows = np.arange(world.height)[:, None]
+    cols = np.arange(world.width)[None, :]
+    for r, c in zip(*np.nonzero(anomaly)):
+        near |= np.maximum(np.abs(rows - r), np.abs(cols - c)) <= START_CLEARANCE_CELLS
+    safe = ~hazard_cells.reshape(world.height, world.width)
+    if "W7" in switches:
+        shallow = world.layers.get("Water Depth", np.zeros((world.height, world.width))) <= 0.25
+        harmless = (np.asarray(cell_damage) == 0).reshape(world.height, world.width)
+        drawn = rules2018.draw_start_2018(world.height, world.width, harmless & shallow & ~near, rng)
+        if drawn is not None:
+            return drawn
+    for candidates in (safe & ~near, safe & ~anomaly, ~anomaly):
+        flat = np.flatnonzero(candidates)
+        if flat.size:
+            index = int(flat[int(rng.random() * flat.size)])
+            return divmod(index, world.width)
+    raise ScoutError(f"world {world.name!r} has no cell an agent can start on")
