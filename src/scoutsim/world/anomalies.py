@@ -7,7 +7,7 @@ element layers around it. Effects whose element is absent from the world are ski
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, ClassVar, Literal
+from typing import TYPE_CHECKING, Annotated, ClassVar, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -15,7 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from scoutsim.registry import hook
 from scoutsim.rules import THESIS_RULES, Rules
 from scoutsim.world.components import ANOMALIES
-from scoutsim.world.quantities import Measure
+from scoutsim.world.quantities import Quantity
 
 _NEIGHBOURS4 = ((-1, 0), (1, 0), (0, -1), (0, 1))
 
@@ -113,9 +113,11 @@ class Human(AnomalySpec):
 
     anomaly_name: ClassVar[str] = "Human"
     kind: Literal["Human"] = Field("Human", alias="anomaly")
-    area: Measure("ft", 6.0, "Body size (diameter)", gt=0, le=1000) = Field(6.0, alias="Area")
-    sound: Measure("dB", 40.0, "Sound level 1 ft from the person", ge=0, le=200) = Field(40.0, alias="Sound")
-    heat: Measure("degrees F", 98.6, "Body temperature", ge=-200, le=400) = Field(98.6, alias="Heat")
+    area: Annotated[float, Quantity("ft", 6.0, "Body size (diameter)", gt=0, le=1000)] = Field(6.0, alias="Area")
+    sound: Annotated[float, Quantity("dB", 40.0, "Sound level 1 ft from the person", ge=0, le=200)] = Field(
+        40.0, alias="Sound"
+    )
+    heat: Annotated[float, Quantity("degrees F", 98.6, "Body temperature", ge=-200, le=400)] = Field(98.6, alias="Heat")
 
     def cell_count(self, scale: float) -> int:
         return max(1, math.ceil(self.area / scale - 1e-9))

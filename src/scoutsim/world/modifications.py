@@ -7,7 +7,7 @@ that no earlier modification changed; the cells it changes join `modified`.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, ClassVar, Literal
+from typing import TYPE_CHECKING, Annotated, ClassVar, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -16,7 +16,7 @@ from scoutsim.registry import hook
 from scoutsim.rules import THESIS_RULES, Rules
 from scoutsim.world.components import MODIFICATIONS
 from scoutsim.world.layers import edge_depth
-from scoutsim.world.quantities import Measure
+from scoutsim.world.quantities import Quantity
 
 _NEIGHBOURS8 = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
 
@@ -113,8 +113,8 @@ def _mask_of(cells: list[tuple[int, int]], shape: tuple[int, int]) -> np.ndarray
     return mask
 
 
-def _percent(description: str, default: float, **bounds: float):
-    return Measure("%", default, description, **bounds)
+def _percent(description: str, default: float, **bounds: float) -> Quantity:
+    return Quantity("%", default, description, **bounds)
 
 
 @MODIFICATIONS.register("Elevation Modification")
@@ -123,14 +123,18 @@ class ElevationModification(TerrainModification):
 
     elements: ClassVar[tuple[str, ...]] = ("Elevation",)
     kind: Literal["Elevation Modification"] = Field("Elevation Modification", alias="terrain-modification")
-    modification: Measure("ft", 25.0, "Height added at the feature's start cell", ge=-500, le=500) = Field(
-        25.0, alias="Modification"
-    )
-    deviation: Measure("ft", 5.0, "Spread of the height added to grown cells", ge=0, le=500) = Field(
+    modification: Annotated[
+        float, Quantity("ft", 25.0, "Height added at the feature's start cell", ge=-500, le=500)
+    ] = Field(25.0, alias="Modification")
+    deviation: Annotated[float, Quantity("ft", 5.0, "Spread of the height added to grown cells", ge=0, le=500)] = Field(
         5.0, alias="Deviation"
     )
-    coverage: _percent("Share of the world the feature covers", 10.0, gt=0, le=100) = Field(10.0, alias="Coverage")
-    slope: _percent("Share of the feature's radius that is a gradient", 60.0, ge=0, le=100) = Field(60.0, alias="Slope")
+    coverage: Annotated[float, _percent("Share of the world the feature covers", 10.0, gt=0, le=100)] = Field(
+        10.0, alias="Coverage"
+    )
+    slope: Annotated[float, _percent("Share of the feature's radius that is a gradient", 60.0, ge=0, le=100)] = Field(
+        60.0, alias="Slope"
+    )
 
     def modify(self, layers, modified, scale, rng) -> None:
         self.modify_under(layers, modified, scale, rng, THESIS_RULES)
@@ -163,10 +167,16 @@ class WaterPoolModification(TerrainModification):
 
     elements: ClassVar[tuple[str, ...]] = ("Water Depth",)
     kind: Literal["Water Pool Modification"] = Field("Water Pool Modification", alias="terrain-modification")
-    max_depth: Measure("ft", 30.0, "Depth at the pool's core", gt=0, le=1000) = Field(30.0, alias="Max Depth")
-    deviation: Measure("ft", 3.0, "Spread of the core depth", ge=0, le=1000) = Field(3.0, alias="Deviation")
-    coverage: _percent("Share of the world the pool covers", 10.0, gt=0, le=100) = Field(10.0, alias="Coverage")
-    slope: _percent("Share of the pool's radius over which it shallows", 70.0, ge=0, le=100) = Field(
+    max_depth: Annotated[float, Quantity("ft", 30.0, "Depth at the pool's core", gt=0, le=1000)] = Field(
+        30.0, alias="Max Depth"
+    )
+    deviation: Annotated[float, Quantity("ft", 3.0, "Spread of the core depth", ge=0, le=1000)] = Field(
+        3.0, alias="Deviation"
+    )
+    coverage: Annotated[float, _percent("Share of the world the pool covers", 10.0, gt=0, le=100)] = Field(
+        10.0, alias="Coverage"
+    )
+    slope: Annotated[float, _percent("Share of the pool's radius over which it shallows", 70.0, ge=0, le=100)] = Field(
         70.0, alias="Slope"
     )
 
@@ -209,16 +219,22 @@ class WaterStreamModification(TerrainModification):
 
     elements: ClassVar[tuple[str, ...]] = ("Water Depth",)
     kind: Literal["Water Stream Modification"] = Field("Water Stream Modification", alias="terrain-modification")
-    depth: Measure("ft", 20.0, "Depth of the channel", gt=0, le=1000) = Field(20.0, alias="Depth")
-    deviation: Measure("ft", 5.0, "Spread of the channel depth", ge=0, le=1000) = Field(5.0, alias="Deviation")
-    width: Measure("ft", 25.0, "Width of the channel", gt=0, le=10000) = Field(25.0, alias="Width")
-    length: Measure("ft", 250.0, "Length of the channel", gt=0, le=100000) = Field(250.0, alias="Length")
-    max_turn: Measure("degrees", 90.0, "Largest turn away from the first heading", ge=0, le=180) = Field(
-        90.0, alias="Max Turn"
+    depth: Annotated[float, Quantity("ft", 20.0, "Depth of the channel", gt=0, le=1000)] = Field(20.0, alias="Depth")
+    deviation: Annotated[float, Quantity("ft", 5.0, "Spread of the channel depth", ge=0, le=1000)] = Field(
+        5.0, alias="Deviation"
     )
-    wander: Measure("degrees", 30.0, "Largest change of heading per cell", ge=0, le=180) = Field(30.0, alias="Wander")
-    bank_depth: _percent("Depth of the banks as a share of the channel depth", 50.0, ge=0, le=100) = Field(
-        50.0, alias="Bank Depth"
+    width: Annotated[float, Quantity("ft", 25.0, "Width of the channel", gt=0, le=10000)] = Field(25.0, alias="Width")
+    length: Annotated[float, Quantity("ft", 250.0, "Length of the channel", gt=0, le=100000)] = Field(
+        250.0, alias="Length"
+    )
+    max_turn: Annotated[float, Quantity("degrees", 90.0, "Largest turn away from the first heading", ge=0, le=180)] = (
+        Field(90.0, alias="Max Turn")
+    )
+    wander: Annotated[float, Quantity("degrees", 30.0, "Largest change of heading per cell", ge=0, le=180)] = Field(
+        30.0, alias="Wander"
+    )
+    bank_depth: Annotated[float, _percent("Depth of the banks as a share of the channel depth", 50.0, ge=0, le=100)] = (
+        Field(50.0, alias="Bank Depth")
     )
 
     def _lay_channel(

@@ -9,9 +9,11 @@ is an error rather than a silent misreading.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Annotated, Any
 
-from pydantic import BeforeValidator, Field, PlainSerializer, WithJsonSchema
+import annotated_types as at
+from pydantic import AllowInfNan, BeforeValidator, PlainSerializer, WithJsonSchema
 
 # canonical unit -> accepted spellings (compared lowercase, with any "(...)" or
 # " of ..." qualifier removed, so "% of the environment" reads as "%").
@@ -69,32 +71,55 @@ def _parse_quantity(unit: str):
     return parse
 
 
+_BOUNDS = {"ge": at.Ge, "gt": at.Gt, "le": at.Le, "lt": at.Lt}
+_SCHEMA_BOUNDS = {"ge": "minimum", "gt": "exclusiveMinimum", "le": "maximum", "lt": "exclusiveMaximum"}
+
+
+class Quantity(at.GroupedMetadata):
+    """A float template field in `unit`, bounded by `bounds` (ge, gt, le, lt):
+    `x: Annotated[float, Quantity("ft", 1.0, "Depth", ge=0)] = Field(1.0, alias="X")`.
+
+    Pydantic expands it into the unit's parser, the bounds (no inf or NaN), the
+    ``{"value", "unit"}`` serializer and the field's JSON Schema."""
+
+    def __init__(self, unit: str, default: float, description: str, **bounds: float) -> None:
+        unknown = set(bounds) - set(_BOUNDS)
+        if unknown:
+            raise TypeError(f"unknown bound(s) {sorted(unknown)}; use ge, gt, le, lt")
+        self.unit = unit
+        value_schema: dict[str, Any] = {"type": "number"}
+        for key, limit in bounds.items():
+            value_schema[_SCHEMA_BOUNDS[key]] = limit
+        quantity = {
+            "type": "object",
+            "properties": {
+                "value": value_schema,
+                "unit": {"type": "string", "default": unit},
+            },
+            "required": ["value"],
+            "additionalProperties": False,
+        }
+        schema = {
+            "anyOf": [quantity, value_schema],
+            "description": description,
+            "default": {"value": default, "unit": unit},
+            "x-unit": unit,
+            "x-units-accepted": sorted(accepted_units(unit) | {unit}),
+        }
+        self._metadata: tuple[object, ...] = (
+            BeforeValidator(_parse_quantity(unit)),
+            *(_BOUNDS[key](limit) for key, limit in bounds.items()),
+            AllowInfNan(False),
+            PlainSerializer(lambda v: {"value": v, "unit": unit}, return_type=dict),
+            WithJsonSchema(schema),
+        )
+
+    def __iter__(self) -> Iterator[object]:
+        return iter(self._metadata)
+
+
 def Measure(unit: str, default: float, description: str, **bounds: float) -> Any:
-    """A float template field in `unit`, bounded by `bounds` (ge, gt, le, lt)."""
-    value_schema: dict[str, Any] = {"type": "number"}
-    names = {"ge": "minimum", "gt": "exclusiveMinimum", "le": "maximum", "lt": "exclusiveMaximum"}
-    for key, limit in bounds.items():
-        value_schema[names[key]] = limit
-    quantity = {
-        "type": "object",
-        "properties": {
-            "value": value_schema,
-            "unit": {"type": "string", "default": unit},
-        },
-        "required": ["value"],
-        "additionalProperties": False,
-    }
-    schema = {
-        "anyOf": [quantity, value_schema],
-        "description": description,
-        "default": {"value": default, "unit": unit},
-        "x-unit": unit,
-        "x-units-accepted": sorted(accepted_units(unit) | {unit}),
-    }
-    return Annotated[
-        float,
-        BeforeValidator(_parse_quantity(unit)),
-        Field(**bounds, allow_inf_nan=False),
-        PlainSerializer(lambda v: {"value": v, "unit": unit}, return_type=dict),
-        WithJsonSchema(schema),
-    ]
+    """`Annotated[float, Quantity(...)]`, for an annotation written as a call
+    (`x: Measure("ft", 1.0, "Depth") = Field(...)`). Type checkers refuse a call in an
+    annotation; typed code writes the Annotated form."""
+    return Annotated[float, Quantity(unit, default, description, **bounds)]

@@ -7,7 +7,7 @@ in docs/worlds.md.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING, Annotated, ClassVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -15,7 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from scoutsim.registry import hook
 from scoutsim.world.elements import ElementType, register_element
 from scoutsim.world.layers import smooth
-from scoutsim.world.quantities import Measure
+from scoutsim.world.quantities import Quantity
 
 FEET_PER_DEGREE_LATITUDE = 364_000.0
 
@@ -37,12 +37,12 @@ class _UniformSmoothedSeed(ElementSeed):
     if TYPE_CHECKING:
         average: float  # each subclass declares it with its own unit and bounds
 
-    smoothing_radius: Measure("cells", 3, "Smoothing radius (cells)", ge=0, le=10) = Field(
+    smoothing_radius: Annotated[float, Quantity("cells", 3, "Smoothing radius (cells)", ge=0, le=10)] = Field(
         3.0, alias="Smoothing Radius", description="Radius of the smoothing pass, in cells (SPEC: 3)"
     )
-    smoothing_weight: Measure("", 3, "Weight of a cell's own value when smoothing", ge=0, le=1000) = Field(
-        3.0, alias="Smoothing Weight", description="Weight of a cell's own value in smoothing (SPEC: 3)"
-    )
+    smoothing_weight: Annotated[
+        float, Quantity("", 3, "Weight of a cell's own value when smoothing", ge=0, le=1000)
+    ] = Field(3.0, alias="Smoothing Weight", description="Weight of a cell's own value in smoothing (SPEC: 3)")
 
     def _spread(self, scale: float) -> float:
         raise NotImplementedError
@@ -57,10 +57,10 @@ class ElevationSeed(_UniformSmoothedSeed):
     """Listing 1: each cell uniform in average ± deviation × scale, then smoothed."""
 
     element: ClassVar[str] = "Elevation"
-    average: Measure("ft", 0.0, "Average elevation", ge=-500, le=500) = Field(0.0, alias="Average")
-    deviation: Measure("ft", 0.15, "Elevation deviation, multiplied by the cell scale", ge=0, le=100) = Field(
-        0.15, alias="Deviation"
-    )
+    average: Annotated[float, Quantity("ft", 0.0, "Average elevation", ge=-500, le=500)] = Field(0.0, alias="Average")
+    deviation: Annotated[
+        float, Quantity("ft", 0.15, "Elevation deviation, multiplied by the cell scale", ge=0, le=100)
+    ] = Field(0.15, alias="Deviation")
 
     def _spread(self, scale: float) -> float:
         return self.deviation * scale
@@ -68,8 +68,12 @@ class ElevationSeed(_UniformSmoothedSeed):
 
 class TemperatureSeed(_UniformSmoothedSeed):
     element: ClassVar[str] = "Temperature"
-    average: Measure("degrees F", 70.0, "Average (ambient) temperature", ge=-200, le=400) = Field(70.0, alias="Average")
-    deviation: Measure("degrees F", 1.0, "Temperature deviation", ge=0, le=200) = Field(1.0, alias="Deviation")
+    average: Annotated[float, Quantity("degrees F", 70.0, "Average (ambient) temperature", ge=-200, le=400)] = Field(
+        70.0, alias="Average"
+    )
+    deviation: Annotated[float, Quantity("degrees F", 1.0, "Temperature deviation", ge=0, le=200)] = Field(
+        1.0, alias="Deviation"
+    )
 
     def _spread(self, scale: float) -> float:
         return self.deviation
@@ -79,8 +83,10 @@ class DecibelSeed(ElementSeed):
     """Ambient sound level everywhere, with optional uniform deviation (no smoothing)."""
 
     element: ClassVar[str] = "Decibel"
-    average: Measure("dB", 20.0, "Ambient sound level", ge=0, le=200) = Field(20.0, alias="Average")
-    deviation: Measure("dB", 0.0, "Sound level deviation", ge=0, le=100) = Field(0.0, alias="Deviation")
+    average: Annotated[float, Quantity("dB", 20.0, "Ambient sound level", ge=0, le=200)] = Field(20.0, alias="Average")
+    deviation: Annotated[float, Quantity("dB", 0.0, "Sound level deviation", ge=0, le=100)] = Field(
+        0.0, alias="Deviation"
+    )
 
     def build_layer(self, height: int, width: int, scale: float, rng: np.random.Generator) -> np.ndarray:
         if self.deviation == 0.0:
@@ -101,7 +107,9 @@ class LatitudeSeed(ElementSeed):
     """Root latitude at row 0, increasing southward by the cell scale in degrees."""
 
     element: ClassVar[str] = "Latitude"
-    root: Measure("degrees", 0.0, "Latitude of the grid's first row", ge=-90, le=90) = Field(0.0, alias="Root")
+    root: Annotated[float, Quantity("degrees", 0.0, "Latitude of the grid's first row", ge=-90, le=90)] = Field(
+        0.0, alias="Root"
+    )
 
     def build_layer(self, height: int, width: int, scale: float, rng: np.random.Generator) -> np.ndarray:
         rows = np.arange(height, dtype=float)[:, None] * np.ones((1, width))
@@ -112,7 +120,9 @@ class LongitudeSeed(ElementSeed):
     """Root longitude at column 0, increasing eastward by the cell scale in degrees."""
 
     element: ClassVar[str] = "Longitude"
-    root: Measure("degrees", 0.0, "Longitude of the grid's first column", ge=-180, le=180) = Field(0.0, alias="Root")
+    root: Annotated[float, Quantity("degrees", 0.0, "Longitude of the grid's first column", ge=-180, le=180)] = Field(
+        0.0, alias="Root"
+    )
 
     def build_layer(self, height: int, width: int, scale: float, rng: np.random.Generator) -> np.ndarray:
         cols = np.ones((height, 1)) * np.arange(width, dtype=float)[None, :]

@@ -25,7 +25,7 @@ from scoutsim.world.anomalies import AnomalySpec  # (and registers the built-in 
 from scoutsim.world.components import ANOMALIES, MODIFICATIONS, SEEDS
 from scoutsim.world.elements import ELEMENTS
 from scoutsim.world.modifications import TerrainModification  # (and the built-in modifications)
-from scoutsim.world.quantities import Measure
+from scoutsim.world.quantities import Quantity
 
 MAX_SIDE = 256
 """Largest height or width a template may ask for (cells)."""
@@ -41,7 +41,7 @@ class TemplateBase(BaseModel):
     name: str = Field(min_length=1, max_length=64, description="Name of the environment")
     height: int = Field(ge=1, le=MAX_SIDE, description=f"Rows of cells (1–{MAX_SIDE})")
     width: int = Field(ge=1, le=MAX_SIDE, description=f"Columns of cells (1–{MAX_SIDE})")
-    scale: Measure("ft", DEFAULT_SCALE_FT, "Width of one cell", gt=0, le=10000) = Field(
+    scale: Annotated[float, Quantity("ft", DEFAULT_SCALE_FT, "Width of one cell", gt=0, le=10000)] = Field(
         DEFAULT_SCALE_FT, description="Feet per cell"
     )
     elements: list[str] = Field(min_length=1, description="Element types present in the world")
