@@ -30,6 +30,8 @@ if TYPE_CHECKING:
     from scoutsim.world.world import World
 
 MAX_SEED = 2**63 - 1
+H3_SENSORS = ("elevation", "water")
+"""H3: the two sensors of the 2018 Map Water agent."""
 
 
 def _sensor_names(value: object) -> tuple[str, ...]:
@@ -109,6 +111,14 @@ class AgentConfig(_Config):
     rules: RuleSet = Field(
         default_factory=lambda: THESIS_RULES, description="Rule set: thesis (default) or scout-2018, with overrides"
     )
+
+    @model_validator(mode="after")
+    def _map_water_agent(self) -> AgentConfig:
+        """H3 (scout-2018): the Map Water agent carries elevation and water only, in
+        place of the default four sensors (a sensor set given explicitly is kept)."""
+        if self.rules.on("H3") and self.goal == "map-water" and self.sensors == defaults.SENSORS:
+            object.__setattr__(self, "sensors", H3_SENSORS)
+        return self
 
     def agent(self) -> AgentSpec:
         return agent_for(self.sensors)

@@ -47,19 +47,23 @@ state's arrays as Python lists and does a few dozen float operations.
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable, Sequence
-from pathlib import Path
-from typing import TypeVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from scoutsim.agent.geometry import MOVES
 from scoutsim.agent.sensors import SENSORS
 from scoutsim.agent.state import AgentState
-from scoutsim.controllers.base import ControllerContext, register_controller
+from scoutsim.controllers.base import Controller, ControllerContext, register_controller
+from scoutsim.controllers.heuristic2018 import FindHuman2018
+from scoutsim.controllers.heuristic_config import (
+    HeuristicFHConfig,
+    HeuristicMWConfig,
+    _configure,
+    _HeuristicConfig,
+    _load_overrides,
+)
 from scoutsim.errors import ScoutError
 
 ELEVATION = "Elevation"
@@ -67,97 +71,6 @@ WATER = "Water Depth"
 DECIBEL = "Decibel"
 TEMPERATURE = "Temperature"
 _MOVE_SLOT = {name: q for q, name in enumerate(MOVES)}
-
-
-class _HeuristicConfig(BaseModel):
-    """Weights and numbers shared by both heuristics; every one is a named field."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-    scan_indicator_weight: float = Field(ge=0, description="Algorithm 4: W_indicator")
-    scan_hazard_weight: float = Field(ge=0, description="Algorithm 4: W_hazard")
-    scan_percent_known_in_range_weight: float = Field(ge=0, description="Algorithm 4: W_pkir")
-    scan_immediates_weight: float = Field(ge=0, description="Algorithm 4: W_immediates")
-    elevation_weight: float = Field(1.0, ge=0, description="Movement: weight of the elevation sub-score")
-    water_weight: float = Field(
-        1.0,
-        ge=0,
-        description="Movement: weight of the water sub-score (for MW the "
-        "exploration score, (1 − percentKnown) × safety)",
-    )
-    elevation_hazard_ft: float = Field(
-        12.0,
-        gt=0,
-        description="Elevation sub-score: an immediate difference d (ft, either sign) above this scores 0, "
-        "a smaller one 1 − (d / this)²",
-    )
-    repetition_factor: float = Field(
-        0.5, ge=0, le=1, description="Score multiplier for an action already chosen at the same cell"
-    )
-    neutral_score: float = Field(
-        0.5,
-        ge=0,
-        le=1,
-        description="Sub-score when the agent lacks the sensor or the value it needs is unknown "
-        "(for MW's water sub-score: the safety factor of an unknown neighbour)",
-    )
-
-    @model_validator(mode="after")
-    def _some_weight(self) -> _HeuristicConfig:
-        if self.scan_weight_total <= 0:
-            raise ValueError("the four scan weights must not all be 0")
-        if self.movement_weight_total <= 0:
-            raise ValueError("the movement sub-score weights must not all be 0")
-        return self
-
-    @property
-    def scan_weight_total(self) -> float:
-        return (
-            self.scan_indicator_weight
-            + self.scan_hazard_weight
-            + self.scan_percent_known_in_range_weight
-            + self.scan_immediates_weight
-        )
-
-    @property
-    def movement_weight_total(self) -> float:
-        return self.elevation_weight + self.water_weight
-
-
-class HeuristicFHConfig(_HeuristicConfig):
-    """HeuristicFH (Find Human). Scan weights are SPEC's; the thesis gives no
-    movement weights, so each sub-score weighs 1.0."""
-
-    scan_indicator_weight: float = Field(0.5, ge=0, description="Algorithm 4: W_indicator")
-    scan_hazard_weight: float = Field(0.5, ge=0, description="Algorithm 4: W_hazard")
-    scan_percent_known_in_range_weight: float = Field(3.0, ge=0, description="Algorithm 4: W_pkir")
-    scan_immediates_weight: float = Field(2.0, ge=0, description="Algorithm 4: W_immediates")
-    decibel_weight: float = Field(1.0, ge=0, description="Movement: weight of the decibel sub-score")
-    temperature_weight: float = Field(1.0, ge=0, description="Movement: weight of the temperature sub-score")
-    decibel_scale_db: float = Field(1.0, gt=0, description="Decibel sub-score 0.5 + 0.5·tanh(d / this), d in dB")
-    temperature_scale_f: float = Field(0.5, gt=0, description="Temperature sub-score 0.5 + 0.5·tanh(d / this), d in °F")
-
-    @property
-    def movement_weight_total(self) -> float:
-        return self.elevation_weight + self.water_weight + self.decibel_weight + self.temperature_weight
-
-
-class HeuristicMWConfig(_HeuristicConfig):
-    """HeuristicMW (Map Water). Scan weights are SPEC's; movement weights elevation
-    1.0, water 2.0 (ours: with equal weights a move into known deeper water kept half
-    its score and often won once the safe moves had been halved; 2.0 raised EASY
-    completion over 200 operations from 54.5 % to 78.9 %)."""
-
-    scan_indicator_weight: float = Field(0.75, ge=0, description="Algorithm 4: W_indicator")
-    scan_hazard_weight: float = Field(0.5, ge=0, description="Algorithm 4: W_hazard")
-    scan_percent_known_in_range_weight: float = Field(1.0, ge=0, description="Algorithm 4: W_pkir")
-    scan_immediates_weight: float = Field(0.75, ge=0, description="Algorithm 4: W_immediates")
-    water_weight: float = Field(
-        2.0, ge=0, description="Movement: weight of the exploration score, (1 − percentKnown) × safety"
-    )
-
-
-ConfigT = TypeVar("ConfigT", bound=_HeuristicConfig)
 
 
 class _Plan:
@@ -415,32 +328,6 @@ class HeuristicMW(_Heuristic):
 # ---------- registry ----------
 
 
-def _load_overrides(argument: str | None, controller: str) -> dict:
-    if argument is None:
-        return {}
-    path = Path(argument)
-    if not path.is_file():
-        raise ScoutError(
-            f"the {controller} controller's argument must be a JSON file of config overrides; "
-            f"{argument!r} is not a file"
-        )
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ScoutError(f"cannot read {controller} config {argument!r}: {exc}") from None
-    if not isinstance(data, dict):
-        raise ScoutError(f"{controller} config {argument!r} must hold a JSON object of field overrides")
-    return data
-
-
-def _configure(cls: type[ConfigT], overrides: dict, argument: str | None) -> ConfigT:
-    try:
-        return cls(**overrides)
-    except ValidationError as exc:
-        problems = "; ".join(f"{'.'.join(str(p) for p in e['loc']) or 'config'}: {e['msg']}" for e in exc.errors())
-        raise ScoutError(f"bad heuristic config {argument!r}: {problems}") from None
-
-
 def make_heuristic_fh(argument: str | None = None, sensors: Sequence[str] = ()) -> HeuristicFH:
     """HeuristicFH with the config overrides in the JSON file `argument`; `sensors`
     are the agent's sensor names in order (its scans are `scan:<name>`)."""
@@ -452,9 +339,18 @@ def make_heuristic_mw(argument: str | None = None, sensors: Sequence[str] = ()) 
     return HeuristicMW(_configure(HeuristicMWConfig, _load_overrides(argument, "heuristic-mw"), argument), sensors)
 
 
-@register_controller("heuristic-fh", "HeuristicFH: scores actions for Find Human (thesis 4.1)")
-def _make_fh(argument: str | None, context: ControllerContext) -> HeuristicFH:
+def _find_human(argument: str | None, context: ControllerContext) -> Controller:
+    """HeuristicFH, or under H1 (scout-2018) the Find Human logic as 2018 scored it."""
+    if context.rules.on("H1"):
+        if argument is not None:
+            raise ScoutError("the 2018 Find Human logic (rule H1) takes no config overrides")
+        return FindHuman2018(context.sensors)
     return make_heuristic_fh(argument, context.sensors)
+
+
+@register_controller("heuristic-fh", "HeuristicFH: scores actions for Find Human (thesis 4.1)")
+def _make_fh(argument: str | None, context: ControllerContext) -> Controller:
+    return _find_human(argument, context)
 
 
 @register_controller("heuristic-mw", "HeuristicMW: scores actions for Map Water (thesis 4.1)")
@@ -462,16 +358,24 @@ def _make_mw(argument: str | None, context: ControllerContext) -> HeuristicMW:
     return make_heuristic_mw(argument, context.sensors)
 
 
-_BY_GOAL: dict[str, Callable[[str | None, Sequence[str]], _Heuristic]] = {
-    "find-human": make_heuristic_fh,
-    "map-water": make_heuristic_mw,
+def _map_water(argument: str | None, context: ControllerContext) -> Controller:
+    """HeuristicMW, or under H2 (scout-2018: one heuristic for both goals) the Find
+    Human logic."""
+    if context.rules.on("H2"):
+        return _find_human(argument, context)
+    return make_heuristic_mw(argument, context.sensors)
+
+
+_BY_GOAL: dict[str, Callable[[str | None, ControllerContext], Controller]] = {
+    "find-human": _find_human,
+    "map-water": _map_water,
 }
 
 
 @register_controller("heuristic", "the heuristic for the goal: HeuristicFH for find-human, HeuristicMW for map-water")
-def _make_for_goal(argument: str | None, context: ControllerContext) -> _Heuristic:
+def _make_for_goal(argument: str | None, context: ControllerContext) -> Controller:
     goal = context.goal.strip().lower().replace("_", "-").replace(" ", "-")
     factory = _BY_GOAL.get(goal)
     if factory is None:
         raise ScoutError(f"no heuristic for goal {context.goal!r}; heuristics exist for {', '.join(_BY_GOAL)}")
-    return factory(argument, context.sensors)
+    return factory(argument, context)
