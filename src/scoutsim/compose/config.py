@@ -78,14 +78,22 @@ def agent_for(sensors: tuple[str, ...] | str) -> AgentSpec:
     return default_agent(resolve_sensors(list(defaults.parse_sensors(sensors))))
 
 
-def rewards_for(variation: int) -> RewardConfig:
-    """The long-term reward set-up (thesis 5.3.2) of `variation` 0, 1 or 2."""
+def rewards_for(variation: int, rules: Rules | None = None) -> RewardConfig:
+    """The long-term reward set-up (thesis 5.3.2) of `variation` 0, 1 or 2; under C7
+    (scout-2018) goal weight 1.0 with the goal term zeroed on death, under C1 the
+    long-term reward undiscounted (every action gets all of it)."""
+    from scoutsim.sim.rewards import ORIGINAL_GOAL_WEIGHT
     from scoutsim.sim.rewards import variation as reward_variation
 
     try:
-        return reward_variation(variation)
+        config = reward_variation(variation)
     except ValueError as exc:
         raise Invalid(str(exc)) from None
+    if rules is not None and rules.on("C7"):
+        config = config.model_copy(update={"goal_weight": ORIGINAL_GOAL_WEIGHT, "goal_reward_requires_health": True})
+    if rules is not None and rules.on("C1"):
+        config = config.model_copy(update={"discount": 1.0})
+    return config
 
 
 class _Config(BaseModel):
@@ -124,7 +132,9 @@ class AgentConfig(_Config):
         return agent_for(self.sensors)
 
     def rewards(self) -> RewardConfig:
-        return rewards_for(self.variation)
+        """The reward set-up of `variation`, under C1 (undiscounted long-term reward)
+        and C7 (goal weight 1.0, goal term zeroed on death) when they are on."""
+        return rewards_for(self.variation, self.rules)
 
 
 class OperationConfig(AgentConfig):

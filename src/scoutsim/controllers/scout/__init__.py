@@ -49,4 +49,6 @@ def _make_scout(argument: str | None, context: ControllerContext) -> ScoutContro
         raise ScoutError("the scout controller needs a memory file: scout:MEMORY or scout:MEMORY@WEIGHTS")
     memory_path, _, weights_path = argument.partition("@")
     prepared = load_prepared_memory(memory_path)
-    return ScoutController(weights=_weights_from(weights_path or None), sensors=context.sensors, prepared=prepared)
+    return ScoutController(
+        weights=_weights_from(weights_path or None), sensors=context.sensors, prepared=prepared, rules=context.rules
+    )

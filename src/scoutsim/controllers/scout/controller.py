@@ -14,6 +14,7 @@ trainer persists them (`take_new_sars`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -22,6 +23,11 @@ from scoutsim.agent.state import AgentState
 from scoutsim.controllers.scout.kernel import Comparison, Prediction, PreparedMemory, compare, predict
 from scoutsim.controllers.scout.memory import MOVE_CODES, SCAN_BASE, Memory, encode_sars, select_for_memory
 from scoutsim.controllers.scout.weights import ScoutWeights
+from scoutsim.rules import THESIS_RULES, Rules
+from scoutsim.sim.rules2018 import biased_index
+
+C6_REPEATED_MOVE = 0.1
+"""C6: the share of its score a move already made at the cell keeps."""
 
 
 class ScoutController:
@@ -34,8 +40,10 @@ class ScoutController:
         sensors: Sequence[str] = (),
         training: bool = False,
         prepared: PreparedMemory | None = None,
+        rules: Rules | None = None,
     ) -> None:
-        self.weights = weights or ScoutWeights()
+        self.rules = rules or THESIS_RULES
+        self.weights = _weights_under(weights or ScoutWeights(), self.rules)
         self.sensors = tuple(sensors)
         self.training = training
         self._memory = memory if memory is not None else (prepared.memory if prepared else Memory.empty())
@@ -90,13 +98,22 @@ class ScoutController:
                 np.zeros(0, dtype=np.intp), np.zeros(0), np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
             )
         else:
-            comparison = compare(prepared, prepared.normalize_state(state), self.weights)
+            comparison = compare(
+                prepared,
+                prepared.normalize_state(state),
+                self.weights,
+                flag_product=self.rules.on("C3"),
+                moves_without_elements=self.rules.on("C4"),
+            )
         return comparison, predict(prepared, comparison, actions, codes, self.weights)
 
     def select_action(self, actions: Sequence[str], state: AgentState) -> str:
         _, prediction = self.evaluate(actions, state)
         self.last_prediction = prediction
-        score = self.penalized(prediction, state)
+        c6 = self.rules.on("C6")
+        score = (
+            self.penalized_2018(prediction, state) if c6 and not self.training else self.penalized(prediction, state)
+        )
         if self.training:
             odds = score + self.weights.roulette_floor
             total = odds.sum()
@@ -104,13 +121,28 @@ class ScoutController:
                 pick = int(np.searchsorted(np.cumsum(odds), self._rng.random() * total, side="right"))
                 choice = min(pick, len(actions) - 1)
             else:
-                choice = int(self._rng.random() * len(actions))
+                choice = self._uniform(len(actions), c6)
+        elif c6 and not (score > 0.0).any():
+            choice = self._uniform(len(actions), c6)  # C6: no candidate, a random action by A1
         else:
             choice = int(np.argmax(score))
         action = prediction.actions[choice]
         key = (state.row, state.col, action)
         self._history[key] = self._history.get(key, 0) + 1
         return action
+
+    def _uniform(self, n: int, biased: bool) -> int:
+        u = self._rng.random()
+        return biased_index(u, n) if biased else int(u * n)
+
+    def penalized_2018(self, prediction: Prediction, state: AgentState) -> np.ndarray:
+        """C6 (scout-2018): a scan already made at this cell scores 0, a move already
+        made there keeps `C6_REPEATED_MOVE` of its score."""
+        score = prediction.score.copy()
+        for i, action in enumerate(prediction.actions):
+            if self._history.get((state.row, state.col, action), 0):
+                score[i] = 0.0 if action.startswith("scan:") else score[i] * C6_REPEATED_MOVE
+        return score
 
     def penalized(self, prediction: Prediction, state: AgentState) -> np.ndarray:
         """Scores after the repetition penalty: an action chosen n times before at
@@ -126,7 +158,10 @@ class ScoutController:
     def shutdown(self, state_action_rewards: list) -> None:
         if not self.training or not state_action_rewards:
             return
-        kept = select_for_memory(state_action_rewards, self.weights.keep_last, self.weights.sample_fraction)
+        if self.rules.on("C2"):
+            kept = select_first_for_memory(state_action_rewards, self.weights.keep_last, self.weights.sample_fraction)
+        else:
+            kept = select_for_memory(state_action_rewards, self.weights.keep_last, self.weights.sample_fraction)
         batch = encode_sars(kept, self.sensors or _sensor_names(kept))
         self._new.append(batch)
         self._memory = Memory.concatenate([self._memory, batch]) if self._memory.size else batch
@@ -135,6 +170,24 @@ class ScoutController:
         """The batches added by training operations since the last call."""
         new, self._new = self._new, []
         return new
+
+
+def _weights_under(weights: ScoutWeights, rules: Rules) -> ScoutWeights:
+    """C5 (scout-2018): minimumSimilarStates truncated to an integer, not rounded."""
+    if rules.on("C5"):
+        return weights.model_copy(update={"minimum_similar_states": float(math.floor(weights.minimum_similar_states))})
+    return weights
+
+
+def select_first_for_memory(sars: Sequence, keep_first: int = 20, sample_fraction: float = 0.05) -> list:
+    """C2 (scout-2018): the first `keep_first` SARs, plus floor(fraction × rest) of the
+    others sampled from the first of them on, so the last ones are skipped."""
+    sars = list(sars)
+    if keep_first >= len(sars):
+        return sars
+    rest = sars[keep_first:]
+    count = int(sample_fraction * len(rest) + 1e-9)
+    return sars[:keep_first] + ([rest[(i * len(rest)) // count] for i in range(count)] if count else [])
 
 
 def _registered_names(element_types: Sequence[str]) -> tuple[str | None, ...]:
