@@ -192,3 +192,16 @@ def test_switches_off_leave_the_kernel_as_the_thesis_has_it():
             a = build_operation(OperationConfig.of(**config)).run()
             b = build_operation(OperationConfig.of(**config, rules="thesis")).run()
             assert a.summary == b.summary and [e.action for e in a.events] == [e.action for e in b.events]
+
+
+def test_the_gymnasium_env_takes_a_rule_set():
+    pytest.importorskip("gymnasium")
+    from scoutsim.gym import ScoutEnv
+
+    env = ScoutEnv(template="HARD", rules="scout-2018")
+    env.reset(seed=3)
+    assert env.world.rules.label() == "scout-2018" and env.sim.rules.label() == "scout-2018"
+    assert list(env.sim.valid_actions())[:2] == ["south", "north"]  # A2's order
+    assert ScoutEnv(template="EASY").world is None and ScoutEnv(template="EASY").config.rules.is_thesis
+    with pytest.raises(Exception, match="unknown rule set"):
+        ScoutEnv(rules="scout-2019")

@@ -13,6 +13,8 @@ health 0, energy 0); `truncated` at `max_steps` env steps. An invalid action
 (off the grid, unaffordable, or a sensor the agent lacks) changes nothing, earns
 `invalid_action_reward` and is reported in `info["invalid_action"]`; `info["action_mask"]`
 always holds the valid actions for the next step.
+`rules` is a rule set (a profile name such as "scout-2018", a table of overrides or a
+`Rules`): the worlds are built and the operations run under it.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from gymnasium import spaces
 
 from scoutsim.compose import AgentConfig, Resolver, defaults, simulation
 from scoutsim.errors import ScoutError
+from scoutsim.rules import Rules
 from scoutsim.render import draw_ansi, draw_rgb
 from scoutsim.sim.goals import get_goal
 from scoutsim.sim.observation import ACTIONS, CLIP, OBSERVATION_SIZE, action_mask, encode
@@ -48,6 +51,7 @@ class ScoutEnv(gym.Env):
         render_mode: str | None = None,
         rewards: RewardConfig | None = None,
         step_reward_offset: float = 0.0,
+        rules: str | dict[str, Any] | Rules | None = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ScoutError(f"render_mode must be one of {self.metadata['render_modes']}, not {render_mode!r}")
@@ -55,14 +59,14 @@ class ScoutEnv(gym.Env):
             raise ScoutError("max_steps must be at least 1")
         self.template_name = template
         self.template = Resolver().template(template)
-        self.config = AgentConfig.of(goal=goal, sensors=sensors)
+        self.config = AgentConfig.of(goal=goal, sensors=sensors, rules=rules)
         self.goal = get_goal(self.config.goal)
         self.agent = self.config.agent()
         self.max_steps = max_steps
         self.long_term_weight = long_term_weight
         self.invalid_action_reward = invalid_action_reward
         self.step_reward_offset = step_reward_offset
-        self.rewards = rewards or RewardConfig()
+        self.rewards = rewards or self.config.rewards()
         self.render_mode = render_mode
         self.observation_space = spaces.Box(low=-CLIP, high=CLIP, shape=(OBSERVATION_SIZE,), dtype=np.float32)
         self.action_space = spaces.Discrete(len(ACTIONS))
@@ -83,7 +87,7 @@ class ScoutEnv(gym.Env):
         options = options or {}
         world_seed = int(options.get("world_seed", self.np_random.integers(0, 2**31 - 1)))
         operation_seed = int(options.get("seed", self.np_random.integers(0, 2**31 - 1)))
-        self.world = build_world(self.template, world_seed)
+        self.world = build_world(self.template, world_seed, self.config.rules)
         self._sim = simulation(self.config, self.world, operation_seed, rewards=self.rewards)
         self._steps = 0
         return self._observation(), self._info(world_seed=world_seed, seed=operation_seed)
