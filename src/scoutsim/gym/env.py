@@ -27,8 +27,8 @@ from gymnasium import spaces
 
 from scoutsim.compose import AgentConfig, Resolver, defaults, simulation
 from scoutsim.errors import ScoutError
-from scoutsim.rules import Rules
 from scoutsim.render import draw_ansi, draw_rgb
+from scoutsim.rules import Rules
 from scoutsim.sim.goals import get_goal
 from scoutsim.sim.observation import ACTIONS, CLIP, OBSERVATION_SIZE, action_mask, encode
 from scoutsim.sim.rewards import RewardConfig
