@@ -1,0 +1,106 @@
+"""What the command groups share: the workspace and resolver from the context,
+worlds from the options that name one, writing files, Ctrl-C, backends and run
+contexts."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import typer
+
+from scoutsim.cli import present
+from scoutsim.errors import Invalid, ScoutError
+
+if TYPE_CHECKING:
+    from scoutsim.compose import Resolver
+    from scoutsim.experiments.runner import RunContext
+    from scoutsim.store.workspace import Workspace
+    from scoutsim.world.world import World
+
+ONE_WORLD = "give exactly one of a world FILE, --template (with --seed) or --saved NAME"
+
+
+def workspace(ctx: typer.Context) -> Workspace:
+    """The workspace `--workspace` (or $SCOUT_WORKSPACE, or the default) names."""
+    from scoutsim.store.workspace import Workspace
+
+    return Workspace(ctx.obj.get("workspace") if ctx.obj else None)
+
+
+def resolver(ctx: typer.Context, files: bool = True) -> Resolver:
+    """Templates, worlds and memories by name: built-ins, files (unless `files` is
+    False) and what the workspace holds."""
+    from scoutsim.compose import Resolver
+
+    return Resolver(workspace=workspace(ctx), files=files)
+
+
+def load_world(
+    ctx: typer.Context, file: Path | None, template: str | None, seed: int | None, saved: str | None = None
+) -> World:
+    """The world one of a world file, a template (built with `seed`, default 0) or a
+    saved world's name gives."""
+    from scoutsim.compose import defaults
+    from scoutsim.world import World, build_world
+
+    if sum(x is not None for x in (file, template, saved)) != 1:
+        raise Invalid(ONE_WORLD)
+    if file is not None:
+        return World.load(file)
+    if saved is not None:
+        return resolver(ctx, files=False).world(saved)
+    assert template is not None
+    return build_world(resolver(ctx).template(template), defaults.SEED if seed is None else seed)
+
+
+def write_file(path: Path, text: str) -> None:
+    """Write `text` to `path` atomically; a failure is a one-line error."""
+    from scoutsim.store.files import atomic_write_text
+
+    try:
+        atomic_write_text(path, text)
+    except OSError as exc:
+        raise ScoutError(f"cannot write {str(path)!r}: {exc.strerror}") from None
+
+
+def emit(text: str, output: Path | None) -> None:
+    """Text to stdout, or atomically to `output`."""
+    if output is None:
+        typer.echo(text, nl=False)
+    else:
+        write_file(output, text)
+
+
+def split(text: str) -> tuple[str, ...]:
+    """The items of a comma-separated option."""
+    return tuple(part.strip() for part in text.split(",") if part.strip())
+
+
+@contextmanager
+def interruptible() -> Iterator[None]:
+    """Ctrl-C ends long work with status 130 and says that finished work is kept."""
+    try:
+        yield
+    except KeyboardInterrupt:
+        present.interrupted()
+        raise typer.Exit(130) from None
+
+
+def backend(name: str, workers: int | None, address: str | None) -> Any:
+    """The backend operations fan out over (a context manager)."""
+    from scoutsim.experiments.backends import make_backend
+
+    return make_backend(name, workers, address)
+
+
+def run_context(ctx: typer.Context, backend: Any, memories: Path | None, force: bool, reporter: Any) -> RunContext:
+    """Where an experiment's results go (the workspace) and its memories live
+    (`memories`, default beside the workspace)."""
+    from scoutsim.experiments.runner import RunContext
+
+    store = workspace(ctx)
+    folder = memories or store.path.parent / "memories"
+    return RunContext(store, backend, Path(folder), reporter, force)

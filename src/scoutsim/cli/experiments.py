@@ -1,0 +1,208 @@
+"""`scout experiment`, `scout results`, `scout report`, `scout reproduce` and
+`scout demo`: declarative experiment specs, the results store and the study."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import typer
+
+from scoutsim.cli import common, options, present
+from scoutsim.errors import EntryNotFound
+
+experiment_group = typer.Typer(help="Declarative experiment specs (TOML): list, show, run.", no_args_is_help=True)
+results_group = typer.Typer(help="The results store: experiments kept in the workspace.", no_args_is_help=True)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("report")(report_command)
+    app.command("reproduce")(reproduce_command)
+    app.command("demo")(demo_command)
+    app.add_typer(experiment_group, name="experiment")
+    app.add_typer(results_group, name="results")
+
+
+# ---------------- experiment specs ----------------
+
+
+@experiment_group.command("list")
+def experiment_list() -> None:
+    """List the shipped specs (the thesis's study)."""
+    from scoutsim.experiments.specs import builtin_specs, resolve_spec
+
+    present.out.print(present.specs_table((name, resolve_spec(name)) for name in builtin_specs()))
+
+
+@experiment_group.command("show")
+def experiment_show(spec: str = typer.Argument(..., help="Shipped spec name or spec file.")) -> None:
+    """Print a spec, validated, as JSON (every default filled in)."""
+    from scoutsim.experiments.specs import resolve_spec
+
+    present.echo_json(resolve_spec(spec).model_dump(mode="json"), indent=2)
+
+
+@experiment_group.command("run")
+def experiment_run(
+    ctx: typer.Context,
+    specs: list[str] = typer.Argument(..., help="Shipped spec names or spec files, run in order."),
+    backend: str = options.backend(),
+    workers: int | None = options.workers(),
+    address: str | None = options.address(),
+    memories: Path | None = typer.Option(None, "--memories", help=options.MEMORIES_HELP),
+    force: bool = options.force("Run again even if the store has the results."),
+) -> None:
+    """Run experiment specs; results go to the workspace (served from it on a re-run)."""
+    from scoutsim.experiments.runner import run_spec
+    from scoutsim.experiments.specs import resolve_spec
+    from scoutsim.progress import ProgressReporter
+
+    resolved = [resolve_spec(s) for s in specs]
+    runner = common.backend(backend, workers, address)
+    with common.interruptible(), ProgressReporter(present.err) as bar, runner as runner_backend:
+        context = common.run_context(ctx, runner_backend, memories, force, bar)
+        for spec in resolved:
+            run_spec(spec, context)
+            typer.echo(f"{spec.name}: done", err=True)
+
+
+# ---------------- the results store ----------------
+
+
+def _experiment(ctx: typer.Context, name: str) -> tuple[Any, dict[str, Any]]:
+    """The workspace and its experiment `name`; a one-line error if there is none."""
+    workspace = common.workspace(ctx)
+    entry = workspace.experiment(name)
+    if entry is None:
+        raise EntryNotFound(f"no experiment named {name!r} in the workspace {workspace.path}")
+    return workspace, entry
+
+
+@results_group.command("ls")
+def results_ls(ctx: typer.Context, as_json: bool = options.as_json("Print JSON.")) -> None:
+    """List stored experiments."""
+    entries = common.workspace(ctx).experiments()
+    if as_json:
+        present.echo_json([{k: e[k] for k in ("name", "kind", "status", "created", "finished")} for e in entries])
+        return
+    present.out.print(present.experiments_table(entries))
+    if not entries:
+        present.out.print("(no experiments stored)")
+
+
+@results_group.command("show")
+def results_show(
+    ctx: typer.Context,
+    name: str = typer.Argument(..., help="Experiment name."),
+    as_json: bool = options.as_json("Print JSON."),
+) -> None:
+    """Show an experiment's aggregates (evaluations), last curves row (training) or
+    best fitness (tuning)."""
+    from scoutsim.experiments.batch import averages
+
+    workspace, entry = _experiment(ctx, name)
+    if entry["kind"] == "evaluate":
+        table = averages(workspace.experiment_rows(name))
+        if as_json:
+            present.echo_json(table)
+        else:
+            present.out.print(present.averages_table(table, f"{name} ({entry['status']})"))
+        return
+    if as_json:
+        experiment = {k: entry[k] for k in ("name", "kind", "status", "summary")}
+        present.echo_json({"experiment": experiment, "data": workspace.data(name)})
+        return
+    present.out.print(present.experiment_summary_table(name, entry))
+
+
+@results_group.command("export")
+def results_export(
+    ctx: typer.Context,
+    name: str = typer.Argument(..., help="Experiment name."),
+    as_csv: bool = typer.Option(True, "--csv/--json", help="CSV of per-operation rows (default) or JSON."),
+    output: Path | None = typer.Option(None, "--output", "-o", help="Write here instead of stdout."),
+) -> None:
+    """Export an experiment's per-operation rows (evaluations) or curves/generations."""
+    from scoutsim.experiments.evaluation import rows_csv
+
+    workspace, entry = _experiment(ctx, name)
+    if entry["kind"] == "evaluate":
+        rows = workspace.experiment_rows(name)
+        text = rows_csv(rows) if as_csv else json.dumps(rows) + "\n"
+    else:
+        data = workspace.data(name)
+        records = data.get("curves") or data.get("ga", {}).get("history", [])
+        text = present.records_csv(records) if as_csv and records else json.dumps(data) + "\n"
+    common.emit(text, output)
+
+
+# ---------------- reports and the study ----------------
+
+
+def report_command(
+    ctx: typer.Context,
+    experiments: list[str] = typer.Argument(..., help="Stored experiment names."),
+    out_dir: Path | None = typer.Option(None, "--out", help="Report folder (default: report-<first name>)."),
+    title: str = typer.Option("SCOUt report", "--title", help="Title of the HTML page."),
+) -> None:
+    """Write tables, thesis-style plots (PNG) and one self-contained HTML page."""
+    from scoutsim.reports import build_report
+
+    folder = out_dir or Path(f"report-{experiments[0]}")
+    page = build_report(common.workspace(ctx), experiments, folder, title)
+    typer.echo(f"report: {page}")
+
+
+def study(
+    ctx: typer.Context,
+    scale: str,
+    tune: bool,
+    backend: str,
+    workers: int | None,
+    address: str | None,
+    out_dir: Path,
+    force: bool,
+) -> Path:
+    """Run the study's specs at `scale` and write its report; the report page."""
+    from scoutsim.experiments.runner import run_spec
+    from scoutsim.experiments.study import memories_folder, study_specs, suffix
+    from scoutsim.progress import ProgressReporter
+    from scoutsim.reports import build_report
+
+    specs = study_specs(scale, tune)
+    runner = common.backend(backend, workers, address)
+    with common.interruptible(), ProgressReporter(present.err) as bar, runner as runner_backend:
+        context = common.run_context(ctx, runner_backend, memories_folder(out_dir), force, bar)
+        for number, spec in enumerate(specs, start=1):
+            bar.log(f"[{number}/{len(specs)}] {spec.name}")
+            run_spec(spec, context)
+    title = "SCOUt: the thesis's study" + ("" if scale == "full" else f" ({scale} scale)")
+    return build_report(common.workspace(ctx), [s.name for s in specs], out_dir / "report", title, suffix(scale))
+
+
+def reproduce_command(
+    ctx: typer.Context,
+    quick: bool = typer.Option(False, "--quick", help="A scaled-down run (a few minutes) with every table and plot."),
+    tune: bool = typer.Option(False, "--tune", help="Also run GA weight tuning (thesis 4.2)."),
+    backend: str = options.backend(),
+    workers: int | None = options.workers(),
+    address: str | None = options.address(),
+    out_dir: Path = typer.Option(Path("scout-reproduction"), "--out", help="Folder for memories and the report."),
+    force: bool = options.force("Run everything again instead of using stored results."),
+) -> None:
+    """Run the thesis's study: training, (tuning), Experiment 1, Experiment 2, report."""
+    page = study(ctx, "quick" if quick else "full", tune, backend, workers, address, out_dir, force)
+    typer.echo(f"report: {page}")
+
+
+def demo_command(
+    ctx: typer.Context,
+    backend: str = options.backend(),
+    workers: int | None = options.workers(),
+    out_dir: Path = typer.Option(Path("scout-demo"), "--out", help="Folder for memories and the report."),
+    force: bool = options.force("Run again instead of using stored results."),
+) -> None:
+    """A small end-to-end run of the study (train, Experiment 1 and 2, report)."""
+    page = study(ctx, "demo", True, backend, workers, None, out_dir, force)
+    typer.echo(f"report: {page}")

@@ -1,0 +1,210 @@
+"""`scout train`, `scout evaluate` and `scout memory`: train SCOUt memories, compare
+controllers on identical operations, and inspect memory files."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, cast
+
+import typer
+
+from scoutsim.cli import common, options, present
+from scoutsim.compose import BatchConfig, defaults
+from scoutsim.errors import Invalid, NotFound
+
+if TYPE_CHECKING:
+    from scoutsim.experiments.specs import EvaluateSpec
+
+memory_group = typer.Typer(help="SCOUt memory files.", no_args_is_help=True)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("train")(train_command)
+    app.command("evaluate", cls=options.RegistryHelp)(evaluate_command)
+    app.add_typer(memory_group, name="memory")
+
+
+def train_command(
+    goal: str = options.default(defaults.GOAL, "--goal", "-g", help="find-human, map-water or both (SCOUt-H)."),
+    iterations: int = options.default(
+        defaults.ITERATIONS, "--iterations", "-n", min=0, help="Training iterations (thesis: 30)."
+    ),
+    memory: Path = typer.Option(..., "--memory", "-m", help="Memory file to create or to continue training."),
+    templates: str = options.default(
+        defaults.TRAINING_TEMPLATES, "--templates", help="Templates, one training operation each per iteration."
+    ),
+    sensors: str = options.default(defaults.SENSORS, "--sensors", help="Comma-separated sensors."),
+    seed: int = options.default(
+        defaults.SEED, "--seed", "-s", min=0, help="Seed of every world and operation of the run."
+    ),
+    variation: int = options.default(
+        defaults.VARIATION,
+        "--variation",
+        min=0,
+        max=2,
+        help="Long-term reward set-up (thesis 5.3.2): 2 (default), 1 or 0 (original).",
+    ),
+    test_operations: int = options.default(
+        defaults.TEST_OPERATIONS, "--test-operations", min=1, help="Iteration-test operations per template."
+    ),
+    weights: Path | None = typer.Option(None, "--weights", help="SCOUt weights JSON (default: table 4.1)."),
+    curves: Path | None = typer.Option(
+        None, "--curves", help="Curves base path (.csv and .png); default beside the memory."
+    ),
+    as_json: bool = options.as_json("Print the curves as JSON at the end."),
+    backend: str = options.backend(" Iteration tests fan out over it."),
+    workers: int | None = options.workers(1, "Local worker processes for iteration tests."),
+    address: str | None = options.address(),
+) -> None:
+    """Train a SCOUt memory; after each iteration, test it against Random (thesis 5.3).
+
+    A memory file that already holds training is continued from where it stopped."""
+    from scoutsim.controllers.scout.weights import ScoutWeights
+    from scoutsim.experiments.runner import RunContext, batch_tester
+    from scoutsim.experiments.training import TrainingSettings, train
+
+    settings = TrainingSettings(
+        goal=goal,
+        iterations=iterations,
+        templates=tuple(t.upper() for t in common.split(templates)),
+        sensors=sensors,
+        seed=seed,
+        variation=variation,
+        test_operations=test_operations,
+        weights=ScoutWeights.load(weights) if weights else ScoutWeights(),
+    )
+    settings.goals()
+    curves_path = curves or memory.with_name(memory.stem + "-curves.csv")
+    progress, bar = _training_progress()
+    with common.interruptible(), bar, common.backend(backend, workers, address) as runner_backend:
+        tester = batch_tester(RunContext(None, runner_backend, memory.parent), "iteration test")
+        result = train(settings, memory, curves_path, progress, tester=tester)
+    if as_json:
+        present.echo_json(result)
+    elif result:
+        typer.echo(f"memory {memory}; curves {curves_path.with_suffix('.csv')} and {curves_path.with_suffix('.png')}")
+
+
+def _training_progress() -> tuple[Any, Any]:
+    """Training's progress callbacks and the bar they drive."""
+    from scoutsim.experiments.training import Progress
+    from scoutsim.progress import ProgressReporter
+
+    bar = ProgressReporter(present.err)
+
+    def start(done: int, total: int) -> None:
+        bar.start(total, done, "training")
+
+    def operation(text: str) -> None:
+        bar.advance(1, text)
+
+    def iteration(row: dict) -> None:
+        bar.log(present.iteration_line(row))
+
+    return Progress(start, operation, iteration), bar
+
+
+def evaluate_command(
+    ctx: typer.Context,
+    goal: str = options.field(BatchConfig, "goal", "--goal", "-g", help=f"{options.GOALS}."),
+    controllers: str = typer.Option(
+        "random,heuristic", "--controllers", "-c", help=f"Comma-separated: {options.CONTROLLERS}."
+    ),
+    templates: str = options.field(BatchConfig, "templates", "--templates", help="Comma-separated templates."),
+    worlds: int = options.field(BatchConfig, "worlds", "--worlds", min=1, help="Worlds per template."),
+    per_world: int = options.field(
+        BatchConfig, "per_world", "--per-world", min=1, help="Operations per world (start cells)."
+    ),
+    seed: int = options.field(
+        BatchConfig, "seed", "--seed", "-s", min=0, help="Fixes every world, start cell and random choice."
+    ),
+    sensors: str = options.field(BatchConfig, "sensors", "--sensors", help="Comma-separated sensors."),
+    max_actions: int | None = options.field(
+        BatchConfig, "max_actions", "--max-actions", min=1, help="Action cap (off by default)."
+    ),
+    name: str | None = typer.Option(None, "--name", help="Name of the stored evaluation (default: generated)."),
+    force: bool = options.force("Run again even if stored; replace stored results."),
+    out_csv: Path | None = typer.Option(None, "--out", help="Write one CSV row per operation here."),
+    as_json: bool = options.as_json("Print a JSON list of the averages instead of a table."),
+    backend: str = options.backend(),
+    workers: int | None = options.workers(),
+    address: str | None = options.address(),
+) -> None:
+    """Run every controller on identical operations; print the four averages per
+    controller and template; store the per-operation rows in the workspace."""
+    from scoutsim.experiments.batch import averages
+    from scoutsim.experiments.evaluation import rows_csv
+    from scoutsim.experiments.runner import run_evaluate
+    from scoutsim.experiments.specs import parse_spec
+    from scoutsim.progress import ProgressReporter
+
+    entries = [controller_entry(item) for item in common.split(controllers)]
+    key = _evaluation_name(ctx, name)
+    data = {
+        "kind": "evaluate",
+        "name": key,
+        "goal": goal,
+        "templates": list(common.split(templates)),
+        "worlds": worlds,
+        "per_world": per_world,
+        "seed": seed,
+        "sensors": sensors,
+        "max_actions": max_actions,
+        "controllers": entries,
+    }
+    spec = cast("EvaluateSpec", parse_spec(data))
+    runner = common.backend(backend, workers, address)
+    with common.interruptible(), ProgressReporter(present.err) as bar, runner as runner_backend:
+        rows = run_evaluate(spec, common.run_context(ctx, runner_backend, None, force, bar))
+    table_rows = averages(rows)
+    if out_csv is not None:
+        common.write_file(out_csv, rows_csv(rows))
+    if as_json:
+        present.echo_json(present.averages_json(table_rows))
+        return
+    present.out.print(present.averages_table(table_rows, f"{goal}: evaluation {key!r} (seed {seed})"))
+
+
+def controller_entry(item: str) -> dict[str, str]:
+    """One controller of an evaluation spec from its command-line spec (a scout
+    controller's memory and weights as absolute paths)."""
+    kind, _, argument = item.partition(":")
+    entry = {"label": item, "spec": kind}
+    if kind == "scout":
+        if not argument:
+            raise Invalid("the scout controller needs a memory file: scout:MEMORY or scout:MEMORY@WEIGHTS")
+        memory, _, weights = argument.partition("@")
+        if not Path(memory).is_file():
+            raise NotFound(f"memory file {memory!r} does not exist")
+        entry["memory"] = str(Path(memory).resolve())
+        if weights:
+            entry["weights"] = str(Path(weights).resolve())
+    elif argument:
+        entry["spec"] = item
+    return entry
+
+
+def _evaluation_name(ctx: typer.Context, name: str | None) -> str:
+    """`name`, checked, or a fresh eval-DATE-TIME name the results store does not hold."""
+    from scoutsim.store.workspace import check_name
+
+    if name:
+        return check_name(name)
+    taken = {e["name"] for e in common.workspace(ctx).experiments()}
+    stem = time.strftime("eval-%Y%m%d-%H%M%S")
+    return next(c for c in [stem] + [f"{stem}-{i}" for i in range(2, 10_000)] if c not in taken)
+
+
+@memory_group.command("info")
+def memory_info(
+    file: Path = typer.Argument(..., help="SCOUt memory file."), as_json: bool = options.as_json("Print JSON.")
+) -> None:
+    """Summarise a memory file: SARs, elements, goals, templates, sensors, training."""
+    from scoutsim.store.memory_file import MemoryFile
+
+    info = MemoryFile(file, create=False).info()
+    if as_json:
+        present.echo_json(info)
+        return
+    present.out.print(present.memory_table(info, str(file)))

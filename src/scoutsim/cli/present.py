@@ -1,0 +1,203 @@
+"""What the commands print: rich tables and lines of text, and nothing else.
+
+Commands gather their data through the composition layer and hand it here; nothing
+in this module runs, loads or saves anything.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+import typer
+from rich.console import Console
+from rich.markup import escape
+from rich.table import Table
+
+out = Console()
+err = Console(stderr=True)
+
+
+def echo_json(value: Any, **kwargs: Any) -> None:
+    """One JSON document on stdout."""
+    typer.echo(json.dumps(value, **kwargs))
+
+
+def error(text: str) -> None:
+    """The one `error: ...` line a failed command ends with."""
+    err.print(f"[bold red]error:[/] {escape(text)}", highlight=False, soft_wrap=True)
+
+
+def interrupted() -> None:
+    err.print("interrupted: finished work is kept; run the same command again to carry on", highlight=False)
+
+
+# ---------------- templates and worlds ----------------
+
+
+def template_table(builtins: Iterable[tuple[str, Any]], saved: Iterable[Mapping[str, Any]]) -> Table:
+    table = Table("name", "source", "size", "modifications")
+    for name, t in builtins:
+        table.add_row(name, "built-in", f"{t.height}x{t.width}", ", ".join(m.kind for m in t.terrain_modifications))
+    for entry in saved:
+        s = entry["summary"]
+        table.add_row(entry["name"], "workspace", s.get("size", "?"), ", ".join(s.get("modifications", [])))
+    return table
+
+
+def template_check_line(file: object, template: Any) -> str:
+    return (
+        f"{file}: valid template {template.name!r} ({template.height}x{template.width}, "
+        f"{len(template.terrain_modifications)} modification(s), {len(template.anomalies)} anomaly(ies))"
+    )
+
+
+# ---------------- operations ----------------
+
+
+def operation_table(summary: Mapping[str, Any], world_name: str, seed: int, controller: str) -> Table:
+    table = Table(title=f"{summary['goal']} on {world_name} (seed {seed}) with {controller}", show_header=False)
+    table.add_row("goal completion", f"{summary['goal_completion']:.1f} %")
+    table.add_row("actions", str(summary["actions"]))
+    table.add_row("remaining health", f"{summary['remaining_health']:.2f}")
+    table.add_row("remaining energy", f"{summary['remaining_energy']:.2f}")
+    table.add_row("ended by", summary["end_reason"])
+    table.add_row("long-term reward", f"{summary['long_term_reward']:.4f}")
+    return table
+
+
+# ---------------- training, evaluation and memories ----------------
+
+AVERAGE_KEYS = (
+    "controller",
+    "template",
+    "operations",
+    "goal_completion",
+    "actions",
+    "remaining_health",
+    "remaining_energy",
+)
+
+
+def averages_json(rows: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    return [{k: r[k] for k in AVERAGE_KEYS} for r in rows]
+
+
+def averages_table(rows: Iterable[Mapping[str, Any]], title: str) -> Table:
+    table = Table(
+        "controller",
+        "template",
+        "operations",
+        "goal completion (%)",
+        "actions",
+        "remaining health",
+        "remaining energy",
+        title=title,
+    )
+    for r in rows:
+        table.add_row(
+            r["controller"],
+            r["template"],
+            str(r["operations"]),
+            f"{r['goal_completion']:.1f}",
+            f"{r['actions']:.1f}",
+            f"{r['remaining_health']:.1f}",
+            f"{r['remaining_energy']:.1f}",
+        )
+    return table
+
+
+def iteration_line(row: Mapping[str, Any]) -> str:
+    """One training iteration's test against Random."""
+    return (
+        f"iteration {row['iteration']:>3}: memory {row['memory_sars']:>6} SARs | goal completion "
+        f"SCOUt {row['scout_goal_completion']:6.1f} % vs Random {row['random_goal_completion']:6.1f} % "
+        f"({row['difference_goal_completion']:+.1f}) | actions {row['difference_actions']:+.1f} | "
+        f"health {row['difference_remaining_health']:+.1f} | energy {row['difference_remaining_energy']:+.1f}"
+    )
+
+
+def memory_table(info: Mapping[str, Any], title: str) -> Table:
+    table = Table(show_header=False, title=title)
+    table.add_row("format", f"{info['format']} version {info['version']}")
+    table.add_row("SARs", f"{info['sars']} in {info['batches']} operation(s)")
+    table.add_row("elements", ", ".join(info["elements"]) or "-")
+    for label, key in (
+        ("goals", "goals"),
+        ("templates", "templates"),
+        ("sensor sets", "sensor_sets"),
+        ("actions", "actions"),
+    ):
+        table.add_row(label, ", ".join(f"{k}: {v}" for k, v in info[key].items()) or "-")
+    training = info["progress"].get("training")
+    if training:
+        settings = training["settings"]
+        table.add_row(
+            "training",
+            f"goal {settings['goal']}, {training['iterations_done']} iteration(s) done, "
+            f"seed {settings['seed']}, variation {settings['variation']}",
+        )
+        if training["curves"]:
+            last = training["curves"][-1]
+            table.add_row(
+                "last iteration test",
+                f"goal completion SCOUt {last['scout_goal_completion']:.1f} % vs Random "
+                f"{last['random_goal_completion']:.1f} %",
+            )
+    return table
+
+
+# ---------------- experiments and the workspace ----------------
+
+
+def specs_table(specs: Iterable[tuple[str, Any]]) -> Table:
+    table = Table("spec", "kind", "description")
+    for name, spec in specs:
+        table.add_row(name, spec.kind, spec.description)
+    return table
+
+
+def experiments_table(entries: Sequence[Mapping[str, Any]]) -> Table:
+    table = Table("name", "kind", "status", "description")
+    for e in entries:
+        table.add_row(e["name"], e["kind"], e["status"], e["spec"].get("description", ""))
+    return table
+
+
+def experiment_summary_table(name: str, entry: Mapping[str, Any]) -> Table:
+    table = Table("key", "value", title=f"{name} ({entry['kind']}, {entry['status']})")
+    for key, value in entry["summary"].items():
+        table.add_row(key, value if isinstance(value, str) else json.dumps(value))
+    return table
+
+
+def records_csv(records: Sequence[Mapping[str, Any]]) -> str:
+    """Curves or GA generations as CSV (list-valued columns left out)."""
+    import csv
+    import io
+
+    buffer = io.StringIO()
+    writer = csv.DictWriter(
+        buffer, fieldnames=[k for k in records[0] if not isinstance(records[0][k], list)], extrasaction="ignore"
+    )
+    writer.writeheader()
+    writer.writerows(records)
+    return buffer.getvalue()
+
+
+def workspace_table(entries: Iterable[Mapping[str, Any]], title: str) -> Table:
+    table = Table("kind", "name", "summary", title=title)
+    for entry in entries:
+        summary = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in entry["summary"].items())
+        table.add_row(entry["kind"], entry["name"], summary)
+    return table
+
+
+def serve_banner(host: str, port: int, workspace: object) -> None:
+    if host not in ("127.0.0.1", "localhost", "::1"):
+        err.print(f"[yellow]warning:[/] listening on {host}: anyone who can reach it can use this workspace")
+    err.print(
+        f"SCOUt at http://{'[' + host + ']' if ':' in host else host}:{port}/  (workspace {workspace}; Ctrl-C stops)",
+        highlight=False,
+    )
