@@ -5,6 +5,8 @@ from __future__ import annotations
 import csv
 import json
 
+import pytest
+
 from tests.test_cli import scout
 
 
@@ -198,6 +200,7 @@ def test_learning_commands_report_bad_input(tmp_path):
         assert "Traceback" not in result.stderr
 
 
+@pytest.mark.slow
 def test_demo_runs_the_study_end_to_end_and_reruns_from_the_store(tmp_path):
     env = {"SCOUT_WORKSPACE": str(tmp_path / "ws.sqlite")}
     out = tmp_path / "demo"
