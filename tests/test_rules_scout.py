@@ -136,3 +136,25 @@ def test_c6_repeated_scans_score_0_repeated_moves_a_tenth_and_no_candidate_falls
     picks = [controller.select_action(("north", "south", "west", "east", "scan:water"), state) for _ in range(4000)]
     counts = {a: picks.count(a) for a in set(picks)}
     assert counts["north"] / counts["west"] == pytest.approx(0.5, abs=0.1)  # empty memory: A1's half-odds ends
+
+
+def test_a_memory_records_its_rules_and_refuses_to_mix_or_run_under_others(tmp_path):
+    from scoutsim.controllers import ControllerContext, make_controller
+    from scoutsim.errors import Invalid
+    from scoutsim.store.memory_file import MemoryFile
+
+    memory, _ = trained_memory(range(1))
+    path = tmp_path / "fh.scoutmem"
+    file = MemoryFile(path)
+    assert file.rules().is_thesis  # nothing recorded: a thesis memory
+    file.claim_rules(Rules.parse("scout-2018"))
+    file.append([(memory, {"goal": "find-human", "sensors": SENSORS})])
+    assert file.info()["rules"]["label"] == "scout-2018"
+    with pytest.raises(Invalid, match="would mix them"):
+        file.claim_rules(Rules())
+    file.claim_rules(Rules.parse("scout-2018"))  # the same rules again: fine
+    with pytest.raises(Invalid, match="trained under the rules 'scout-2018'"):
+        make_controller(f"scout:{path}", ControllerContext("find-human", SENSORS, Rules()))
+    allowed = ControllerContext("find-human", SENSORS, Rules(), any_memory_rules=True)
+    assert make_controller(f"scout:{path}", allowed).memory.size == memory.size
+    assert make_controller(f"scout:{path}", ControllerContext("find-human", SENSORS, Rules.parse("scout-2018")))

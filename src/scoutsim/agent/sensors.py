@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from scoutsim.compose import defaults
 from scoutsim.errors import Invalid
 from scoutsim.registry import Registry
 from scoutsim.world.elements import ELEMENTS
@@ -61,7 +62,7 @@ register_sensor(Sensor(name="water", element_type="Water Depth", range=1.0, ener
 register_sensor(Sensor(name="temperature", element_type="Temperature", range=60.0, energy_expense=1.0, hazard=True))
 register_sensor(Sensor(name="decibel", element_type="Decibel", range=15.0, energy_expense=0.1, hazard=False))
 
-DEFAULT_SENSOR_NAMES = ("elevation", "water", "temperature", "decibel")
+DEFAULT_SENSOR_NAMES = defaults.SENSORS
 
 
 def default_sensors() -> list[Sensor]:

@@ -148,6 +148,7 @@ class OperationConfig(AgentConfig):
     controller: str = Field(defaults.CONTROLLER, min_length=1, description="Controller spec: name or name:argument")
     label: str | None = Field(None, description="How logs and results name the controller (default: its spec)")
     start: tuple[int, int] | None = Field(None, description="Start cell (default: drawn from the seed)")
+    any_memory_rules: bool = Field(False, description="Run a SCOUt memory trained under other rules")
 
     @field_validator("controller")
     @classmethod
@@ -291,7 +292,9 @@ def controller_context(config: AgentConfig) -> ControllerContext:
     """What a controller factory may know of `config`: the goal and the sensor names."""
     from scoutsim.controllers.base import ControllerContext
 
-    return ControllerContext(config.goal, tuple(config.sensors), config.rules)
+    return ControllerContext(
+        config.goal, tuple(config.sensors), config.rules, bool(getattr(config, "any_memory_rules", False))
+    )
 
 
 def build_operation(config: OperationConfig, resolver: Resolver | None = None, world: World | None = None) -> Operation:

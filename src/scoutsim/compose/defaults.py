@@ -9,15 +9,13 @@ or SPEC.md's where the thesis is silent.
 
 from __future__ import annotations
 
-from scoutsim.agent.sensors import DEFAULT_SENSOR_NAMES
-
 TEMPLATE = "EASY"
 """Template of a single operation when none is given."""
 TEMPLATES: tuple[str, ...] = ("EASY", "MEDIUM", "HARD")
 """Templates of a batch, a training run and the study (thesis 5.0)."""
 GOAL = "find-human"
-SENSORS: tuple[str, ...] = DEFAULT_SENSOR_NAMES
-"""The four sensors of appendix E-1."""
+SENSORS: tuple[str, ...] = ("elevation", "water", "temperature", "decibel")
+"""The four sensors of appendix E-1 (registered in `scoutsim.agent.sensors`)."""
 SEED = 0
 VARIATION = 2
 """Long-term reward set-up (thesis 5.3.2): 2, goal weight 1.5, the thesis's choice."""

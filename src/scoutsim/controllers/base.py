@@ -38,6 +38,8 @@ class ControllerContext:
     sensors: tuple[str, ...] = ()
     rules: Rules = THESIS_RULES
     """The operation's rule set (a controller switch such as A1 or C6 acts on it)."""
+    any_memory_rules: bool = False
+    """Let a SCOUt memory trained under other rules run under these (off: refused)."""
 
 
 ControllerFactory = Callable[[str | None, ControllerContext], Controller]

@@ -1,7 +1,9 @@
 """SCOUt memory files: an SQLite database of SAR batches.
 
 Layout (version 1):
-- `meta(key, value)`: format "scoutsim.memory", version, created.
+- `meta(key, value)`: format "scoutsim.memory", version, created, and `rules`: the
+  rule set the memory was trained under (JSON of `Rules.to_dict()`; a file without
+  it is a thesis memory).
 - `batches(id, created, goal, template, sensors, elements, count, data, source)`:
   one row per appended operation; `data` is the float64 matrix of its SARs in the
   layout of `scoutsim.controllers.scout.memory` (5 + 16 × len(elements) columns,
@@ -27,7 +29,8 @@ from typing import Any
 import numpy as np
 
 from scoutsim.controllers.scout.memory import ELEMENT_COLUMNS, SAR_COLUMNS, SCAN_BASE, Memory
-from scoutsim.errors import ScoutError
+from scoutsim.errors import Invalid, ScoutError
+from scoutsim.rules import THESIS_RULES, Rules
 
 MEMORY_FORMAT = "scoutsim.memory"
 MEMORY_VERSION = 1
@@ -182,4 +185,24 @@ class MemoryFile:
             "sensor_sets": dict(sensor_sets),
             "actions": dict(actions),
             "progress": self.progress(),
+            "rules": self.rules().to_dict(),
         }
+
+    def rules(self) -> Rules:
+        """The rule set this memory was trained under (thesis if none is recorded)."""
+        with closing(self._connect()) as db:
+            row = db.execute("SELECT value FROM meta WHERE key = 'rules'").fetchone()
+        return Rules.coerce(json.loads(row[0])) if row else THESIS_RULES
+
+    def claim_rules(self, rules: Rules) -> None:
+        """Record `rules` as the memory's; a memory that already holds SARs trained
+        under other rules refuses, so one memory never mixes two rule sets."""
+        with closing(self._connect()) as db, db:
+            count = db.execute("SELECT COUNT(*) FROM batches").fetchone()[0]
+            current = self.rules()
+            if count and current != rules:
+                raise Invalid(
+                    f"memory {str(self.path)!r} was trained under the rules {current.label()!r}; "
+                    f"training it under {rules.label()!r} would mix them (use a new memory file)"
+                )
+            db.execute("INSERT OR REPLACE INTO meta VALUES ('rules', ?)", (json.dumps(rules.to_dict()),))

@@ -14,7 +14,7 @@ from scoutsim.controllers.scout.controller import ScoutController
 from scoutsim.controllers.scout.kernel import PreparedMemory
 from scoutsim.controllers.scout.memory import Memory
 from scoutsim.controllers.scout.weights import ScoutWeights
-from scoutsim.errors import ScoutError
+from scoutsim.errors import Invalid, ScoutError
 
 __all__ = ["Memory", "PreparedMemory", "ScoutController", "ScoutWeights", "load_prepared_memory"]
 
@@ -39,6 +39,19 @@ def load_prepared_memory(path: str | Path) -> PreparedMemory:
     return cached[1]
 
 
+def check_memory_rules(path: str | Path, context: ControllerContext) -> None:
+    """Refuse a memory trained under other rules than the operation's, unless the
+    context allows it (`any_memory_rules`)."""
+    from scoutsim.store.memory_file import MemoryFile
+
+    trained = MemoryFile(path, create=False).rules()
+    if trained != context.rules and not context.any_memory_rules:
+        raise Invalid(
+            f"memory {str(path)!r} was trained under the rules {trained.label()!r} and the operation runs under "
+            f"{context.rules.label()!r}; train a memory under these rules, or allow any memory's rules"
+        )
+
+
 def _weights_from(path: str | None) -> ScoutWeights:
     return ScoutWeights.load(path) if path else ScoutWeights()
 
@@ -49,6 +62,7 @@ def _make_scout(argument: str | None, context: ControllerContext) -> ScoutContro
         raise ScoutError("the scout controller needs a memory file: scout:MEMORY or scout:MEMORY@WEIGHTS")
     memory_path, _, weights_path = argument.partition("@")
     prepared = load_prepared_memory(memory_path)
+    check_memory_rules(memory_path, context)
     return ScoutController(
         weights=_weights_from(weights_path or None), sensors=context.sensors, prepared=prepared, rules=context.rules
     )
