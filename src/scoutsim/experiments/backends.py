@@ -16,10 +16,11 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
 from scoutsim.errors import Invalid, ScoutError
-from scoutsim.experiments.units import MemoryRef, WorkUnit, run_unit
+from scoutsim.experiments.records import ResultRow
+from scoutsim.experiments.units import MemoryRef, WorkUnit, load_memory, run_unit
 from scoutsim.registry import Registry
 
-OnDone = Callable[[WorkUnit, list[dict]], None]
+OnDone = Callable[[WorkUnit, list[ResultRow]], None]
 
 
 def _worker_init() -> None:
@@ -38,7 +39,7 @@ class Backend:
     name = "backend"
     workers = 1
 
-    def run(self, units: Sequence[WorkUnit], on_done: OnDone | None = None) -> list[list[dict]]:
+    def run(self, units: Sequence[WorkUnit], on_done: OnDone | None = None) -> list[list[ResultRow]]:
         raise NotImplementedError
 
     def close(self) -> None:
@@ -56,7 +57,7 @@ class SerialBackend(Backend):
 
     name = "local"
 
-    def run(self, units, on_done=None):
+    def run(self, units: Sequence[WorkUnit], on_done: OnDone | None = None) -> list[list[ResultRow]]:
         results = []
         for unit in units:
             rows = run_unit(unit)
@@ -78,9 +79,9 @@ class LocalBackend(Backend):
         self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=context, initializer=_worker_init)
         self._interrupted = False
 
-    def run(self, units, on_done=None):
+    def run(self, units: Sequence[WorkUnit], on_done: OnDone | None = None) -> list[list[ResultRow]]:
         futures = {self._pool.submit(run_unit, unit): position for position, unit in enumerate(units)}
-        results: list[list[dict] | None] = [None] * len(units)
+        results: dict[int, list[ResultRow]] = {}
         pending = set(futures)
         try:
             while pending:
@@ -93,7 +94,7 @@ class LocalBackend(Backend):
         except BaseException:
             self._interrupted = True
             raise
-        return results  # type: ignore[return-value]
+        return [results[position] for position in range(len(units))]
 
     def close(self) -> None:
         if self._interrupted:
@@ -147,19 +148,16 @@ class RayBackend(Backend):
             if ref is None or ref.object_ref is not None:
                 continue
             if ref.key not in self._objects:
-                from scoutsim.store.memory_file import MemoryFile
-
-                memory = ref.memory if ref.memory is not None else MemoryFile(ref.path, create=False).load()
-                self._objects[ref.key] = self._ray.put(memory)
+                self._objects[ref.key] = self._ray.put(load_memory(ref))
             spec.memory = MemoryRef(key=ref.key, object_ref=self._objects[ref.key])
         return unit
 
-    def run(self, units, on_done=None):
+    def run(self, units: Sequence[WorkUnit], on_done: OnDone | None = None) -> list[list[ResultRow]]:
         ray = self._ray
         shipped = [self._ship_memories(unit) for unit in units]
         refs = [self._remote.remote(unit) for unit in shipped]
         position = {ref: i for i, ref in enumerate(refs)}
-        results: list[list[dict] | None] = [None] * len(units)
+        results: dict[int, list[ResultRow]] = {}
         pending = list(refs)
         try:
             while pending:
@@ -173,7 +171,7 @@ class RayBackend(Backend):
             for ref in pending:
                 ray.cancel(ref, force=True)
             raise
-        return results  # type: ignore[return-value]
+        return [results[i] for i in range(len(units))]
 
     def close(self) -> None:
         if self._started_here and self._ray.is_initialized():

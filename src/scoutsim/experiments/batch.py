@@ -1,23 +1,39 @@
 """Batches of operations: every controller runs the identical operations (same world,
-start cell, agent and seed), and each operation yields one result row."""
+start cell, agent and seed), and each operation yields one result row.
+
+Operations are built through the composition layer: an `AgentConfig` (sensors,
+reward variation, action cap) with each operation's goal, `compose.simulation` and
+`compose.controller_context`."""
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import Any, TypeVar
 
-from scoutsim.agent.body import AgentSpec, default_agent
-from scoutsim.agent.sensors import resolve_sensors
+from pydantic import TypeAdapter, ValidationError
+
+from scoutsim.compose import AgentConfig, Resolver, controller_context, simulation, validation_message
+from scoutsim.compose.config import GoalName, Sensors
 from scoutsim.controllers.base import Controller, ControllerContext, make_controller
+from scoutsim.errors import Invalid
+from scoutsim.experiments.records import MEASURES, Measures, ResultRow, Row, value
 from scoutsim.experiments.seeds import derive_seed
-from scoutsim.sim.goals import get_goal
 from scoutsim.sim.operation import run_operation
-from scoutsim.sim.rewards import RewardConfig
-from scoutsim.sim.simulation import Simulation
 from scoutsim.world.builder import build_world
-from scoutsim.world.template import TemplateBase, resolve_template
+from scoutsim.world.template import TemplateBase
+from scoutsim.world.world import World
 
-MEASURES = ("goal_completion", "actions", "remaining_health", "remaining_energy")
+__all__ = [
+    "MEASURES",
+    "OperationSpec",
+    "averages",
+    "configured",
+    "plan_operations",
+    "run_batch",
+    "with_goal",
+    "with_sensors",
+]
 
 
 @dataclass(frozen=True)
@@ -54,14 +70,34 @@ def plan_operations(
     return plan
 
 
-@dataclass
-class BatchSettings:
-    sensors: str = "elevation,water,temperature,decibel"
-    rewards: RewardConfig = field(default_factory=RewardConfig)
-    max_actions: int | None = None
+Config = TypeVar("Config", bound=AgentConfig)
 
-    def agent(self) -> AgentSpec:
-        return default_agent(resolve_sensors(self.sensors))
+
+def configured(model: type[Config], **fields: Any) -> Config:
+    """A compose config (`AgentConfig`, `BatchConfig`) of `fields`; a bad one raises
+    `Invalid` naming the field."""
+    try:
+        return model(**fields)
+    except ValidationError as exc:
+        raise Invalid(validation_message(exc)) from None
+
+
+_GOAL: TypeAdapter[str] = TypeAdapter(GoalName)
+_SENSORS: TypeAdapter[tuple[str, ...]] = TypeAdapter(Sensors)
+
+
+def with_goal(config: Config, goal: str) -> Config:
+    """`config` for an operation of `goal` (a batch may hold operations of two goals)."""
+    if config.goal == goal:
+        return config
+    return config.model_copy(update={"goal": _GOAL.validate_python(goal)})
+
+
+def with_sensors(config: Config, sensors: str | None) -> Config:
+    """`config` with a controller's own sensors (a sensor-set change), if it has them."""
+    if sensors is None:
+        return config
+    return config.model_copy(update={"sensors": _SENSORS.validate_python(sensors)})
 
 
 ControllerSource = str | Callable[[ControllerContext], Controller]
@@ -70,73 +106,85 @@ ControllerSource = str | Callable[[ControllerContext], Controller]
 def run_batch(
     plan: Iterable[OperationSpec],
     controllers: Sequence[ControllerSource],
-    settings: BatchSettings,
+    config: AgentConfig,
     labels: Sequence[str] | None = None,
     templates: dict[str, TemplateBase] | None = None,
     on_operation: Callable[[], None] | None = None,
-) -> list[dict]:
+) -> list[ResultRow]:
     """Run every controller on every planned operation; one row per (controller,
     operation) with the four measures. A controller is a spec ('random',
     'scout:FILE') or a factory taking the ControllerContext."""
-    agent = settings.agent()
-    sensors = tuple(s.name for s in agent.sensors)
     labels = (
         list(labels)
         if labels is not None
         else [c if isinstance(c, str) else f"controller-{i}" for i, c in enumerate(controllers)]
     )
-    templates = dict(templates or {})
-    worlds: dict[tuple[str, int], object] = {}
+    worlds = _Worlds(templates)
+    configs: dict[str, AgentConfig] = {}
     rows = []
     for spec in plan:
-        template = templates.get(spec.template)
-        if template is None:
-            template = templates[spec.template] = resolve_template(spec.template)
-        key = (spec.template, spec.world_seed)
-        world = worlds.get(key)
-        if world is None:
-            worlds.clear()  # operations of one world are consecutive; keep memory flat
-            world = worlds[key] = build_world(template, spec.world_seed)
-        context = ControllerContext(spec.goal, sensors)
+        world = worlds.get(spec)
+        operation = configs.get(spec.goal)
+        if operation is None:
+            operation = configs[spec.goal] = with_goal(config, spec.goal)
+        context = controller_context(operation)
         for label, source in zip(labels, controllers):
             controller = make_controller(source, context) if isinstance(source, str) else source(context)
-            sim = Simulation(
-                world,
-                agent,
-                get_goal(spec.goal),
-                seed=spec.seed,
-                rewards=settings.rewards,
-                max_actions=settings.max_actions,
-            )
-            summary = run_operation(sim, controller).summary
-            rows.append(
-                {
-                    "controller": label,
-                    "goal": spec.goal,
-                    "template": spec.template,
-                    "world_index": spec.world_index,
-                    "operation_index": spec.operation_index,
-                    "world_seed": spec.world_seed,
-                    "seed": spec.seed,
-                    **{m: summary[m] for m in MEASURES},
-                    "end_reason": summary["end_reason"],
-                }
-            )
+            summary = run_operation(simulation(operation, world, spec.seed), controller).summary
+            rows.append(_row(label, spec, summary))
             if on_operation is not None:
                 on_operation()
     return rows
 
 
-def averages(rows: Iterable[dict], keys: Sequence[str] = ("controller", "template")) -> list[dict]:
-    """The thesis's four averages per group of rows, groups in first-seen order."""
-    groups: dict[tuple, list[dict]] = {}
+class _Worlds:
+    """The world of each planned operation, built once: the operations of one world
+    are consecutive, so only the current world is kept (memory stays flat)."""
+
+    def __init__(self, templates: dict[str, TemplateBase] | None) -> None:
+        self._templates = dict(templates or {})
+        self._resolver = Resolver()
+        self._key: tuple[str, int] | None = None
+        self._world: World | None = None
+
+    def get(self, spec: OperationSpec) -> World:
+        key = (spec.template, spec.world_seed)
+        if self._world is None or self._key != key:
+            template = self._templates.get(spec.template)
+            if template is None:
+                template = self._templates[spec.template] = self._resolver.template(spec.template)
+            self._key, self._world = key, build_world(template, spec.world_seed)
+        return self._world
+
+
+def _row(label: str, spec: OperationSpec, summary: dict[str, Any]) -> ResultRow:
+    return ResultRow(
+        controller=label,
+        goal=spec.goal,
+        template=spec.template,
+        world_index=spec.world_index,
+        operation_index=spec.operation_index,
+        world_seed=spec.world_seed,
+        seed=spec.seed,
+        goal_completion=summary["goal_completion"],
+        actions=summary["actions"],
+        remaining_health=summary["remaining_health"],
+        remaining_energy=summary["remaining_energy"],
+        end_reason=summary["end_reason"],
+    )
+
+
+def averages(rows: Iterable[ResultRow | Row], keys: Sequence[str] = ("controller", "template")) -> list[dict[str, Any]]:
+    """The thesis's four averages per group of rows, groups in first-seen order.
+    Rows are records or stored dicts; the table is dicts (it is shown and stored)."""
+    groups: dict[tuple[Any, ...], list[ResultRow | Row]] = {}
     for row in rows:
-        groups.setdefault(tuple(row[k] for k in keys), []).append(row)
+        groups.setdefault(tuple(value(row, k) for k in keys), []).append(row)
     out = []
     for group, members in groups.items():
-        entry = dict(zip(keys, group))
+        means = Measures.mean(members)
+        entry: dict[str, Any] = dict(zip(keys, group))
         entry["operations"] = len(members)
-        for measure in MEASURES:
-            entry[measure] = sum(float(r[measure]) for r in members) / len(members)
+        entry.update({measure: getattr(means, measure) for measure in MEASURES})
         out.append(entry)
     return out

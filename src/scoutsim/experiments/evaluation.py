@@ -4,27 +4,18 @@ from __future__ import annotations
 
 import csv
 import io
-from collections.abc import Sequence
+from collections.abc import Iterable
 
-CSV_COLUMNS = (
-    "controller",
-    "goal",
-    "template",
-    "world_index",
-    "operation_index",
-    "world_seed",
-    "seed",
-    "goal_completion",
-    "actions",
-    "remaining_health",
-    "remaining_energy",
-    "end_reason",
-)
+from scoutsim.experiments.records import COLUMNS, ResultRow, Row
+
+CSV_COLUMNS = COLUMNS
+"""The CSV's columns: a result row's keys, in stored order."""
 
 
-def rows_csv(rows: Sequence[dict]) -> str:
+def rows_csv(rows: Iterable[ResultRow | Row]) -> str:
+    """The rows (records or stored dicts) as CSV, one line per operation."""
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=list(CSV_COLUMNS), extrasaction="ignore")
     writer.writeheader()
-    writer.writerows(rows)
+    writer.writerows(row.to_dict() if isinstance(row, ResultRow) else row for row in rows)
     return buffer.getvalue()

@@ -12,24 +12,26 @@ import json
 import os
 import shutil
 import tempfile
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from scoutsim.compose import AgentConfig, BatchConfig, Resolver
 from scoutsim.controllers.scout.weights import ScoutWeights
 from scoutsim.errors import ScoutError
 from scoutsim.experiments.backends import Backend
-from scoutsim.experiments.batch import BatchSettings, averages, plan_operations
+from scoutsim.experiments.batch import OperationSpec, averages, configured, plan_operations
+from scoutsim.experiments.records import GAEntry, GAState, ResultRow
 from scoutsim.experiments.seeds import derive_seed
 from scoutsim.experiments.specs import EvaluateSpec, TrainSpec, TuneSpec
+from scoutsim.experiments.training import Progress, Tester, TrainingSettings, train
 from scoutsim.experiments.units import ControllerSpec, MemoryRef, WorkUnit, split
 from scoutsim.progress import ProgressReporter
-from scoutsim.sim.rewards import variation as reward_variation
 from scoutsim.store.memory_file import MemoryFile
 from scoutsim.store.workspace import Workspace
-from scoutsim.world.template import BUILTIN_TEMPLATES, resolve_template
 
 UNIT_OPERATIONS = 25
 """Operations per work unit; fixed, so stored units match whatever the worker count."""
@@ -37,7 +39,7 @@ UNIT_OPERATIONS = 25
 
 @dataclass
 class RunContext:
-    workspace: Workspace
+    workspace: Workspace | None
     backend: Backend
     memories: Path
     progress: ProgressReporter | None = None
@@ -52,6 +54,13 @@ class RunContext:
     def log(self, text: str) -> None:
         if self.progress is not None:
             self.progress.log(text)
+
+    @property
+    def store(self) -> Workspace:
+        """The results store (a run of a spec needs one)."""
+        if self.workspace is None:
+            raise ScoutError("running an experiment spec needs a workspace")
+        return self.workspace
 
 
 def _named_path(folder: Path, name: str, suffix: str) -> Path:
@@ -78,11 +87,14 @@ def _memory_fingerprint(path: Path) -> str:
     return f"{info[0]}:{info[1]}:{info[2]}"
 
 
-def _templates_json(names) -> dict[str, dict]:
-    return {name: resolve_template(name).to_json_dict() for name in names if name.upper() not in BUILTIN_TEMPLATES}
+def _templates_json(names: Iterable[str]) -> dict[str, dict[str, Any]]:
+    """The JSON of the templates a worker cannot resolve by name (not built in)."""
+    resolver = Resolver()
+    found = {name: resolver.template_json(name) for name in names}
+    return {name: data for name, data in found.items() if data is not None}
 
 
-def run_spec(spec, ctx: RunContext) -> Any:
+def run_spec(spec: TrainSpec | EvaluateSpec | TuneSpec, ctx: RunContext) -> Any:
     if isinstance(spec, TrainSpec):
         return run_train(spec, ctx)
     if isinstance(spec, EvaluateSpec):
@@ -95,19 +107,19 @@ def run_spec(spec, ctx: RunContext) -> Any:
 # ----------------------------- batches -----------------------------
 
 
-def run_units(ctx: RunContext, name: str | None, units: list[WorkUnit], description: str) -> list[dict]:
+def run_units(ctx: RunContext, name: str | None, units: list[WorkUnit], description: str) -> list[ResultRow]:
     """Run units on the backend; with `name`, store each finished unit and skip the
     units stored before."""
-    stored = ctx.workspace.stored_units(name) if name else {}
+    stored = stored_units(ctx.store, name) if name else {}
     todo = [u for u in units if u.index not in stored]
     per_unit = {u.index: len(u.operations) * len(u.controllers) for u in units}
     results = dict(stored)
     if ctx.progress is not None:
         ctx.progress.start(sum(per_unit.values()), sum(per_unit[i] for i in stored if i in per_unit), description)
 
-    def done(unit: WorkUnit, rows: list[dict]) -> None:
+    def done(unit: WorkUnit, rows: list[ResultRow]) -> None:
         if name:
-            ctx.workspace.store_unit(name, unit.index, rows)
+            ctx.store.store_unit(name, unit.index, [row.to_dict() for row in rows])
         results[unit.index] = rows
         if ctx.progress is not None:
             ctx.progress.advance(per_unit[unit.index])
@@ -116,14 +128,25 @@ def run_units(ctx: RunContext, name: str | None, units: list[WorkUnit], descript
     return [row for u in units for row in results[u.index]]
 
 
-def batch_tester(ctx: RunContext, description: str):
+def stored_units(workspace: Workspace, name: str) -> dict[int, list[ResultRow]]:
+    """The rows of the units of `name` stored so far, by unit."""
+    return {i: [ResultRow.from_dict(r) for r in rows] for i, rows in workspace.stored_units(name).items()}
+
+
+def batch_tester(ctx: RunContext, description: str) -> Tester:
     """An iteration-test runner for training that fans out over the backend."""
 
-    def tester(plan, controllers, settings, on_operation) -> list[dict]:
-        units = [WorkUnit(i, chunk, controllers, settings) for i, chunk in enumerate(split(plan, UNIT_OPERATIONS))]
-        results: dict[int, list[dict]] = {}
+    def tester(
+        plan: Sequence[OperationSpec],
+        controllers: list[ControllerSpec],
+        config: AgentConfig,
+        on_operation: Callable[[], None],
+    ) -> list[ResultRow]:
+        chunks = split(plan, UNIT_OPERATIONS)
+        units = [WorkUnit(i, chunk, controllers, config) for i, chunk in enumerate(chunks)]
+        results: dict[int, list[ResultRow]] = {}
 
-        def done(unit: WorkUnit, rows: list[dict]) -> None:
+        def done(unit: WorkUnit, rows: list[ResultRow]) -> None:
             results[unit.index] = rows
             for _ in rows:
                 on_operation()
@@ -140,8 +163,8 @@ def batch_tester(ctx: RunContext, description: str):
 def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[ControllerSpec], dict[str, str]]:
     controllers, inputs = [], {}
     for entry in spec.controllers:
-        memory = weights = None
-        if entry.spec == "scout":
+        memory, weights = None, None
+        if entry.spec == "scout" and entry.memory:
             path = ctx.memory_path(entry.memory)
             if not path.is_file():
                 raise ScoutError(
@@ -162,44 +185,53 @@ def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[Controll
     return controllers, inputs
 
 
-def run_evaluate(spec: EvaluateSpec, ctx: RunContext) -> list[dict]:
+def run_evaluate(spec: EvaluateSpec, ctx: RunContext) -> list[dict[str, Any]]:
+    """Run (or carry on, or serve from the store) an evaluation; its rows as stored."""
     controllers, inputs = controller_specs(spec, ctx)
     identity = json.dumps({"spec": spec.identity(), "inputs": inputs}, sort_keys=True)
-    status = ctx.workspace.begin_experiment(spec.name, "evaluate", spec.model_dump(mode="json"), identity, ctx.force)
+    status = ctx.store.begin_experiment(spec.name, "evaluate", spec.model_dump(mode="json"), identity, ctx.force)
     if status == "done":
         ctx.log(f"{spec.name}: served from the results store (use --force to run it again)")
-        return ctx.workspace.experiment_rows(spec.name)
-    plan = plan_operations(spec.seed, "evaluate", spec.goal, spec.templates, spec.worlds, spec.per_world)
-    settings = BatchSettings(sensors=spec.sensors, max_actions=spec.max_actions)
+        return ctx.store.experiment_rows(spec.name)
+    config = configured(
+        BatchConfig,
+        goal=spec.goal,
+        sensors=spec.sensors,
+        max_actions=spec.max_actions,
+        templates=spec.templates,
+        worlds=spec.worlds,
+        per_world=spec.per_world,
+        seed=spec.seed,
+    )
+    plan = plan_operations(config.seed, "evaluate", config.goal, config.templates, config.worlds, config.per_world)
     templates = _templates_json(spec.templates)
-    units = [
-        WorkUnit(i, chunk, controllers, settings, templates) for i, chunk in enumerate(split(plan, UNIT_OPERATIONS))
-    ]
+    chunks = split(plan, UNIT_OPERATIONS)
+    units = [WorkUnit(i, chunk, controllers, config, templates) for i, chunk in enumerate(chunks)]
     rows = run_units(ctx, spec.name, units, spec.name)
-    ctx.workspace.finish_experiment(spec.name, {"averages": averages(rows), "operations": len(rows)})
-    return rows
+    ctx.store.finish_experiment(spec.name, {"averages": averages(rows), "operations": len(rows)})
+    return [row.to_dict() for row in rows]
 
 
 # ----------------------------- train -----------------------------
 
 
-def run_train(spec: TrainSpec, ctx: RunContext) -> list[dict]:
-    from scoutsim.experiments.training import Progress, TrainingSettings, train
-
+def run_train(spec: TrainSpec, ctx: RunContext) -> list[dict[str, Any]]:
+    """Run (or continue, or serve from the store) a training; its curves as stored."""
     path = ctx.memory_path(spec.memory)
     inputs = {}
     if spec.start_from:
-        start = ctx.memory_path(spec.start_from)
-        inputs["start_from"] = _memory_fingerprint(start)
+        inputs["start_from"] = _memory_fingerprint(ctx.memory_path(spec.start_from))
     weights = ScoutWeights.load(ctx.weights_path(spec.weights)) if spec.weights else ScoutWeights()
     identity = json.dumps({"spec": spec.identity(), "inputs": inputs}, sort_keys=True)
     if ctx.force and path.exists():
         for leftover in (path, path.with_name(path.name + "-wal"), path.with_name(path.name + "-shm")):
             leftover.unlink(missing_ok=True)
-    status = ctx.workspace.begin_experiment(spec.name, "train", spec.model_dump(mode="json"), identity, ctx.force)
+    store = ctx.store
+    status = store.begin_experiment(spec.name, "train", spec.model_dump(mode="json"), identity, ctx.force)
     if status == "done" and path.exists():
         ctx.log(f"{spec.name}: served from the results store (use --force to train again)")
-        return ctx.workspace.data(spec.name).get("curves", [])
+        curves: list[dict[str, Any]] = store.data(spec.name).get("curves", [])
+        return curves
     if spec.start_from and not path.exists():
         copy_memory(ctx.memory_path(spec.start_from), path)
     settings = TrainingSettings(
@@ -222,24 +254,19 @@ def run_train(spec: TrainSpec, ctx: RunContext) -> list[dict]:
         if progress is not None:
             progress.advance(1, f"{spec.name}: {text}")
 
-    def iteration(row: dict) -> None:
-        ctx.workspace.set_data(spec.name, "curves", ctx.workspace.data(spec.name).get("curves", []) + [row])
+    def iteration(row: dict[str, Any]) -> None:
+        store.set_data(spec.name, "curves", store.data(spec.name).get("curves", []) + [row])
         ctx.log(
             f"{spec.name} iteration {row['iteration']}: goal completion SCOUt "
             f"{row['scout_goal_completion']:.1f} % vs Random {row['random_goal_completion']:.1f} %"
         )
 
     path.parent.mkdir(parents=True, exist_ok=True)
-    curves = train(
-        settings,
-        path,
-        path.with_name(path.name.removesuffix(".scoutmem") + "-curves.csv"),
-        Progress(start, operation, iteration),
-        tester=batch_tester(ctx, spec.name),
-    )
-    ctx.workspace.set_data(spec.name, "curves", curves)
-    ctx.workspace.set_data(spec.name, "memory", str(path))
-    ctx.workspace.finish_experiment(
+    curves_path = path.with_name(path.name.removesuffix(".scoutmem") + "-curves.csv")
+    curves = train(settings, path, curves_path, Progress(start, operation, iteration), batch_tester(ctx, spec.name))
+    store.set_data(spec.name, "curves", curves)
+    store.set_data(spec.name, "memory", str(path))
+    store.finish_experiment(
         spec.name, {"iterations": len(curves), "memory": str(path), "last": curves[-1] if curves else None}
     )
     return curves
@@ -266,8 +293,9 @@ def copy_memory(source: Path, target: Path) -> None:
 # ----------------------------- tune -----------------------------
 
 
-def run_tune(spec: TuneSpec, ctx: RunContext) -> dict:
-    from scoutsim.experiments.tuning import GASettings, best_weights, fitness, genome_weights, run_ga
+def run_tune(spec: TuneSpec, ctx: RunContext) -> dict[str, Any]:
+    """Run (or resume, or serve from the store) a GA tuning; its state as stored."""
+    from scoutsim.experiments.tuning import GASettings, best_weights, evolve
 
     memory_path = ctx.memory_path(spec.memory)
     if not memory_path.is_file():
@@ -275,12 +303,14 @@ def run_tune(spec: TuneSpec, ctx: RunContext) -> dict:
     identity = json.dumps(
         {"spec": spec.identity(), "inputs": {"memory": _memory_fingerprint(memory_path)}}, sort_keys=True
     )
-    status = ctx.workspace.begin_experiment(spec.name, "tune", spec.model_dump(mode="json"), identity, ctx.force)
+    store = ctx.store
+    status = store.begin_experiment(spec.name, "tune", spec.model_dump(mode="json"), identity, ctx.force)
     output = ctx.weights_path(spec.output)
-    stored = ctx.workspace.data(spec.name).get("ga")
+    stored = store.data(spec.name).get("ga")
     if status == "done" and stored is not None and output.exists():
         ctx.log(f"{spec.name}: served from the results store (use --force to tune again)")
-        return stored
+        served: dict[str, Any] = stored
+        return served
     ga = GASettings(
         population=spec.population,
         generations=spec.generations,
@@ -291,51 +321,61 @@ def run_tune(spec: TuneSpec, ctx: RunContext) -> dict:
         max_actions=spec.max_actions,
         seed=spec.seed,
     )
-    memory = MemoryRef.from_path(memory_path)
-    settings = BatchSettings(sensors=spec.sensors, max_actions=spec.max_actions, rewards=reward_variation(2))
     per_generation = (spec.population + spec.mutants + spec.crossovers) * sum(spec.operations.values())
     if ctx.progress is not None:
         done = (stored["generation"] + 1) * per_generation if stored else 0
         ctx.progress.start((spec.generations + 1) * per_generation, done, spec.name)
 
+    def checkpoint(state: GAState) -> None:
+        store.set_data(spec.name, "ga", state.to_dict())
+
+    def report(entry: GAEntry) -> None:
+        ctx.log(
+            f"{spec.name} generation {entry.generation}: best fitness {entry.best_fitness:.4f}, "
+            f"mean {entry.mean_fitness:.4f}"
+        )
+
+    resumed = GAState.from_dict(stored) if status == "resume" and stored is not None else None
+    state = evolve(ga, fitness_evaluator(spec, ctx, MemoryRef.from_path(memory_path)), resumed, checkpoint, report)
+    weights = best_weights(state)
+    output.parent.mkdir(parents=True, exist_ok=True)
+    weights.save(output)
+    store.finish_experiment(
+        spec.name, {"generations": state.generation, "best_fitness": max(state.fitness), "weights": str(output)}
+    )
+    return state.to_dict()
+
+
+def fitness_evaluator(spec: TuneSpec, ctx: RunContext, memory: MemoryRef) -> Callable[[int, np.ndarray], np.ndarray]:
+    """`evaluate(generation, genomes)`: each genome's fitness over the generation's
+    fitness operations, the operations fanned out over the backend."""
+    from scoutsim.experiments.tuning import fitness, genome_weights
+
+    config = configured(AgentConfig, goal=spec.goal, sensors=spec.sensors, max_actions=spec.max_actions)
+
     def evaluate(generation: int, genomes: np.ndarray) -> np.ndarray:
         seed = derive_seed(spec.seed, "ga-fitness", generation)
         plans = {t: plan_operations(seed, "fitness", spec.goal, [t], n, 1) for t, n in spec.operations.items()}
-        units, owner = [], []
+        units: list[WorkUnit] = []
+        owner: list[int] = []
         for i, genome in enumerate(genomes):
             controller = ControllerSpec(
                 f"individual-{i}", "scout", memory=memory, weights=genome_weights(genome).model_dump()
             )
             for template, plan in plans.items():
-                units.append(WorkUnit(len(units), plan, [controller], settings, _templates_json([template])))
+                units.append(WorkUnit(len(units), plan, [controller], config, _templates_json([template])))
                 owner.append(i)
-        results: dict[int, list[dict]] = {}
+        results: dict[int, list[ResultRow]] = {}
 
-        def done(unit: WorkUnit, rows: list[dict]) -> None:
+        def done(unit: WorkUnit, rows: list[ResultRow]) -> None:
             results[unit.index] = rows
             if ctx.progress is not None:
                 ctx.progress.advance(len(rows), f"{spec.name}: generation {generation}")
 
         ctx.backend.run(units, done)
-        rows_by = [[] for _ in genomes]
+        rows_by: list[list[ResultRow]] = [[] for _ in genomes]
         for index, i in enumerate(owner):
             rows_by[i] += results[index]
         return np.array([fitness(rows, spec.max_actions) for rows in rows_by])
 
-    def checkpoint(state: dict) -> None:
-        ctx.workspace.set_data(spec.name, "ga", state)
-
-    def report(entry: dict) -> None:
-        ctx.log(
-            f"{spec.name} generation {entry['generation']}: best fitness {entry['best_fitness']:.4f}, "
-            f"mean {entry['mean_fitness']:.4f}"
-        )
-
-    state = run_ga(ga, evaluate, stored if status == "resume" else None, checkpoint, report)
-    weights = best_weights(state)
-    output.parent.mkdir(parents=True, exist_ok=True)
-    weights.save(output)
-    ctx.workspace.finish_experiment(
-        spec.name, {"generations": state["generation"], "best_fitness": max(state["fitness"]), "weights": str(output)}
-    )
-    return state
+    return evaluate

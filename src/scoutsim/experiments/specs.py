@@ -20,15 +20,49 @@ import json
 import tomllib
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, field_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, field_validator
 
-from scoutsim.agent.sensors import resolve_sensors
+from scoutsim.compose import defaults
+from scoutsim.compose.config import GoalName
 from scoutsim.errors import ScoutError
-from scoutsim.sim.goals import GOALS
+from scoutsim.experiments.goals import HYBRID, training_goals
 
 NAME = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"
+
+
+def _known_sensors(value: str) -> str:
+    from scoutsim.agent.sensors import resolve_sensors
+
+    try:
+        resolve_sensors(list(defaults.parse_sensors(value)))
+    except ScoutError as exc:
+        raise ValueError(str(exc)) from None
+    return value
+
+
+def _training_goal(value: str) -> str:
+    try:
+        goals = training_goals(value)
+    except ScoutError as exc:
+        raise ValueError(str(exc)) from None
+    return value if value == HYBRID else goals[0]
+
+
+def _controller_spec(value: str) -> str:
+    from scoutsim.controllers.base import CONTROLLERS
+
+    if value.partition(":")[0] not in CONTROLLERS:
+        raise ValueError(f"unknown controller {value!r}; known: {', '.join(CONTROLLERS.names())}")
+    return value
+
+
+SensorList = Annotated[str, AfterValidator(_known_sensors)]
+"""Comma-separated registered sensor names, kept as written (the spec's identity)."""
+TrainingGoal = Annotated[str, AfterValidator(_training_goal)]
+"""A registered goal, or "both" (SCOUt-H: find-human and map-water alternately)."""
+DEFAULT_SENSORS = ",".join(defaults.SENSORS)
 
 
 class _Spec(BaseModel):
@@ -36,33 +70,23 @@ class _Spec(BaseModel):
 
     name: str = Field(pattern=NAME, description="Name of the experiment in the results store")
     description: str = ""
-    seed: int = Field(0, ge=0, description="Seed of every world and operation")
-    templates: tuple[str, ...] = ("EASY", "MEDIUM", "HARD")
-    sensors: str = Field("elevation,water,temperature,decibel", description="Comma-separated sensors")
-
-    @field_validator("sensors")
-    @classmethod
-    def _sensors(cls, value: str) -> str:
-        resolve_sensors(value)
-        return value
+    seed: int = Field(defaults.SEED, ge=0, description="Seed of every world and operation")
+    templates: tuple[str, ...] = defaults.TEMPLATES
+    sensors: SensorList = Field(DEFAULT_SENSORS, description="Comma-separated sensors")
 
     def identity(self) -> str:
         """What decides whether stored results belong to this spec."""
         return json.dumps(self.model_dump(exclude={"description"}), sort_keys=True)
 
 
-def _goal(value: str) -> str:
-    if value not in GOALS:
-        raise ValueError(f"unknown goal {value!r}; goals: {', '.join(GOALS)}")
-    return value
-
-
 class TrainSpec(_Spec):
     kind: Literal["train"] = "train"
-    goal: Literal["find-human", "map-water", "both"]
-    iterations: int = Field(30, ge=0)
-    variation: int = Field(2, ge=0, le=2, description="Long-term reward set-up (thesis 5.3.2)")
-    test_operations: int = Field(20, ge=1, description="Iteration-test operations per template (and goal)")
+    goal: TrainingGoal = Field(description="A registered goal, or both (SCOUt-H)")
+    iterations: int = Field(defaults.ITERATIONS, ge=0)
+    variation: int = Field(defaults.VARIATION, ge=0, le=2, description="Long-term reward set-up (thesis 5.3.2)")
+    test_operations: int = Field(
+        defaults.TEST_OPERATIONS, ge=1, description="Iteration-test operations per template (and goal)"
+    )
     memory: str = Field(description="Name of the memory this training writes")
     start_from: str | None = Field(None, description="Memory to copy first (additional training)")
     weights: str | None = Field(None, description="Weights file for SCOUt (default: table 4.1)")
@@ -72,44 +96,25 @@ class ControllerEntry(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     label: str = Field(min_length=1, max_length=512)
-    spec: str = Field(description="random, heuristic, heuristic-fh, heuristic-mw or scout")
+    spec: Annotated[str, AfterValidator(_controller_spec)] = Field(
+        description="A registered controller: name or name:argument (scout takes a memory)"
+    )
     memory: str | None = Field(None, description="For scout: the memory name or path")
     weights: str | None = Field(None, description="For scout: a weights name or path")
-    sensors: str | None = Field(None, description="Sensors for this controller only (sensor-set change)")
-
-    @field_validator("sensors")
-    @classmethod
-    def _sensors(cls, value: str | None) -> str | None:
-        if value is not None:
-            resolve_sensors(value)
-        return value
-
-    @field_validator("spec")
-    @classmethod
-    def _spec(cls, value: str) -> str:
-        from scoutsim.controllers.base import CONTROLLERS
-
-        if value.partition(":")[0] not in CONTROLLERS:
-            raise ValueError(f"unknown controller {value!r}; known: {', '.join(CONTROLLERS)}")
-        return value
+    sensors: SensorList | None = Field(None, description="Sensors for this controller only (sensor-set change)")
 
 
 class EvaluateSpec(_Spec):
     kind: Literal["evaluate"] = "evaluate"
-    goal: str
-    worlds: int = Field(200, ge=1, description="Worlds per template")
-    per_world: int = Field(5, ge=1, description="Operations per world")
-    max_actions: int | None = Field(None, ge=1)
+    goal: GoalName
+    worlds: int = Field(defaults.WORLDS, ge=1, description="Worlds per template")
+    per_world: int = Field(defaults.PER_WORLD, ge=1, description="Operations per world")
+    max_actions: int | None = Field(defaults.MAX_ACTIONS, ge=1)
     controllers: tuple[ControllerEntry, ...] = Field(min_length=1)
-
-    @field_validator("goal")
-    @classmethod
-    def _known_goal(cls, value: str) -> str:
-        return _goal(value)
 
     @field_validator("controllers")
     @classmethod
-    def _labels(cls, value):
+    def _labels(cls, value: tuple[ControllerEntry, ...]) -> tuple[ControllerEntry, ...]:
         labels = [c.label for c in value]
         if len(set(labels)) != len(labels):
             raise ValueError("controller labels must be distinct")
@@ -121,31 +126,26 @@ class EvaluateSpec(_Spec):
 
 class TuneSpec(_Spec):
     kind: Literal["tune"] = "tune"
-    goal: str
+    goal: GoalName
     memory: str = Field(description="The memory whose weights are tuned")
     output: str = Field(description="Name of the weights file written")
-    population: int = Field(10, ge=2)
-    generations: int = Field(50, ge=0)
-    mutants: int = Field(5, ge=0)
-    crossovers: int = Field(5, ge=0)
-    elite: int = Field(2, ge=0, description="Fittest individuals that always survive")
-    mutation_probability: float = Field(0.4, ge=0, le=1)
+    population: int = Field(defaults.POPULATION, ge=2)
+    generations: int = Field(defaults.GENERATIONS, ge=0)
+    mutants: int = Field(defaults.MUTANTS, ge=0)
+    crossovers: int = Field(defaults.CROSSOVERS, ge=0)
+    elite: int = Field(defaults.ELITE, ge=0, description="Fittest individuals that always survive")
+    mutation_probability: float = Field(defaults.MUTATION_PROBABILITY, ge=0, le=1)
     operations: dict[str, int] = Field(
-        default_factory=lambda: {"EASY": 25, "MEDIUM": 15, "HARD": 10}, description="Fitness operations per template"
+        default_factory=defaults.tune_operations, description="Fitness operations per template"
     )
-    max_actions: int = Field(75, ge=1, description="Action cap of fitness operations")
-
-    @field_validator("goal")
-    @classmethod
-    def _known_goal(cls, value: str) -> str:
-        return _goal(value)
+    max_actions: int = Field(defaults.TUNE_MAX_ACTIONS, ge=1, description="Action cap of fitness operations")
 
 
 Spec = Annotated[TrainSpec | EvaluateSpec | TuneSpec, Field(discriminator="kind")]
-_ADAPTER = TypeAdapter(Spec)
+_ADAPTER: TypeAdapter[TrainSpec | EvaluateSpec | TuneSpec] = TypeAdapter(Spec)
 
 
-def parse_spec(data: dict) -> TrainSpec | EvaluateSpec | TuneSpec:
+def parse_spec(data: dict[str, Any]) -> TrainSpec | EvaluateSpec | TuneSpec:
     try:
         return _ADAPTER.validate_python(data)
     except ValidationError as exc:

@@ -21,44 +21,43 @@ import io
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
-from scoutsim.agent.body import default_agent
-from scoutsim.agent.sensors import resolve_sensors
+from scoutsim.compose import AgentConfig, Resolver, defaults, simulation
 from scoutsim.controllers.scout.controller import ScoutController
 from scoutsim.controllers.scout.weights import ScoutWeights
-from scoutsim.errors import ScoutError
-from scoutsim.experiments.batch import MEASURES, BatchSettings, averages, plan_operations, run_batch
+from scoutsim.errors import Invalid, ScoutError
+from scoutsim.experiments.batch import MEASURES, OperationSpec, configured, plan_operations, run_batch
+from scoutsim.experiments.goals import training_goals
+from scoutsim.experiments.records import CurveRow, Measures, ResultRow, TrainingProgress, curve_dicts
 from scoutsim.experiments.seeds import derive_seed
-from scoutsim.sim.goals import get_goal
+from scoutsim.experiments.units import ControllerSpec, MemoryRef, controller_factory
 from scoutsim.sim.operation import run_operation
-from scoutsim.sim.rewards import RewardConfig
-from scoutsim.sim.rewards import variation as reward_variation
-from scoutsim.sim.simulation import Simulation
 from scoutsim.store.files import atomic_write_bytes, atomic_write_text
 from scoutsim.store.memory_file import MemoryFile
 from scoutsim.world.builder import build_world
-from scoutsim.world.template import resolve_template
-
-GOALS_FOR = {"find-human": ("find-human",), "map-water": ("map-water",), "both": ("find-human", "map-water")}
 
 
-@dataclass
+@dataclass(frozen=True)
 class TrainingSettings:
-    goal: str = "find-human"
-    iterations: int = 30
-    templates: tuple[str, ...] = ("EASY", "MEDIUM", "HARD")
-    sensors: str = "elevation,water,temperature,decibel"
-    seed: int = 0
-    variation: int = 2
-    test_operations: int = 20
+    goal: str = defaults.GOAL
+    """A registered goal, or "both" (SCOUt-H, `scoutsim.experiments.goals`)."""
+    iterations: int = defaults.ITERATIONS
+    templates: tuple[str, ...] = defaults.TRAINING_TEMPLATES
+    sensors: str = ",".join(defaults.SENSORS)
+    seed: int = defaults.SEED
+    variation: int = defaults.VARIATION
+    test_operations: int = defaults.TEST_OPERATIONS
     weights: ScoutWeights = field(default_factory=ScoutWeights)
 
     def goals(self) -> tuple[str, ...]:
-        if self.goal not in GOALS_FOR:
-            raise ScoutError(f"unknown training goal {self.goal!r}; use find-human, map-water or both")
-        return GOALS_FOR[self.goal]
+        return training_goals(self.goal)
 
-    def identity(self) -> dict:
+    def config(self, goal: str) -> AgentConfig:
+        """The agent, rewards and goal of this training's operations on `goal`."""
+        return configured(AgentConfig, goal=goal, sensors=self.sensors, variation=self.variation)
+
+    def identity(self) -> dict[str, Any]:
         """What must match for a memory file's training to be continued."""
         return {
             "goal": self.goal,
@@ -70,28 +69,39 @@ class TrainingSettings:
             "weights": self.weights.model_dump(),
         }
 
-    def rewards(self) -> RewardConfig:
-        return reward_variation(self.variation)
-
 
 @dataclass
 class Progress:
-    """Callbacks a face uses to show progress."""
+    """Callbacks a face uses to show progress; `iteration` gets each curve row as the
+    dict a face prints or stores."""
 
     start: Callable[[int, int], None] = lambda done, total: None
     operation: Callable[[str], None] = lambda text: None
-    iteration: Callable[[dict], None] = lambda row: None
+    iteration: Callable[[dict[str, Any]], None] = lambda row: None
 
 
-def training_operations(settings: TrainingSettings, iteration: int) -> list[tuple[str, str, int, int]]:
-    """(goal, template, world seed, operation seed) of one iteration's training
-    operations: one per template. The hybrid goal alternates its goals from one
-    iteration to the next (the thesis's SCOUt-H trained 15 of its 30 iterations on
-    Find Human, 5.4)."""
+@dataclass(frozen=True)
+class TrainingOperation:
+    """One training operation: its goal, template, world seed and operation seed."""
+
+    goal: str
+    template: str
+    world_seed: int
+    seed: int
+
+
+Tester = Callable[[Sequence[OperationSpec], list[ControllerSpec], AgentConfig, Callable[[], None]], list[ResultRow]]
+"""`tester(plan, controllers, config, on_operation) -> rows` runs an iteration test."""
+
+
+def training_operations(settings: TrainingSettings, iteration: int) -> list[TrainingOperation]:
+    """One iteration's training operations: one per template. The hybrid goal
+    alternates its goals from one iteration to the next (the thesis's SCOUt-H trained
+    15 of its 30 iterations on Find Human, 5.4)."""
     goals = settings.goals()
     goal = goals[iteration % len(goals)]
     return [
-        (
+        TrainingOperation(
             goal,
             template,
             derive_seed(settings.seed, "train", "world", goal, template, iteration),
@@ -101,7 +111,7 @@ def training_operations(settings: TrainingSettings, iteration: int) -> list[tupl
     ]
 
 
-def iteration_plan(settings: TrainingSettings, iteration: int):
+def iteration_plan(settings: TrainingSettings, iteration: int) -> list[OperationSpec]:
     plan = []
     for goal in settings.goals():
         plan += plan_operations(
@@ -115,14 +125,17 @@ def iteration_plan(settings: TrainingSettings, iteration: int):
     return plan
 
 
-def serial_tester(plan, controllers, settings: BatchSettings, on_operation) -> list[dict]:
+def serial_tester(
+    plan: Sequence[OperationSpec],
+    controllers: list[ControllerSpec],
+    config: AgentConfig,
+    on_operation: Callable[[], None],
+) -> list[ResultRow]:
     """Run an iteration test in this process (backends replace this)."""
-    from scoutsim.experiments.units import controller_factory
-
     return run_batch(
         plan,
         [controller_factory(c) for c in controllers],
-        settings,
+        config,
         labels=[c.label for c in controllers],
         on_operation=on_operation,
     )
@@ -133,137 +146,118 @@ def train(
     memory_path: Path,
     curves_path: Path | None = None,
     progress: Progress | None = None,
-    tester=serial_tester,
-) -> list[dict]:
-    """Train (or continue training) the memory at `memory_path`; return the curves.
-    `tester(plan, controllers, batch_settings, on_operation)` runs iteration tests."""
+    tester: Tester = serial_tester,
+) -> list[dict[str, Any]]:
+    """Train (or continue training) the memory at `memory_path`; return the curves
+    (as the dicts faces print and store). `tester` runs the iteration tests."""
     progress = progress or Progress()
     if settings.iterations < 0:
-        raise ScoutError("iterations must be 0 or more")
-    templates = {name: resolve_template(name) for name in settings.templates}
-    agent = default_agent(resolve_sensors(settings.sensors))
-    sensors = tuple(s.name for s in agent.sensors)
+        raise Invalid("iterations must be 0 or more")
+    configs = {goal: settings.config(goal) for goal in settings.goals()}
+    resolver = Resolver()
+    templates = {name: resolver.template(name) for name in settings.templates}
     memory_file = MemoryFile(memory_path)
-    state = memory_file.progress().get("training")
-    if state is None:
-        if memory_file.info()["sars"]:
-            state = {"settings": settings.identity(), "iterations_done": 0, "operations_done": 0, "curves": []}
-            state["settings"]["continued_from_existing_memory"] = True
-        else:
-            state = {"settings": settings.identity(), "iterations_done": 0, "operations_done": 0, "curves": []}
-    else:
-        recorded = {k: v for k, v in state["settings"].items() if k != "continued_from_existing_memory"}
-        if recorded != settings.identity():
-            differing = sorted(k for k in settings.identity() if recorded.get(k) != settings.identity()[k])
-            raise ScoutError(
-                f"memory file {memory_path} was trained with other settings ({', '.join(differing)}); "
-                "continue with the same settings or train a new memory file"
-            )
-    rewards = settings.rewards()
+    state = resumed_progress(settings, memory_file, memory_path)
+    sensors = next(iter(configs.values())).sensors
     controller = ScoutController(memory_file.load(), settings.weights, sensors, training=True)
-    operations_per_iteration = len(training_operations(settings, 0))
-    test_operations = len(iteration_plan(settings, 0)) * 2
-    total = settings.iterations * (operations_per_iteration + test_operations)
-    done = min(state["iterations_done"], settings.iterations) * (operations_per_iteration + test_operations)
-    done += state["operations_done"] if state["iterations_done"] < settings.iterations else 0
-    progress.start(done, total)
-    curves = list(state["curves"])
-    for iteration in range(state["iterations_done"], settings.iterations):
-        operations = training_operations(settings, iteration)
-        first = state["operations_done"] if iteration == state["iterations_done"] else 0
-        for number, (goal, template, world_seed, seed) in enumerate(operations):
+    per_iteration = len(training_operations(settings, 0)) + len(iteration_plan(settings, 0)) * 2
+    done = min(state.iterations_done, settings.iterations) * per_iteration
+    done += state.operations_done if state.iterations_done < settings.iterations else 0
+    progress.start(done, settings.iterations * per_iteration)
+    curves = list(state.curves)
+    for iteration in range(state.iterations_done, settings.iterations):
+        first = state.operations_done if iteration == state.iterations_done else 0
+        for number, operation in enumerate(training_operations(settings, iteration)):
             if number < first:
                 continue
-            world = build_world(templates[template], world_seed)
-            sim = Simulation(world, agent, get_goal(goal), seed=seed, rewards=rewards)
-            run_operation(sim, controller)
-            batches = [
-                (
-                    batch,
-                    {
-                        "goal": goal,
-                        "template": template,
-                        "sensors": sensors,
-                        "source": {"iteration": iteration, "operation": number, "seed": seed},
-                    },
-                )
-                for batch in controller.take_new_sars()
-            ]
-            memory_file.append(
-                batches,
-                progress={
-                    "training": {
-                        "settings": state["settings"],
-                        "iterations_done": iteration,
-                        "operations_done": number + 1,
-                        "curves": curves,
-                    }
-                },
-            )
-            progress.operation(f"iteration {iteration + 1}: trained on {template} ({goal})")
+            world = build_world(templates[operation.template], operation.world_seed)
+            run_operation(simulation(configs[operation.goal], world, operation.seed), controller)
+            record = TrainingProgress(state.settings, iteration, number + 1, tuple(curves))
+            memory_file.append(_new_batches(controller, operation, sensors, iteration, number), _progress(record))
+            progress.operation(f"iteration {iteration + 1}: trained on {operation.template} ({operation.goal})")
         row = iteration_test(settings, iteration, controller, progress, tester)
         curves.append(row)
-        memory_file.append(
-            [],
-            progress={
-                "training": {
-                    "settings": state["settings"],
-                    "iterations_done": iteration + 1,
-                    "operations_done": 0,
-                    "curves": curves,
-                }
-            },
-        )
+        memory_file.append([], _progress(TrainingProgress(state.settings, iteration + 1, 0, tuple(curves))))
         if curves_path is not None:
             write_curves(curves, curves_path)
-        progress.iteration(row)
+        progress.iteration(row.to_dict())
     if curves_path is not None and curves:
         write_curves(curves, curves_path)
-    return curves
+    return curve_dicts(curves)
+
+
+def resumed_progress(settings: TrainingSettings, memory_file: MemoryFile, memory_path: Path) -> TrainingProgress:
+    """Where the memory file's training stands; a fresh start for a new memory. A
+    memory trained with other settings cannot be continued."""
+    stored = memory_file.progress().get("training")
+    if stored is None:
+        identity = settings.identity()
+        if memory_file.info()["sars"]:
+            identity["continued_from_existing_memory"] = True
+        return TrainingProgress(identity)
+    state = TrainingProgress.from_dict(stored)
+    recorded = {k: v for k, v in state.settings.items() if k != "continued_from_existing_memory"}
+    if recorded != settings.identity():
+        differing = sorted(k for k in settings.identity() if recorded.get(k) != settings.identity()[k])
+        raise ScoutError(
+            f"memory file {memory_path} was trained with other settings ({', '.join(differing)}); "
+            "continue with the same settings or train a new memory file"
+        )
+    return state
+
+
+def _progress(record: TrainingProgress) -> dict[str, Any]:
+    return {"training": record.to_dict()}
+
+
+def _new_batches(
+    controller: ScoutController, operation: TrainingOperation, sensors: tuple[str, ...], iteration: int, number: int
+) -> list[tuple[Any, dict[str, Any]]]:
+    """The SARs the operation selected, with the metadata the memory file keeps."""
+    source = {"iteration": iteration, "operation": number, "seed": operation.seed}
+    meta = {"goal": operation.goal, "template": operation.template, "sensors": sensors, "source": source}
+    return [(batch, meta) for batch in controller.take_new_sars()]
 
 
 def iteration_test(
-    settings: TrainingSettings, iteration: int, trained: ScoutController, progress: Progress, tester=serial_tester
-) -> dict:
+    settings: TrainingSettings,
+    iteration: int,
+    trained: ScoutController,
+    progress: Progress,
+    tester: Tester = serial_tester,
+) -> CurveRow:
     """The iteration test: SCOUt with the current memory (no learning) and Random on
     the same operations; the four averages of each and their differences."""
-    from scoutsim.experiments.units import ControllerSpec, MemoryRef
-
+    weights = settings.weights.model_dump()
     controllers = [
-        ControllerSpec(
-            "scout", "scout", memory=MemoryRef.from_memory(trained.memory), weights=settings.weights.model_dump()
-        ),
+        ControllerSpec("scout", "scout", memory=MemoryRef.from_memory(trained.memory), weights=weights),
         ControllerSpec("random", "random"),
     ]
-    batch = BatchSettings(sensors=settings.sensors, rewards=settings.rewards())
     rows = tester(
         iteration_plan(settings, iteration),
         controllers,
-        batch,
+        settings.config(settings.goals()[0]),
         lambda: progress.operation(f"iteration {iteration + 1}: testing"),
     )
-    means = {entry["controller"]: entry for entry in averages(rows, keys=("controller",))}
-    row = {"iteration": iteration + 1, "memory_sars": trained.memory.size}
-    for measure in MEASURES:
-        row[f"scout_{measure}"] = means["scout"][measure]
-        row[f"random_{measure}"] = means["random"][measure]
-        row[f"difference_{measure}"] = means["scout"][measure] - means["random"][measure]
-    return row
+    scout = Measures.mean([r for r in rows if r.controller == "scout"])
+    random = Measures.mean([r for r in rows if r.controller == "random"])
+    return CurveRow.of(iteration + 1, trained.memory.size, scout, random)
 
 
-def write_curves(curves: Sequence[dict], path: Path) -> None:
+def write_curves(curves: Sequence[CurveRow], path: Path) -> None:
     """The curves as CSV at `path` (.csv) and a PNG plot beside it (.png)."""
     path = Path(path)
     csv_path = path.with_suffix(".csv")
+    rows = curve_dicts(curves)
     buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=list(curves[0]))
+    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]))
     writer.writeheader()
-    writer.writerows(curves)
+    writer.writerows(rows)
     atomic_write_text(csv_path, buffer.getvalue())
     atomic_write_bytes(path.with_suffix(".png"), plot_curves(curves))
 
 
-def plot_curves(curves: Sequence[dict], title: str = "SCOUt training: iteration tests") -> bytes:
+def plot_curves(curves: Sequence[CurveRow], title: str = "SCOUt training: iteration tests") -> bytes:
     """Figures 5.3-5.10: each measure per iteration for SCOUt and Random, and the
     difference, as PNG bytes."""
     import matplotlib
@@ -271,7 +265,7 @@ def plot_curves(curves: Sequence[dict], title: str = "SCOUt training: iteration 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    iterations = [row["iteration"] for row in curves]
+    iterations = [row.iteration for row in curves]
     labels = {
         "goal_completion": "goal completion (%)",
         "actions": "actions",
@@ -280,9 +274,9 @@ def plot_curves(curves: Sequence[dict], title: str = "SCOUt training: iteration 
     }
     figure, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
     for axis, measure in zip(axes.ravel(), MEASURES):
-        axis.plot(iterations, [r[f"scout_{measure}"] for r in curves], marker="o", ms=3, label="SCOUt")
-        axis.plot(iterations, [r[f"random_{measure}"] for r in curves], marker="s", ms=3, label="Random")
-        axis.plot(iterations, [r[f"difference_{measure}"] for r in curves], ls="--", label="SCOUt − Random")
+        axis.plot(iterations, [getattr(r.scout, measure) for r in curves], marker="o", ms=3, label="SCOUt")
+        axis.plot(iterations, [getattr(r.random, measure) for r in curves], marker="s", ms=3, label="Random")
+        axis.plot(iterations, [getattr(r.difference, measure) for r in curves], ls="--", label="SCOUt − Random")
         axis.axhline(0.0, color="grey", lw=0.5)
         axis.set_title(labels[measure])
         axis.grid(alpha=0.3)

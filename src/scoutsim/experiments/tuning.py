@@ -20,10 +20,13 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from scoutsim.compose import defaults
 from scoutsim.controllers.scout.weights import GENOME, ScoutWeights
+from scoutsim.experiments.records import GAEntry, GAState, ResultRow, Row, value
 from scoutsim.experiments.seeds import derive_seed
 
 GENES = len(GENOME)
@@ -33,14 +36,14 @@ MUTATION_STEP = np.array([15.0 if name == "minimum_similar_states" else 0.5 for 
 
 @dataclass(frozen=True)
 class GASettings:
-    population: int = 10
-    generations: int = 50
-    mutants: int = 5
-    crossovers: int = 5
-    elite: int = 2
-    mutation_probability: float = 0.4
-    max_actions: int = 75
-    seed: int = 0
+    population: int = defaults.POPULATION
+    generations: int = defaults.GENERATIONS
+    mutants: int = defaults.MUTANTS
+    crossovers: int = defaults.CROSSOVERS
+    elite: int = defaults.ELITE
+    mutation_probability: float = defaults.MUTATION_PROBABILITY
+    max_actions: int = defaults.TUNE_MAX_ACTIONS
+    seed: int = defaults.SEED
 
 
 def genome_weights(genome: Sequence[float], base: ScoutWeights | None = None) -> ScoutWeights:
@@ -52,12 +55,13 @@ def weights_genome(weights: ScoutWeights) -> np.ndarray:
     return np.array([getattr(weights, name) for name in GENOME], dtype=float)
 
 
-def fitness(rows: Sequence[dict], max_actions: int = 75) -> float:
+def fitness(rows: Sequence[ResultRow | Row], max_actions: int = defaults.TUNE_MAX_ACTIONS) -> float:
+    """SPEC's fitness of an individual over its operations' rows (records or dicts)."""
     n = len(rows)
-    actions = sum(r["actions"] for r in rows) / n
-    health = sum(r["remaining_health"] for r in rows) / n
-    energy = sum(r["remaining_energy"] for r in rows) / n
-    goal = sum(r["goal_completion"] for r in rows) / n
+    actions = sum(value(r, "actions") for r in rows) / n
+    health = sum(value(r, "remaining_health") for r in rows) / n
+    energy = sum(value(r, "remaining_energy") for r in rows) / n
+    goal = sum(value(r, "goal_completion") for r in rows) / n
     return ((max_actions - actions) / max_actions + health / 100 + energy / 100 + 7 * goal / 100) / 10
 
 
@@ -130,56 +134,69 @@ Evaluate = Callable[[int, np.ndarray], np.ndarray]
 """evaluate(generation, genomes) -> fitness per genome."""
 
 
-def run_ga(
+def evolve(
     settings: GASettings,
     evaluate: Evaluate,
-    state: dict | None = None,
-    checkpoint: Callable[[dict], None] = lambda state: None,
-    on_generation: Callable[[dict], None] = lambda entry: None,
-) -> dict:
+    state: GAState | None = None,
+    checkpoint: Callable[[GAState], None] = lambda state: None,
+    on_generation: Callable[[GAEntry], None] = lambda entry: None,
+) -> GAState:
     """Run (or resume from `state`) the GA; `checkpoint(state)` after every
     generation. The state holds the population, its fitness and the history."""
     if state is None:
         population = initial_population(settings)
         scores = evaluate(0, population)
-        state = {
-            "generation": 0,
-            "population": population.tolist(),
-            "fitness": scores.tolist(),
-            "history": [_entry(0, population, scores)],
-        }
+        state = _state(0, population, scores, (_entry(0, population, scores),))
         checkpoint(state)
-        on_generation(state["history"][-1])
-    while state["generation"] < settings.generations:
-        generation = state["generation"] + 1
-        population = np.array(state["population"])
-        scores = np.array(state["fitness"])
+        on_generation(state.history[-1])
+    while state.generation < settings.generations:
+        generation = state.generation + 1
+        population = np.array(state.population)
+        scores = np.array(state.fitness)
         everyone = np.concatenate([population, offspring(settings, generation, population, scores)])
         everyone_scores = evaluate(generation, everyone)
         keep = survivors(settings, generation, everyone_scores)
-        population, scores = everyone[keep], everyone_scores[keep]
-        state = {
-            "generation": generation,
-            "population": population.tolist(),
-            "fitness": scores.tolist(),
-            "history": state["history"] + [_entry(generation, everyone, everyone_scores)],
-        }
+        history = (*state.history, _entry(generation, everyone, everyone_scores))
+        state = _state(generation, everyone[keep], everyone_scores[keep], history)
         checkpoint(state)
-        on_generation(state["history"][-1])
+        on_generation(state.history[-1])
     return state
 
 
-def _entry(generation: int, genomes: np.ndarray, scores: np.ndarray) -> dict:
+def run_ga(
+    settings: GASettings,
+    evaluate: Evaluate,
+    state: dict[str, Any] | None = None,
+    checkpoint: Callable[[dict[str, Any]], None] = lambda state: None,
+    on_generation: Callable[[dict[str, Any]], None] = lambda entry: None,
+) -> dict[str, Any]:
+    """`evolve` with the state and history entries as their stored dicts."""
+    final = evolve(
+        settings,
+        evaluate,
+        GAState.from_dict(state) if state is not None else None,
+        lambda s: checkpoint(s.to_dict()),
+        lambda e: on_generation(e.to_dict()),
+    )
+    return final.to_dict()
+
+
+def _state(generation: int, population: np.ndarray, scores: np.ndarray, history: tuple[GAEntry, ...]) -> GAState:
+    genomes = tuple(tuple(genome) for genome in population.tolist())
+    return GAState(generation, genomes, tuple(scores.tolist()), history)
+
+
+def _entry(generation: int, genomes: np.ndarray, scores: np.ndarray) -> GAEntry:
     best = int(np.argmax(scores))
-    return {
-        "generation": generation,
-        "best_fitness": float(scores[best]),
-        "mean_fitness": float(scores.mean()),
-        "evaluated": len(scores),
-        "best_genome": genomes[best].tolist(),
-    }
+    return GAEntry(
+        generation=generation,
+        best_fitness=float(scores[best]),
+        mean_fitness=float(scores.mean()),
+        evaluated=len(scores),
+        best_genome=tuple(genomes[best].tolist()),
+    )
 
 
-def best_weights(state: dict) -> ScoutWeights:
-    scores = np.array(state["fitness"])
-    return genome_weights(np.array(state["population"])[int(np.argmax(scores))])
+def best_weights(state: GAState) -> ScoutWeights:
+    scores = np.array(state.fitness)
+    return genome_weights(np.array(state.population)[int(np.argmax(scores))])

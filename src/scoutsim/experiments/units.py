@@ -1,10 +1,11 @@
 """Work units: the pieces a batch of operations is split into for a backend.
 
 A unit names its operations (OperationSpec), the controllers to run on each, and
-the batch settings; a worker builds each world once and runs every controller on
-the identical operation. Units are plain picklable data, so a process pool and a
-Ray cluster run the same code (`run_unit`) on them; the rows of a batch are the
-rows of its units in unit order, whatever ran them.
+the agent's configuration (a `compose.AgentConfig`); a worker builds each world once
+and runs every controller on the identical operation. Units are plain picklable
+data, so a process pool and a Ray cluster run the same code (`run_unit`) on them;
+the rows of a batch (`ResultRow`s) are the rows of its units in unit order,
+whatever ran them.
 
 A SCOUt controller's memory travels as a `MemoryRef`: a file path (loaded once per
 worker process and kept while the file is unchanged), an in-memory `Memory`
@@ -16,17 +17,19 @@ from __future__ import annotations
 
 import hashlib
 from collections import OrderedDict
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from scoutsim.compose import AgentConfig
 from scoutsim.controllers.base import Controller, ControllerContext, make_controller
 from scoutsim.controllers.scout.controller import ScoutController
 from scoutsim.controllers.scout.kernel import PreparedMemory
 from scoutsim.controllers.scout.memory import Memory
 from scoutsim.controllers.scout.weights import ScoutWeights
-from scoutsim.experiments.batch import BatchSettings, OperationSpec, run_batch
+from scoutsim.experiments.batch import OperationSpec, run_batch, with_sensors
+from scoutsim.experiments.records import ResultRow
 from scoutsim.world.template import parse_template
 
 
@@ -70,8 +73,8 @@ class WorkUnit:
     index: int
     operations: list[OperationSpec]
     controllers: list[ControllerSpec]
-    settings: BatchSettings
-    templates: dict[str, dict] = field(default_factory=dict)
+    config: AgentConfig
+    templates: dict[str, dict[str, Any]] = field(default_factory=dict)
     """Template JSON by name for templates that are not built in (files, saved)."""
 
 
@@ -85,25 +88,36 @@ def prepared_memory(ref: MemoryRef) -> PreparedMemory:
     if cached is not None:
         _PREPARED.move_to_end(ref.key)
         return cached
-    if ref.memory is not None:
-        memory = ref.memory
-    elif ref.object_ref is not None:
-        import ray
-
-        memory = ray.get(ref.object_ref)
-    else:
-        from scoutsim.store.memory_file import MemoryFile
-
-        memory = MemoryFile(ref.path, create=False).load()
-    cached = PreparedMemory(memory)
+    cached = PreparedMemory(load_memory(ref))
     _PREPARED[ref.key] = cached
     while len(_PREPARED) > _PREPARED_LIMIT:
         _PREPARED.popitem(last=False)
     return cached
 
 
-def controller_factory(spec: ControllerSpec):
+def load_memory(ref: MemoryRef) -> Memory:
+    """The memory `ref` refers to: in memory, in the Ray object store, or in a file."""
+    if ref.memory is not None:
+        return ref.memory
+    if ref.object_ref is not None:
+        import ray
+
+        memory: Memory = ray.get(ref.object_ref)
+        return memory
+    from scoutsim.store.memory_file import MemoryFile
+
+    if ref.path is None:
+        raise ValueError(f"memory reference {ref.key!r} holds no memory")
+    return MemoryFile(ref.path, create=False).load()
+
+
+ControllerFactory = Callable[[ControllerContext], Controller]
+
+
+def controller_factory(spec: ControllerSpec) -> ControllerFactory:
     if spec.spec == "scout":
+        if spec.memory is None:
+            raise ValueError(f"controller {spec.label!r}: scout needs a memory")
         prepared = prepared_memory(spec.memory)
         weights = ScoutWeights.model_validate(spec.weights) if spec.weights else ScoutWeights()
 
@@ -114,10 +128,10 @@ def controller_factory(spec: ControllerSpec):
     return lambda context: make_controller(spec.spec, context)
 
 
-def run_unit(unit: WorkUnit) -> list[dict]:
+def run_unit(unit: WorkUnit) -> list[ResultRow]:
     """Every controller of the unit on every one of its operations -> rows."""
     templates = {name: parse_template(data) for name, data in unit.templates.items()}
-    rows: list[dict] = []
+    rows: list[ResultRow] = []
     groups: list[tuple[str | None, list[ControllerSpec]]] = []
     for spec in unit.controllers:
         if groups and groups[-1][0] == spec.sensors:
@@ -126,11 +140,10 @@ def run_unit(unit: WorkUnit) -> list[dict]:
             groups.append((spec.sensors, [spec]))
     if len(groups) == 1:
         sensors, specs = groups[0]
-        settings = unit.settings if sensors is None else _with_sensors(unit.settings, sensors)
         return run_batch(
             unit.operations,
             [controller_factory(s) for s in specs],
-            settings,
+            with_sensors(unit.config, sensors),
             labels=[s.label for s in specs],
             templates=templates,
         )
@@ -138,19 +151,14 @@ def run_unit(unit: WorkUnit) -> list[dict]:
     # (operation, controller) order of the single-group case
     for operation in unit.operations:
         for sensors, specs in groups:
-            settings = unit.settings if sensors is None else _with_sensors(unit.settings, sensors)
             rows += run_batch(
                 [operation],
                 [controller_factory(s) for s in specs],
-                settings,
+                with_sensors(unit.config, sensors),
                 labels=[s.label for s in specs],
                 templates=templates,
             )
     return rows
-
-
-def _with_sensors(settings: BatchSettings, sensors: str) -> BatchSettings:
-    return BatchSettings(sensors=sensors, rewards=settings.rewards, max_actions=settings.max_actions)
 
 
 def split(operations: Sequence[OperationSpec], size: int) -> list[list[OperationSpec]]:
