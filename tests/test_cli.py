@@ -61,6 +61,9 @@ COMMANDS = [
     ["baseline", "train"],
     ["serve"],
     ["template", "random"],
+    ["rules"],
+    ["rules", "list"],
+    ["rules", "show"],
 ]
 
 

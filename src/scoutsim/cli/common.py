@@ -17,6 +17,7 @@ from scoutsim.errors import Invalid, ScoutError
 if TYPE_CHECKING:
     from scoutsim.compose import Resolver
     from scoutsim.experiments.runner import RunContext
+    from scoutsim.rules import Rules
     from scoutsim.store.workspace import Workspace
     from scoutsim.world.world import World
 
@@ -39,10 +40,15 @@ def resolver(ctx: typer.Context, files: bool = True) -> Resolver:
 
 
 def load_world(
-    ctx: typer.Context, file: Path | None, template: str | None, seed: int | None, saved: str | None = None
+    ctx: typer.Context,
+    file: Path | None,
+    template: str | None,
+    seed: int | None,
+    saved: str | None = None,
+    rules: Rules | None = None,
 ) -> World:
-    """The world one of a world file, a template (built with `seed`, default 0) or a
-    saved world's name gives."""
+    """The world one of a world file, a template (built with `seed`, default 0, under
+    `rules`) or a saved world's name gives."""
     from scoutsim.compose import defaults
     from scoutsim.world import World, build_world
 
@@ -53,7 +59,14 @@ def load_world(
     if saved is not None:
         return resolver(ctx, files=False).world(saved)
     assert template is not None
-    return build_world(resolver(ctx).template(template), defaults.SEED if seed is None else seed)
+    return build_world(resolver(ctx).template(template), defaults.SEED if seed is None else seed, rules)
+
+
+def parse_rules(profile: str, overrides: list[str]) -> Rules:
+    """`--rules PROFILE` with its `--rule CODE=on|off` overrides."""
+    from scoutsim.rules import Rules
+
+    return Rules.parse(profile, overrides)
 
 
 def write_file(path: Path, text: str) -> None:

@@ -69,6 +69,27 @@ def _field_default(model: type, name: str) -> tuple[Any, str | None]:
     raise KeyError(f"{model.__name__} has no field {name!r}")
 
 
+RULES_HELP = (
+    "Rule set: thesis (the thesis's text, the default) or scout-2018 (how the thesis's 2018 software "
+    "behaved); see scout rules list."
+)
+RULE_HELP = "Turn one switch of the rule set on or off, e.g. W6=off (repeat for more)."
+
+
+def rules() -> Any:
+    return typer.Option("thesis", "--rules", help=RULES_HELP)
+
+
+def rule() -> Any:
+    return typer.Option([], "--rule", help=RULE_HELP, metavar="CODE=on|off")
+
+
+def any_memory_rules() -> Any:
+    return typer.Option(
+        False, "--any-memory-rules", help="Run a SCOUt memory trained under other rules (refused otherwise)."
+    )
+
+
 def backend(extra: str = "") -> Any:
     return typer.Option("local", "--backend", help=BACKEND_HELP + extra)
 

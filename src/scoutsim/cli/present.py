@@ -64,6 +64,34 @@ def operation_table(summary: Mapping[str, Any], world_name: str, seed: int, cont
     table.add_row("remaining energy", f"{summary['remaining_energy']:.2f}")
     table.add_row("ended by", summary["end_reason"])
     table.add_row("long-term reward", f"{summary['long_term_reward']:.4f}")
+    if summary.get("rules", "thesis") != "thesis":
+        table.add_row("rules", str(summary["rules"]))
+    return table
+
+
+# ---------------- rule sets ----------------
+
+
+def rules_table(profiles: Mapping[str, str], switches: Sequence[Mapping[str, Any]]) -> Table:
+    table = Table("switch", "title", "what it does", *profiles, title="rule switches (shared/RULES-2018.md)")
+    for s in switches:
+        table.add_row(s["code"], s["title"], s["description"], *("on" if p in s["profiles"] else "" for p in profiles))
+    return table
+
+
+def rule_set_table(rules: Any) -> Table:
+    from scoutsim.rules import SWITCHES
+
+    table = Table("switch", "title", "state", title=f"rule set {rules.label()}")
+    for switch in SWITCHES.values():
+        table.add_row(switch.code, switch.title, "on" if rules.on(switch.code) else "off")
+    return table
+
+
+def key_value_table(data: Mapping[str, Any], title: str) -> Table:
+    table = Table(show_header=False, title=title)
+    for key, value in data.items():
+        table.add_row(key, str(value))
     return table
 
 
@@ -123,6 +151,7 @@ def memory_table(info: Mapping[str, Any], title: str) -> Table:
     table.add_row("format", f"{info['format']} version {info['version']}")
     table.add_row("SARs", f"{info['sars']} in {info['batches']} operation(s)")
     table.add_row("elements", ", ".join(info["elements"]) or "-")
+    table.add_row("rules", info.get("rules", {}).get("label", "thesis"))
     for label, key in (
         ("goals", "goals"),
         ("templates", "templates"),

@@ -43,18 +43,29 @@ def run(
         help="Long-term reward: 2 (goal weight 1.5, default), 1 (goal weight 1, none at "
         "health 0) or 0 (the thesis's original, goal weight 1).",
     ),
+    rules: str = options.rules(),
+    rule: list[str] = options.rule(),
+    any_memory_rules: bool = options.any_memory_rules(),
     log: Path | None = typer.Option(None, "--log", help="Write the full event log (JSON) here."),
     save: str | None = typer.Option(None, "--save", help="Save the operation log in the workspace under this name."),
     force: bool = options.force("Replace a saved operation of the same name."),
     as_json: bool = options.as_json("Print one JSON object instead of a table."),
 ) -> None:
     """Run one operation and print goal completion (%), actions, remaining health and energy."""
+    rule_set = common.parse_rules(rules, rule)
     config = OperationConfig.of(
-        goal=goal, sensors=sensors, seed=seed, variation=variation, max_actions=max_actions, controller=controller
+        goal=goal,
+        sensors=sensors,
+        seed=seed,
+        variation=variation,
+        max_actions=max_actions,
+        controller=controller,
+        rules=rule_set,
+        any_memory_rules=any_memory_rules,
     )
     if template is None and world_file is None and saved_world is None:
         template = defaults.TEMPLATE
-    world = common.load_world(ctx, world_file, template, seed, saved_world)
+    world = common.load_world(ctx, world_file, template, seed, saved_world, rule_set)
     result = build_operation(config, common.resolver(ctx), world=world).run()
     if log is not None or save is not None:
         body = result.to_log(world)
@@ -64,6 +75,7 @@ def run(
             common.workspace(ctx).save("operation", save, body, result.entry_summary, overwrite=force)
     metadata = result.metadata
     summary = {**result.summary, **{k: metadata[k] for k in ("template", "seed", "goal", "controller", "sensors")}}
+    summary["rules"] = rule_set.label()
     if as_json:
         present.echo_json(summary)
         return

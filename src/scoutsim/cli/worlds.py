@@ -32,11 +32,13 @@ def world_build(
     output: Path | None = typer.Option(None, "--output", "-o", help="Write the world JSON here."),
     save: str | None = typer.Option(None, "--save", help="Save the world in the workspace under this name."),
     force: bool = options.force("Replace a saved world of the same name."),
+    rules: str = options.rules(),
+    rule: list[str] = options.rule(),
 ) -> None:
-    """Build a world from a template and a seed."""
+    """Build a world from a template and a seed (under a rule set's world switches)."""
     from scoutsim.world import build_world
 
-    world = build_world(common.resolver(ctx).template(template), seed)
+    world = build_world(common.resolver(ctx).template(template), seed, common.parse_rules(rules, rule))
     if output is None and save is None:
         typer.echo(world.to_json(), nl=False)
         return
