@@ -31,6 +31,7 @@ RESULT = {
     "remaining_health": 87.5,
     "remaining_energy": 61.23456789,
     "end_reason": "goal",
+    "rules": "scout-2018",
 }
 
 CURVE = {
@@ -74,6 +75,11 @@ def test_a_result_row_round_trips_with_its_keys_in_stored_order():
     assert row.controller == "SCOUt-FH" and row.actions == 42 and row.world_seed == 2654435761
     assert same(row.to_dict(), RESULT)
     assert tuple(row.to_dict()) == CSV_COLUMNS
+
+
+def test_a_row_stored_before_rule_sets_ran_under_the_thesis_rules():
+    old = {k: v for k, v in RESULT.items() if k != "rules"}
+    assert ResultRow.from_dict(old).rules == "thesis"
 
 
 def test_a_result_row_needs_every_field():

@@ -19,6 +19,7 @@ from scoutsim.controllers.base import Controller, ControllerContext, make_contro
 from scoutsim.errors import Invalid
 from scoutsim.experiments.records import MEASURES, Measures, ResultRow, Row, value
 from scoutsim.experiments.seeds import derive_seed
+from scoutsim.rules import Rules
 from scoutsim.sim.operation import run_operation
 from scoutsim.world.builder import build_world
 from scoutsim.world.template import TemplateBase
@@ -119,7 +120,7 @@ def run_batch(
         if labels is not None
         else [c if isinstance(c, str) else f"controller-{i}" for i, c in enumerate(controllers)]
     )
-    worlds = _Worlds(templates)
+    worlds = _Worlds(templates, config.rules)
     configs: dict[str, AgentConfig] = {}
     rows = []
     for spec in plan:
@@ -131,7 +132,7 @@ def run_batch(
         for label, source in zip(labels, controllers):
             controller = make_controller(source, context) if isinstance(source, str) else source(context)
             summary = run_operation(simulation(operation, world, spec.seed), controller).summary
-            rows.append(_row(label, spec, summary))
+            rows.append(_row(label, spec, summary, operation.rules.label()))
             if on_operation is not None:
                 on_operation()
     return rows
@@ -141,8 +142,9 @@ class _Worlds:
     """The world of each planned operation, built once: the operations of one world
     are consecutive, so only the current world is kept (memory stays flat)."""
 
-    def __init__(self, templates: dict[str, TemplateBase] | None) -> None:
+    def __init__(self, templates: dict[str, TemplateBase] | None, rules: Rules) -> None:
         self._templates = dict(templates or {})
+        self._rules = rules
         self._resolver = Resolver()
         self._key: tuple[str, int] | None = None
         self._world: World | None = None
@@ -153,11 +155,11 @@ class _Worlds:
             template = self._templates.get(spec.template)
             if template is None:
                 template = self._templates[spec.template] = self._resolver.template(spec.template)
-            self._key, self._world = key, build_world(template, spec.world_seed)
+            self._key, self._world = key, build_world(template, spec.world_seed, self._rules)
         return self._world
 
 
-def _row(label: str, spec: OperationSpec, summary: dict[str, Any]) -> ResultRow:
+def _row(label: str, spec: OperationSpec, summary: dict[str, Any], rules: str) -> ResultRow:
     return ResultRow(
         controller=label,
         goal=spec.goal,
@@ -171,6 +173,7 @@ def _row(label: str, spec: OperationSpec, summary: dict[str, Any]) -> ResultRow:
         remaining_health=summary["remaining_health"],
         remaining_energy=summary["remaining_energy"],
         end_reason=summary["end_reason"],
+        rules=rules,
     )
 
 

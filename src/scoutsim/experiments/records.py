@@ -59,13 +59,17 @@ class ResultRow:
     remaining_health: float
     remaining_energy: float
     end_reason: str
+    rules: str = "thesis"
+    """The label of the rule set the operation ran under."""
 
     def to_dict(self) -> dict[str, Any]:
         return {name: getattr(self, name) for name in COLUMNS}
 
     @classmethod
     def from_dict(cls, data: Row) -> ResultRow:
-        return cls(**{name: data[name] for name in COLUMNS})
+        """A row from its dict; a row stored before rule sets existed ran under the thesis's."""
+        fields_ = {name: data[name] for name in COLUMNS if name != "rules"}
+        return cls(**fields_, rules=data.get("rules", "thesis"))
 
 
 COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(ResultRow))

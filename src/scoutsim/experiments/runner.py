@@ -21,7 +21,7 @@ import numpy as np
 
 from scoutsim.compose import AgentConfig, BatchConfig, Resolver
 from scoutsim.controllers.scout.weights import ScoutWeights
-from scoutsim.errors import ScoutError
+from scoutsim.errors import Invalid, ScoutError
 from scoutsim.experiments.backends import Backend
 from scoutsim.experiments.batch import OperationSpec, averages, configured, plan_operations
 from scoutsim.experiments.records import GAEntry, GAState, ResultRow
@@ -30,6 +30,7 @@ from scoutsim.experiments.specs import EvaluateSpec, TrainSpec, TuneSpec
 from scoutsim.experiments.training import Progress, Tester, TrainingSettings, train
 from scoutsim.experiments.units import ControllerSpec, MemoryRef, WorkUnit, split
 from scoutsim.progress import ProgressReporter
+from scoutsim.rules import Rules
 from scoutsim.store.memory_file import MemoryFile
 from scoutsim.store.workspace import Workspace
 
@@ -160,6 +161,18 @@ def batch_tester(ctx: RunContext, description: str) -> Tester:
 # ----------------------------- evaluate -----------------------------
 
 
+def check_memory_rules(path: Path, rules: Rules, allowed: bool, label: str) -> None:
+    """Refuse a memory trained under other rules than the evaluation's, unless allowed."""
+    from scoutsim.store.memory_file import MemoryFile
+
+    trained = MemoryFile(path, create=False).rules()
+    if trained != rules and not allowed:
+        raise Invalid(
+            f"controller {label!r}: memory {str(path)!r} was trained under the rules {trained.label()!r} and the "
+            f"evaluation runs under {rules.label()!r}; train one under these rules or allow any memory's rules"
+        )
+
+
 def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[ControllerSpec], dict[str, str]]:
     controllers, inputs = [], {}
     for entry in spec.controllers:
@@ -171,6 +184,7 @@ def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[Controll
                     f"controller {entry.label!r}: memory {str(path)!r} does not exist "
                     "(train it first, e.g. with its train spec)"
                 )
+            check_memory_rules(path, spec.rules, spec.any_memory_rules, entry.label)
             memory = MemoryRef.from_path(path)
             inputs[f"memory:{entry.memory}"] = _memory_fingerprint(path)
         if entry.spec.startswith("sb3:"):
@@ -202,6 +216,7 @@ def run_evaluate(spec: EvaluateSpec, ctx: RunContext) -> list[dict[str, Any]]:
         worlds=spec.worlds,
         per_world=spec.per_world,
         seed=spec.seed,
+        rules=spec.rules,
     )
     plan = plan_operations(config.seed, "evaluate", config.goal, config.templates, config.worlds, config.per_world)
     templates = _templates_json(spec.templates)
@@ -243,6 +258,7 @@ def run_train(spec: TrainSpec, ctx: RunContext) -> list[dict[str, Any]]:
         variation=spec.variation,
         test_operations=spec.test_operations,
         weights=weights,
+        rules=spec.rules,
     )
     progress = ctx.progress
 
@@ -351,7 +367,9 @@ def fitness_evaluator(spec: TuneSpec, ctx: RunContext, memory: MemoryRef) -> Cal
     fitness operations, the operations fanned out over the backend."""
     from scoutsim.experiments.tuning import fitness, genome_weights
 
-    config = configured(AgentConfig, goal=spec.goal, sensors=spec.sensors, max_actions=spec.max_actions)
+    config = configured(
+        AgentConfig, goal=spec.goal, sensors=spec.sensors, max_actions=spec.max_actions, rules=spec.rules
+    )
 
     def evaluate(generation: int, genomes: np.ndarray) -> np.ndarray:
         seed = derive_seed(spec.seed, "ga-fitness", generation)

@@ -22,12 +22,22 @@ from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, field_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    TypeAdapter,
+    ValidationError,
+    field_serializer,
+    field_validator,
+)
 
 from scoutsim.compose import defaults
-from scoutsim.compose.config import GoalName
+from scoutsim.compose.config import GoalName, RuleSet
 from scoutsim.errors import ScoutError
 from scoutsim.experiments.goals import HYBRID, training_goals
+from scoutsim.rules import THESIS_RULES, Rules
 
 NAME = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"
 
@@ -73,10 +83,22 @@ class _Spec(BaseModel):
     seed: int = Field(defaults.SEED, ge=0, description="Seed of every world and operation")
     templates: tuple[str, ...] = defaults.TEMPLATES
     sensors: SensorList = Field(DEFAULT_SENSORS, description="Comma-separated sensors")
+    rules: RuleSet = Field(
+        default_factory=lambda: THESIS_RULES,
+        description='Rule set: a profile ("thesis", "scout-2018") or a table {profile = "scout-2018", W6 = "off"}',
+    )
+
+    @field_serializer("rules")
+    def _rules_table(self, rules: Rules) -> dict[str, Any]:
+        return {"profile": rules.profile, **{code: "on" if on else "off" for code, on in rules.overrides.items()}}
 
     def identity(self) -> str:
-        """What decides whether stored results belong to this spec."""
-        return json.dumps(self.model_dump(exclude={"description"}), sort_keys=True)
+        """What decides whether stored results belong to this spec (a thesis spec's
+        identity leaves the rules out, as it was before rule sets existed)."""
+        exclude = {"description"} | ({"rules"} if self.rules.is_thesis else set())
+        if not getattr(self, "any_memory_rules", False):
+            exclude.add("any_memory_rules")
+        return json.dumps(self.model_dump(exclude=exclude), sort_keys=True)
 
 
 class TrainSpec(_Spec):
@@ -111,6 +133,9 @@ class EvaluateSpec(_Spec):
     per_world: int = Field(defaults.PER_WORLD, ge=1, description="Operations per world")
     max_actions: int | None = Field(defaults.MAX_ACTIONS, ge=1)
     controllers: tuple[ControllerEntry, ...] = Field(min_length=1)
+    any_memory_rules: bool = Field(
+        False, description="Run SCOUt memories trained under other rules (refused otherwise)"
+    )
 
     @field_validator("controllers")
     @classmethod

@@ -32,6 +32,7 @@ from scoutsim.experiments.goals import training_goals
 from scoutsim.experiments.records import CurveRow, Measures, ResultRow, TrainingProgress, curve_dicts
 from scoutsim.experiments.seeds import derive_seed
 from scoutsim.experiments.units import ControllerSpec, MemoryRef, controller_factory
+from scoutsim.rules import THESIS_RULES, Rules
 from scoutsim.sim.operation import run_operation
 from scoutsim.store.files import atomic_write_bytes, atomic_write_text
 from scoutsim.store.memory_file import MemoryFile
@@ -49,13 +50,15 @@ class TrainingSettings:
     variation: int = defaults.VARIATION
     test_operations: int = defaults.TEST_OPERATIONS
     weights: ScoutWeights = field(default_factory=ScoutWeights)
+    rules: Rules = THESIS_RULES
+    """The rule set the memory is trained under (recorded in the memory file)."""
 
     def goals(self) -> tuple[str, ...]:
         return training_goals(self.goal)
 
     def config(self, goal: str) -> AgentConfig:
         """The agent, rewards and goal of this training's operations on `goal`."""
-        return configured(AgentConfig, goal=goal, sensors=self.sensors, variation=self.variation)
+        return configured(AgentConfig, goal=goal, sensors=self.sensors, variation=self.variation, rules=self.rules)
 
     def identity(self) -> dict[str, Any]:
         """What must match for a memory file's training to be continued."""
@@ -67,6 +70,7 @@ class TrainingSettings:
             "variation": self.variation,
             "test_operations": self.test_operations,
             "weights": self.weights.model_dump(),
+            **({} if self.rules.is_thesis else {"rules": self.rules.to_dict()}),
         }
 
 
@@ -157,9 +161,10 @@ def train(
     resolver = Resolver()
     templates = {name: resolver.template(name) for name in settings.templates}
     memory_file = MemoryFile(memory_path)
+    memory_file.claim_rules(settings.rules)
     state = resumed_progress(settings, memory_file, memory_path)
     sensors = next(iter(configs.values())).sensors
-    controller = ScoutController(memory_file.load(), settings.weights, sensors, training=True)
+    controller = ScoutController(memory_file.load(), settings.weights, sensors, training=True, rules=settings.rules)
     per_iteration = len(training_operations(settings, 0)) + len(iteration_plan(settings, 0)) * 2
     done = min(state.iterations_done, settings.iterations) * per_iteration
     done += state.operations_done if state.iterations_done < settings.iterations else 0
@@ -170,7 +175,7 @@ def train(
         for number, operation in enumerate(training_operations(settings, iteration)):
             if number < first:
                 continue
-            world = build_world(templates[operation.template], operation.world_seed)
+            world = build_world(templates[operation.template], operation.world_seed, settings.rules)
             run_operation(simulation(configs[operation.goal], world, operation.seed), controller)
             record = TrainingProgress(state.settings, iteration, number + 1, tuple(curves))
             memory_file.append(_new_batches(controller, operation, sensors, iteration, number), _progress(record))

@@ -122,7 +122,7 @@ def controller_factory(spec: ControllerSpec) -> ControllerFactory:
         weights = ScoutWeights.model_validate(spec.weights) if spec.weights else ScoutWeights()
 
         def scout(context: ControllerContext) -> Controller:
-            return ScoutController(weights=weights, sensors=context.sensors, prepared=prepared)
+            return ScoutController(weights=weights, sensors=context.sensors, prepared=prepared, rules=context.rules)
 
         return scout
     return lambda context: make_controller(spec.spec, context)
