@@ -250,6 +250,20 @@ def test_run_an_operation_from_the_browser(server, page):
     assert page.errors == []
 
 
+def test_run_an_operation_under_the_2018_rules_from_the_browser(server, page):
+    page.goto(server.url + "/#/run")
+    page.wait_for_selector("#run-button")
+    assert page.eval_on_selector_all("#run-rules option", "o => o.map(e => e.value)") == ["thesis", "scout-2018"]
+    page.select_option("#run-source", "template:HARD")
+    page.select_option("#run-rules", "scout-2018")
+    page.fill("#run-save", "browser-2018")
+    page.click("#run-button")
+    page.wait_for_selector("#event-panel")
+    saved = httpx.get(server.url + "/api/operations/browser-2018", timeout=30).json()
+    assert saved["rules"]["label"] == "scout-2018" and saved["world"]["rules"]["label"] == "scout-2018"
+    assert page.errors == []
+
+
 def test_experiment_results_in_the_browser(server, page):
     from typer.testing import CliRunner
 

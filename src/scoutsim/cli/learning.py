@@ -56,6 +56,8 @@ def train_command(
     backend: str = options.backend(" Iteration tests fan out over it."),
     workers: int | None = options.workers(1, "Local worker processes for iteration tests."),
     address: str | None = options.address(),
+    rules: str = options.rules(),
+    rule: list[str] = options.rule(),
 ) -> None:
     """Train a SCOUt memory; after each iteration, test it against Random (thesis 5.3).
 
@@ -73,6 +75,7 @@ def train_command(
         variation=variation,
         test_operations=test_operations,
         weights=ScoutWeights.load(weights) if weights else ScoutWeights(),
+        rules=common.parse_rules(rules, rule),
     )
     settings.goals()
     curves_path = curves or memory.with_name(memory.stem + "-curves.csv")
@@ -130,6 +133,9 @@ def evaluate_command(
     backend: str = options.backend(),
     workers: int | None = options.workers(),
     address: str | None = options.address(),
+    rules: str = options.rules(),
+    rule: list[str] = options.rule(),
+    any_memory_rules: bool = options.any_memory_rules(),
 ) -> None:
     """Run every controller on identical operations; print the four averages per
     controller and template; store the per-operation rows in the workspace."""
@@ -152,6 +158,8 @@ def evaluate_command(
         "sensors": sensors,
         "max_actions": max_actions,
         "controllers": entries,
+        "rules": common.parse_rules(rules, rule),
+        "any_memory_rules": any_memory_rules,
     }
     spec = cast("EvaluateSpec", parse_spec(data))
     runner = common.backend(backend, workers, address)

@@ -54,6 +54,8 @@ def tune_command(
     backend: str = options.backend(),
     workers: int | None = options.workers(),
     address: str | None = options.address(),
+    rules: str = options.rules(),
+    rule: list[str] = options.rule(),
 ) -> None:
     """GA weight tuning (thesis 4.2): evolve SCOUt's 22 weights; write the best as a
     weights file (use it as scout:MEMORY@WEIGHTS). Each generation is checkpointed in
@@ -83,6 +85,7 @@ def tune_command(
         "operations": counts,
         "seed": seed,
         "templates": list(counts),
+        "rules": common.parse_rules(rules, rule),
     }
     spec = cast("TuneSpec", parse_spec(data))
     runner = common.backend(backend, workers, address)

@@ -316,6 +316,7 @@ def run_tune(spec: TuneSpec, ctx: RunContext) -> dict[str, Any]:
     memory_path = ctx.memory_path(spec.memory)
     if not memory_path.is_file():
         raise ScoutError(f"memory {str(memory_path)!r} to tune does not exist (train it first)")
+    check_memory_rules(memory_path, spec.rules, False, "tuned")
     identity = json.dumps(
         {"spec": spec.identity(), "inputs": {"memory": _memory_fingerprint(memory_path)}}, sort_keys=True
     )

@@ -23,11 +23,20 @@ class RandomWorldRequest(_Request):
     seed: int = Field(defaults.SEED, ge=0, le=MAX_SEED, description="Seed of the random template and of the world")
 
 
+RulesRef = str | dict[str, str | bool]
+"""A rule set: a profile name, or a table {"profile": "scout-2018", "W6": "off"}."""
+RULES_DESCRIPTION = (
+    'Rule set: "thesis" (the default) or "scout-2018", or a table {"profile": ..., "W6": "off"} '
+    "(GET /api/components lists them)"
+)
+
+
 class BuildWorldRequest(_Request):
     template: TemplateRef = Field(description="A built-in or saved template's name, or a template object")
     seed: int = Field(
         defaults.SEED, ge=0, le=MAX_SEED, description="World seed: the world is a pure function of (template, seed)"
     )
+    rules: RulesRef = Field("thesis", description=RULES_DESCRIPTION)
 
 
 class ValidateTemplateRequest(_Request):
@@ -59,5 +68,6 @@ class RunOperationRequest(_Request):
     sensors: list[str] = Field(list(defaults.SENSORS), min_length=1, max_length=16)
     variation: int = Field(defaults.VARIATION, ge=0, le=2, description="Long-term reward set-up (thesis 5.3.2)")
     max_actions: int | None = Field(None, ge=1, description="Stop after this many actions (the server caps it)")
+    rules: RulesRef = Field("thesis", description=RULES_DESCRIPTION)
     save: str | None = Field(None, description="Save the operation log in the workspace under this name")
     force: bool = Field(False, description="Replace a saved operation of the same name")

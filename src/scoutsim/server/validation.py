@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 
 from pydantic import ValidationError
 
-from scoutsim.errors import EntryNotFound, Invalid, NotFound, TemplateError
+from scoutsim.errors import EntryNotFound, Invalid, NotFound, ScoutError, TemplateError
 from scoutsim.server.errors import ApiError, FieldErrors, clean
 
 if TYPE_CHECKING:
@@ -71,11 +71,17 @@ def resolve_template(workspace: Workspace, ref: Any, field: str = "template") ->
     return parse_template(saved, field)
 
 
-def built_world(template: TemplateBase, seed: int) -> World:
-    """The world of `template` and `seed`; a template that cannot be built is a 422."""
+def built_world(template: TemplateBase, seed: int, rules: object = None) -> World:
+    """The world of `template` and `seed` under `rules` (a profile name or table);
+    a template that cannot be built, or bad rules, is a 422."""
+    from scoutsim.rules import Rules
     from scoutsim.world import build_world
 
     try:
-        return build_world(template, seed)
+        rule_set = Rules.coerce(rules)
+    except ScoutError as exc:
+        raise ApiError(422, f"rules: {exc}", [{"field": "body.rules", "message": str(exc)}]) from None
+    try:
+        return build_world(template, seed, rule_set)
     except TemplateError as exc:
         raise ApiError.of(exc, "cannot build the world: ") from None

@@ -91,8 +91,28 @@ def list_components(settings: SettingsDep) -> Response:
                 "max_operation_actions": settings.max_operation_actions,
             },
             "builtin_templates": list(BUILTIN_TEMPLATES),
+            "rule_sets": rule_sets(),
         }
     )
+
+
+def rule_sets() -> dict[str, Any]:
+    """The shipped rule-set profiles and every switch (`scout rules list`)."""
+    from scoutsim.rules import PROFILE_DESCRIPTIONS, SWITCHES, profiles
+
+    on = profiles()
+    return {
+        "profiles": [{"name": name, "description": text} for name, text in PROFILE_DESCRIPTIONS.items()],
+        "switches": [
+            {
+                "code": s.code,
+                "title": s.title,
+                "description": s.description,
+                "profiles": [name for name, codes in on.items() if s.code in codes],
+            }
+            for s in SWITCHES.values()
+        ],
+    }
 
 
 @router.get(

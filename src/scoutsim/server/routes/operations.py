@@ -105,7 +105,7 @@ def _world(request: RunOperationRequest, workspace: Workspace) -> World:
 
     if request.world is not None:
         return World.from_dict(workspace.load("world", request.world))
-    return built_world(resolve_template(workspace, request.template), request.seed)
+    return built_world(resolve_template(workspace, request.template), request.seed, request.rules)
 
 
 def _config(request: RunOperationRequest, controller: str, label: str, cap: int) -> OperationConfig:
@@ -124,6 +124,7 @@ def _config(request: RunOperationRequest, controller: str, label: str, cap: int)
         max_actions=request.max_actions or cap,
         controller=controller,
         label=label,
+        rules=request.rules,
     )
 
 

@@ -21,8 +21,9 @@ if TYPE_CHECKING:
 router = APIRouter()
 
 
-def _world_reply(template: TemplateBase, seed: int) -> Response:
-    return json_response({"template": template.to_json_dict(), "world": built_world(template, seed).to_dict()})
+def _world_reply(template: TemplateBase, seed: int, rules: object = None) -> Response:
+    world = built_world(template, seed, rules)
+    return json_response({"template": template.to_json_dict(), "world": world.to_dict()})
 
 
 @router.post("/api/worlds/random", summary="A random world: name and size given, the rest chosen by the server")
@@ -38,7 +39,7 @@ def random_world(request: RandomWorldRequest) -> Response:
 
 @router.post("/api/worlds/build", summary="Build a world from a template (name or object) and a seed")
 def build(request: BuildWorldRequest, workspace: WorkspaceDep) -> Response:
-    return _world_reply(resolve_template(workspace, request.template), request.seed)
+    return _world_reply(resolve_template(workspace, request.template), request.seed, request.rules)
 
 
 @router.get("/api/worlds", summary="Saved worlds")

@@ -134,6 +134,8 @@ async function runPage() {
     return h("label", { class: "choice" }, box, ` ${s.name}`);
   });
   const maxActions = h("input", { type: "number", id: "run-max-actions", min: 1, max: reg.limits.max_operation_actions, placeholder: "no cap" });
+  const rules = h("select", { id: "run-rules" },
+    reg.rule_sets.profiles.map((p) => h("option", { value: p.name, title: p.description }, p.name)));
   const saveName = h("input", { type: "text", id: "run-save", placeholder: "optional name to save it" });
   const errors = h("div", { class: "field-error", id: "run-error", role: "alert" });
   const run = () => guarded(async () => {
@@ -142,6 +144,7 @@ async function runPage() {
     const body = { seed: Number(seed.value), goal: goal.value, controller: controller.value,
       sensors: sensors.map((l) => l.querySelector("input")).filter((b) => b.checked).map((b) => b.value) };
     body[kind] = name;
+    body.rules = rules.value;
     if (controller.value === "scout") body.memory = memory.value || null;
     if (maxActions.value) body.max_actions = Number(maxActions.value);
     if (saveName.value) body.save = saveName.value;
@@ -161,7 +164,8 @@ async function runPage() {
     h("div", { class: "inline" }, h("label", { for: "run-source" }, "world"), source, h("label", { for: "run-seed" }, "seed"), seed),
     h("div", { class: "inline" }, h("label", { for: "run-goal" }, "goal"), goal, h("label", { for: "run-controller" }, "controller"), controller),
     memoryRow, h("div", { class: "inline" }, h("span", {}, "sensors"), sensors),
-    h("div", { class: "inline" }, h("label", { for: "run-max-actions" }, "max actions"), maxActions),
+    h("div", { class: "inline" }, h("label", { for: "run-max-actions" }, "max actions"), maxActions,
+      h("label", { for: "run-rules" }, "rules"), rules),
     h("div", { class: "inline" }, h("label", { for: "run-save" }, "save as"), saveName),
     h("button", { type: "button", class: "primary", id: "run-button", onclick: run }, "Run"), errors));
 }
