@@ -193,7 +193,9 @@ def test_without_the_plugin_its_components_are_unknown(plugin, tmp_path):
     env, template = plugin
     plain = {k: v for k, v in env.items() if k != "PYTHONPATH"}
     done = scout(plain, "run", "--template", str(template), "--goal", "find-beacon", "--json")
-    assert done.returncode == 2 and "Radiation" in done.stderr
+    assert done.returncode == 2 and "unknown goal 'find-beacon'" in done.stderr
+    checked = scout(plain, "template", "check", str(template))
+    assert checked.returncode == 2 and "Radiation" in checked.stderr
 
 
 def test_a_goal_and_a_controller_are_one_file_each(tmp_path):
