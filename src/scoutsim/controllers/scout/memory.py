@@ -28,6 +28,24 @@ SAR_COLUMNS = 5
 """Per SAR: health, energy, action code, short-term reward, long-term reward."""
 
 
+ARRAY_FIELDS = (
+    "health",
+    "energy",
+    "present",
+    "indicator",
+    "hazard",
+    "in_range",
+    "immediates",
+    "known",
+    "average",
+    "immediate",
+    "action",
+    "short",
+    "long",
+)
+"""The per-SAR arrays of a `Memory`, SAR axis first."""
+
+
 @dataclass
 class Memory:
     elements: list[str]
@@ -105,61 +123,18 @@ class Memory:
                 if element not in vocabulary:
                     vocabulary.append(element)
         widened = [_remap(part, vocabulary) for part in parts]
-        fields = (
-            "health",
-            "energy",
-            "present",
-            "indicator",
-            "hazard",
-            "in_range",
-            "immediates",
-            "known",
-            "average",
-            "immediate",
-            "action",
-            "short",
-            "long",
+        return Memory(
+            elements=vocabulary, **{f: np.concatenate([getattr(p, f) for p in widened]) for f in ARRAY_FIELDS}
         )
-        return Memory(elements=vocabulary, **{f: np.concatenate([getattr(p, f) for p in widened]) for f in fields})
 
     def subset(self, index: np.ndarray) -> Memory:
-        fields = (
-            "health",
-            "energy",
-            "present",
-            "indicator",
-            "hazard",
-            "in_range",
-            "immediates",
-            "known",
-            "average",
-            "immediate",
-            "action",
-            "short",
-            "long",
-        )
-        return Memory(elements=list(self.elements), **{f: getattr(self, f)[index] for f in fields})
+        return Memory(elements=list(self.elements), **{f: getattr(self, f)[index] for f in ARRAY_FIELDS})
 
     def equals(self, other: Memory) -> bool:
         """Exact equality (NaN equal to NaN)."""
         if self.elements != other.elements or self.size != other.size:
             return False
-        fields = (
-            "health",
-            "energy",
-            "present",
-            "indicator",
-            "hazard",
-            "in_range",
-            "immediates",
-            "known",
-            "average",
-            "immediate",
-            "action",
-            "short",
-            "long",
-        )
-        return all(np.array_equal(getattr(self, f), getattr(other, f), equal_nan=True) for f in fields)
+        return all(np.array_equal(getattr(self, f), getattr(other, f), equal_nan=True) for f in ARRAY_FIELDS)
 
 
 def _remap(part: Memory, vocabulary: list[str]) -> Memory:
