@@ -12,6 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from scoutsim.compose import defaults
 from scoutsim.errors import ScoutError
 
 ALGORITHMS = ("ppo", "dqn")
@@ -20,11 +21,11 @@ ALGORITHMS = ("ppo", "dqn")
 @dataclass
 class BaselineSettings:
     algo: str = "ppo"
-    goal: str = "find-human"
-    template: str = "EASY"
-    sensors: str = "elevation,water,temperature,decibel"
+    goal: str = defaults.GOAL
+    template: str = defaults.TEMPLATE
+    sensors: str = ",".join(defaults.SENSORS)
     timesteps: int = 200_000
-    seed: int = 0
+    seed: int = defaults.SEED
     max_steps: int = 300
     envs: int = 4
     step_reward_offset: float = 0.0

@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import gymnasium
 
+from scoutsim.compose import defaults
 from scoutsim.gym.env import ActionMaskObservation, ScoutEnv
 from scoutsim.sim.observation import ACTIONS, OBSERVATION_SIZE, SLOTS, action_mask, encode
 
 GOAL_IDS = {"FindHuman": "find-human", "MapWater": "map-water"}
-TEMPLATES = ("EASY", "MEDIUM", "HARD")
+TEMPLATES = defaults.TEMPLATES
 ENV_IDS = tuple(f"SCOUt/{name}-{template}-v0" for name in GOAL_IDS for template in TEMPLATES) + ("SCOUt/Scout-v0",)
 
 __all__ = [

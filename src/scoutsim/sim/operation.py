@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+from scoutsim.compose import defaults
 from scoutsim.sim.events import Event, LongTermEvent
 from scoutsim.sim.simulation import Simulation
 
@@ -88,10 +89,10 @@ def record_operation(
     world: World,
     controller_spec: str,
     *,
-    goal: str = "find-human",
-    sensors: str | list[str] = "elevation,water,temperature,decibel",
-    seed: int = 0,
-    variation: int = 2,
+    goal: str = defaults.GOAL,
+    sensors: str | list[str] | tuple[str, ...] = defaults.SENSORS,
+    seed: int = defaults.SEED,
+    variation: int = defaults.VARIATION,
     max_actions: int | None = None,
     label: str | None = None,
 ) -> OperationResult:
