@@ -199,7 +199,7 @@ def _ray(workers: int | None, address: str | None) -> Backend:
 
 
 BACKENDS.register("local", _local, description="a process pool on this machine (one worker: this process)")
-BACKENDS.register("ray", _ray, description="a Ray cluster (--address), or a local Ray instance for the run")
+BACKENDS.register("ray", _ray, description="a Ray cluster at a given address, or a local Ray instance for the run")
 
 
 def make_backend(name: str = "local", workers: int | None = None, address: str | None = None) -> Backend:

@@ -205,7 +205,7 @@ def run_evaluate(spec: EvaluateSpec, ctx: RunContext) -> list[dict[str, Any]]:
     identity = json.dumps({"spec": spec.identity(), "inputs": inputs}, sort_keys=True)
     status = ctx.store.begin_experiment(spec.name, "evaluate", spec.model_dump(mode="json"), identity, ctx.force)
     if status == "done":
-        ctx.log(f"{spec.name}: served from the results store (use --force to run it again)")
+        ctx.log(f"{spec.name}: served from the results store (force a re-run to run it again)")
         return ctx.store.experiment_rows(spec.name)
     config = configured(
         BatchConfig,
@@ -244,7 +244,7 @@ def run_train(spec: TrainSpec, ctx: RunContext) -> list[dict[str, Any]]:
     store = ctx.store
     status = store.begin_experiment(spec.name, "train", spec.model_dump(mode="json"), identity, ctx.force)
     if status == "done" and path.exists():
-        ctx.log(f"{spec.name}: served from the results store (use --force to train again)")
+        ctx.log(f"{spec.name}: served from the results store (force a re-run to train again)")
         curves: list[dict[str, Any]] = store.data(spec.name).get("curves", [])
         return curves
     if spec.start_from and not path.exists():
@@ -325,7 +325,7 @@ def run_tune(spec: TuneSpec, ctx: RunContext) -> dict[str, Any]:
     output = ctx.weights_path(spec.output)
     stored = store.data(spec.name).get("ga")
     if status == "done" and stored is not None and output.exists():
-        ctx.log(f"{spec.name}: served from the results store (use --force to tune again)")
+        ctx.log(f"{spec.name}: served from the results store (force a re-run to tune again)")
         served: dict[str, Any] = stored
         return served
     ga = GASettings(
