@@ -81,7 +81,14 @@ def test_train_then_evaluate_then_inspect(tmp_path):
             "actions",
             "remaining_health",
             "remaining_energy",
+            "goal_completion_ci95",
+            "actions_ci95",
+            "remaining_health_ci95",
+            "remaining_energy_ci95",
         }
+        for measure in ("goal_completion", "actions", "remaining_health", "remaining_energy"):
+            low, high = r[f"{measure}_ci95"]
+            assert low <= r[measure] <= high  # the interval brackets its mean
     with open(out_csv) as handle:
         rows = list(csv.DictReader(handle))
     assert len(rows) == 3 * 2 * 3 * 2

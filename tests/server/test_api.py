@@ -801,8 +801,13 @@ def test_an_evaluation_table_is_the_average_of_its_rows(client, tmp_path):
                 }
             )
     assert len(body["table"]) == len(expected)
+    intervals = [{k: r.pop(k) for k in list(r) if k.endswith("_ci95")} for r in body["table"]]
     for got, want in zip(body["table"], expected):
         assert got == pytest.approx(want)
+    for row, interval in zip(body["table"], intervals):
+        assert set(interval) == {f"{m}_ci95" for m in MEASURES}
+        assert all(interval[f"{m}_ci95"][0] <= row[m] <= interval[f"{m}_ci95"][1] for m in MEASURES)
+    assert intervals[3]["goal_completion_ci95"] == [100.0, 100.0]  # one operation: no spread
     # hand-checked figures for two cells of the table
     assert body["table"][0] == {
         "controller": "Random",

@@ -109,7 +109,16 @@ AVERAGE_KEYS = (
 
 
 def averages_json(rows: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    return [{k: r[k] for k in AVERAGE_KEYS} for r in rows]
+    """The averages with each measure's 95 % interval (`<measure>_ci95`)."""
+    keys = [*AVERAGE_KEYS, *(f"{k}_ci95" for k in AVERAGE_KEYS[3:])]
+    return [{k: r[k] for k in keys if k in r} for r in rows]
+
+
+def _with_interval(row: Mapping[str, Any], measure: str) -> str:
+    interval = row.get(f"{measure}_ci95")
+    if interval is None:
+        return f"{row[measure]:.1f}"
+    return f"{row[measure]:.1f} [{interval[0]:.1f}, {interval[1]:.1f}]"
 
 
 def averages_table(rows: Iterable[Mapping[str, Any]], title: str) -> Table:
@@ -122,16 +131,14 @@ def averages_table(rows: Iterable[Mapping[str, Any]], title: str) -> Table:
         "remaining health",
         "remaining energy",
         title=title,
+        caption="each measure: mean [95 % interval, bootstrap over worlds]",
     )
     for r in rows:
         table.add_row(
             r["controller"],
             r["template"],
             str(r["operations"]),
-            f"{r['goal_completion']:.1f}",
-            f"{r['actions']:.1f}",
-            f"{r['remaining_health']:.1f}",
-            f"{r['remaining_energy']:.1f}",
+            *(_with_interval(r, m) for m in ("goal_completion", "actions", "remaining_health", "remaining_energy")),
         )
     return table
 

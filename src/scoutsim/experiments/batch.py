@@ -178,8 +178,12 @@ def _row(label: str, spec: OperationSpec, summary: dict[str, Any], rules: str) -
 
 
 def averages(rows: Iterable[ResultRow | Row], keys: Sequence[str] = ("controller", "template")) -> list[dict[str, Any]]:
-    """The thesis's four averages per group of rows, groups in first-seen order.
-    Rows are records or stored dicts; the table is dicts (it is shown and stored)."""
+    """The thesis's four averages per group of rows, groups in first-seen order, each
+    with its 95 % interval (`<measure>_ci95`: [low, high], a bootstrap over the
+    group's worlds, `scoutsim.stats`). Rows are records or stored dicts; the table is
+    dicts (it is shown and stored)."""
+    from scoutsim.stats import mean_interval
+
     groups: dict[tuple[Any, ...], list[ResultRow | Row]] = {}
     for row in rows:
         groups.setdefault(tuple(value(row, k) for k in keys), []).append(row)
@@ -189,5 +193,9 @@ def averages(rows: Iterable[ResultRow | Row], keys: Sequence[str] = ("controller
         entry: dict[str, Any] = dict(zip(keys, group))
         entry["operations"] = len(members)
         entry.update({measure: getattr(means, measure) for measure in MEASURES})
+        worlds = [(value(r, "template"), value(r, "world_index")) for r in members]
+        for measure in MEASURES:
+            values = [float(value(r, measure)) for r in members]
+            entry[f"{measure}_ci95"] = mean_interval(values, worlds).as_list()
         out.append(entry)
     return out
