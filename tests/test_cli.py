@@ -64,6 +64,7 @@ COMMANDS = [
     ["rules"],
     ["rules", "list"],
     ["rules", "show"],
+    ["explain"],
 ]
 
 

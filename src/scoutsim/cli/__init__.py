@@ -14,7 +14,19 @@ from pathlib import Path
 import typer
 
 from scoutsim import __version__
-from scoutsim.cli import baseline, experiments, learning, present, rules, run, serve, templates, tuning, worlds
+from scoutsim.cli import (
+    baseline,
+    experiments,
+    explain,
+    learning,
+    present,
+    rules,
+    run,
+    serve,
+    templates,
+    tuning,
+    worlds,
+)
 from scoutsim.cli import workspace as workspace_group
 from scoutsim.cli.options import WORKSPACE_HELP
 from scoutsim.errors import AlreadyExists, ScoutError
@@ -41,7 +53,7 @@ def _main(
 
 
 # The order of registration is the order `scout --help` lists commands and groups in.
-for group in (templates, worlds, workspace_group, run, learning, tuning, experiments, baseline, serve, rules):
+for group in (templates, worlds, workspace_group, run, learning, tuning, experiments, baseline, serve, rules, explain):
     group.register(app)
 
 

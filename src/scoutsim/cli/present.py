@@ -88,6 +88,27 @@ def rule_set_table(rules: Any) -> Table:
     return table
 
 
+def ablation_table(rows: Sequence[Any]) -> Table:
+    """Goal completion per step and cell: the value and the step's change [interval]."""
+    table = Table(
+        "goal",
+        "controller",
+        "template",
+        "step",
+        "goal completion (%)",
+        "change [95 % interval]",
+        "published",
+        title="from the thesis rules to scout-2018, one switch group at a time",
+    )
+    for r in rows:
+        if r.measure != "goal_completion":
+            continue
+        change = "" if r.step == "thesis" else f"{r.change:+.1f} [{r.change_low:+.1f}, {r.change_high:+.1f}]"
+        published = "" if r.published is None else f"{r.published:.1f}"
+        table.add_row(r.goal, r.controller, r.template, r.step, f"{r.value:.1f}", change, published)
+    return table
+
+
 def key_value_table(data: Mapping[str, Any], title: str) -> Table:
     table = Table(show_header=False, title=title)
     for key, value in data.items():
