@@ -140,16 +140,15 @@ def _template_model(versions: tuple[int, int, int]) -> type[TemplateBase]:
         _field_name(element): (cls | None, Field(None, alias=element)) for element, cls in SEEDS.items()
     }
     seeds_model = create_model("Seeds", __config__=ConfigDict(extra="forbid", populate_by_name=True), **seed_fields)
-    return create_model(
-        "Template",
-        __base__=TemplateBase,
-        seeds=(seeds_model, Field(default_factory=seeds_model, description="Element seeds, keyed by element name")),
-        terrain_modifications=(
+    fields: dict[str, Any] = {  # typed as a whole: pydantic's create_model signature varies by version
+        "seeds": (seeds_model, Field(default_factory=seeds_model, description="Element seeds, keyed by element name")),
+        "terrain_modifications": (
             GenericAlias(list, _tagged_union(MODIFICATIONS, "terrain-modification")),
             Field(default_factory=list, alias="terrain-modifications", description="Applied in order"),
         ),
-        anomalies=(GenericAlias(list, _tagged_union(ANOMALIES, "anomaly")), Field(default_factory=list)),
-    )
+        "anomalies": (GenericAlias(list, _tagged_union(ANOMALIES, "anomaly")), Field(default_factory=list)),
+    }
+    return create_model("Template", __base__=TemplateBase, **fields)
 
 
 def template_model() -> type[TemplateBase]:
