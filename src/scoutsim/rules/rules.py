@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, field_validator, model_validator
 
 from scoutsim.errors import Invalid
 from scoutsim.rules.switches import SWITCHES
@@ -51,6 +51,8 @@ class Rules(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
+    _enabled: frozenset[str] = PrivateAttr(default_factory=frozenset)
+
     profile: str = Field(THESIS, description="thesis or scout-2018")
     overrides: dict[str, bool] = Field(default_factory=dict, description="Switch code -> on (true) or off (false)")
 
@@ -78,13 +80,16 @@ class Rules(BaseModel):
             )
         return self
 
-    @property
-    def enabled(self) -> frozenset[str]:
-        """The codes of the switches that are on."""
+    def model_post_init(self, context: Any, /) -> None:
         on = set(profiles()[self.profile])
         for code, flag in self.overrides.items():
             (on.add if flag else on.discard)(code)
-        return frozenset(on)
+        self._enabled = frozenset(on)
+
+    @property
+    def enabled(self) -> frozenset[str]:
+        """The codes of the switches that are on (computed once; the model is frozen)."""
+        return self._enabled
 
     def on(self, code: str) -> bool:
         return code in self.enabled

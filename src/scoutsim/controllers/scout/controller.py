@@ -43,6 +43,7 @@ class ScoutController:
         rules: Rules | None = None,
     ) -> None:
         self.rules = rules or THESIS_RULES
+        self._c3, self._c4, self._c6 = (self.rules.on(code) for code in ("C3", "C4", "C6"))
         self.weights = _weights_under(weights or ScoutWeights(), self.rules)
         self.sensors = tuple(sensors)
         self.training = training
@@ -102,15 +103,15 @@ class ScoutController:
                 prepared,
                 prepared.normalize_state(state),
                 self.weights,
-                flag_product=self.rules.on("C3"),
-                moves_without_elements=self.rules.on("C4"),
+                flag_product=self._c3,
+                moves_without_elements=self._c4,
             )
         return comparison, predict(prepared, comparison, actions, codes, self.weights)
 
     def select_action(self, actions: Sequence[str], state: AgentState) -> str:
         _, prediction = self.evaluate(actions, state)
         self.last_prediction = prediction
-        c6 = self.rules.on("C6")
+        c6 = self._c6
         score = (
             self.penalized_2018(prediction, state) if c6 and not self.training else self.penalized(prediction, state)
         )
