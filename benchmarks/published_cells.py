@@ -20,17 +20,12 @@ import time
 from pathlib import Path
 
 from scoutsim.experiments.backends import make_backend
+from scoutsim.experiments.explain import PUBLISHED
 from scoutsim.experiments.runner import RunContext, run_evaluate
 from scoutsim.experiments.specs import parse_spec
 from scoutsim.stats import mean_interval
 from scoutsim.store.workspace import Workspace
 
-PUBLISHED = {
-    ("find-human", "random"): (25.7, 16.3, 4.8),
-    ("find-human", "heuristic"): (41.5, 23.4, 6.9),
-    ("map-water", "random"): (25.4, 17.8, 8.7),
-    ("map-water", "heuristic"): (36.8, 24.6, 12.8),
-}
 TEMPLATES = ("EASY", "MEDIUM", "HARD")
 TOLERANCE = 5.0
 
