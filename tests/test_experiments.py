@@ -8,10 +8,12 @@ import pytest
 
 from scoutsim.errors import ScoutError
 from scoutsim.experiments.backends import SerialBackend
+from scoutsim.experiments.batch import averages
 from scoutsim.experiments.runner import RunContext, run_spec, run_train, run_tune
 from scoutsim.experiments.specs import builtin_specs, load_spec, parse_spec, resolve_spec
 from scoutsim.experiments.study import stages, study_specs
 from scoutsim.reports import build_report
+from scoutsim.rules import Rules
 from scoutsim.store.memory_file import MemoryFile
 from scoutsim.store.workspace import Workspace
 
@@ -56,6 +58,23 @@ def test_quick_scale_shrinks_budgets_and_renames_everything():
     )
 
 
+def test_a_2018_study_has_its_own_names_replicates_and_the_2018_training_length():
+    rules = Rules.parse("scout-2018")
+    full = {s.name: s for s in study_specs("full", rules=rules)}
+    train = full["train-scout-fh-2018"]
+    assert train.rules == rules and train.memory == "scout-fh-2018" and train.replicates == 5
+    assert train.iterations == 120  # C5: four times the thesis's 30
+    assert full["train-scout-mw-plus-2018"].start_from == "scout-mw-2018"
+    experiment = full["experiment-1-map-water-2018"]
+    assert experiment.replicates == 5 and experiment.rules == rules
+    assert {c.spec for c in experiment.controllers} == {"random", "heuristic", "scout"}  # H2 applies to "heuristic"
+    quick = {s.name: s for s in study_specs("quick", rules=rules)}
+    assert quick["train-scout-fh-quick-2018"].iterations == 24 and quick["train-scout-fh-quick-2018"].replicates == 2
+    no_c5 = study_specs("full", rules=Rules.parse("scout-2018", {"C5": False}))[0]
+    assert no_c5.iterations == 30 and no_c5.name.startswith("train-scout-fh-") and no_c5.name != "train-scout-fh"
+    assert resolve_spec("train-scout-fh").replicates == 5 and study_specs("full")[0] == resolve_spec("train-scout-fh")
+
+
 def test_bad_specs_name_the_field(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text('kind = "evaluate"\nname = "x"\ngoal = "find-cat"\n[[controllers]]\nlabel = "A"\nspec = "random"\n')
@@ -82,6 +101,7 @@ SMALL_TRAIN = {
     "test_operations": 2,
     "templates": ["EASY"],
     "memory": "m",
+    "replicates": 1,
 }
 
 
@@ -176,3 +196,37 @@ def test_report_has_tables_plots_and_one_page(tmp_path):
     assert len(table) == 1 + 2 * 3 + 2  # per template and averaged over them
     with pytest.raises(ScoutError, match="no experiment"):
         build_report(ctx.workspace, ["nothing"], tmp_path / "r2")
+
+
+def test_replicates_are_their_own_memories_and_share_the_operations(tmp_path):
+    ctx = context(tmp_path)
+    spec = parse_spec({**SMALL_TRAIN, "name": "rep", "memory": "r", "replicates": 2, "iterations": 1})
+    run_train(spec, ctx)
+    first = MemoryFile(tmp_path / "memories" / "r.scoutmem").load()
+    second = MemoryFile(tmp_path / "memories" / "r-r2.scoutmem").load()
+    assert not first.equals(second)  # each replicate trained from its own seed
+    data = ctx.workspace.data("rep")
+    assert len(data["curves"]) == len(data["curves-r2"]) == 1
+    evaluate = parse_spec(
+        {
+            "kind": "evaluate",
+            "name": "rep-eval",
+            "goal": "find-human",
+            "templates": ["EASY"],
+            "worlds": 4,
+            "per_world": 1,
+            "replicates": 2,
+            "controllers": [{"label": "Random", "spec": "random"}, {"label": "S", "spec": "scout", "memory": "r"}],
+        }
+    )
+    rows = run_spec(evaluate, ctx)
+    scout = [r for r in rows if r["controller"] == "S"]
+    assert sorted((r["replicate"], r["world_index"]) for r in scout) == [(1, 0), (1, 2), (2, 1), (2, 3)]
+    assert len([r for r in rows if r["controller"] == "Random"]) == 4 and all("replicate" not in r for r in rows[:1])
+    table = {r["controller"]: r for r in averages(rows)}
+    assert table["S"]["replicates"] == 2 and table["S"]["operations"] == 4 and "replicates" not in table["Random"]
+
+
+def test_replicates_must_fit_the_shared_operations():
+    with pytest.raises(ScoutError, match="test_operations must be at least replicates"):
+        parse_spec({**SMALL_TRAIN, "replicates": 3})

@@ -7,7 +7,7 @@ reward variation, action cap) with each operation's goal, `compose.simulation` a
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
@@ -111,16 +111,18 @@ def run_batch(
     labels: Sequence[str] | None = None,
     templates: dict[str, TemplateBase] | None = None,
     on_operation: Callable[[], None] | None = None,
+    worlds: WorldCache | None = None,
 ) -> list[ResultRow]:
     """Run every controller on every planned operation; one row per (controller,
     operation) with the four measures. A controller is a spec ('random',
-    'scout:FILE') or a factory taking the ControllerContext."""
+    'scout:FILE') or a factory taking the ControllerContext. `worlds` keeps the
+    current world across calls that run one world's operations piece by piece."""
     labels = (
         list(labels)
         if labels is not None
         else [c if isinstance(c, str) else f"controller-{i}" for i, c in enumerate(controllers)]
     )
-    worlds = _Worlds(templates, config.rules)
+    worlds = worlds or WorldCache(templates, config.rules)
     configs: dict[str, AgentConfig] = {}
     rows = []
     for spec in plan:
@@ -138,7 +140,7 @@ def run_batch(
     return rows
 
 
-class _Worlds:
+class WorldCache:
     """The world of each planned operation, built once: the operations of one world
     are consecutive, so only the current world is kept (memory stays flat)."""
 
@@ -177,11 +179,17 @@ def _row(label: str, spec: OperationSpec, summary: dict[str, Any], rules: str) -
     )
 
 
+def _replicate(row: ResultRow | Row) -> int:
+    return int(row.get("replicate", 0)) if isinstance(row, Mapping) else row.replicate
+
+
 def averages(rows: Iterable[ResultRow | Row], keys: Sequence[str] = ("controller", "template")) -> list[dict[str, Any]]:
     """The thesis's four averages per group of rows, groups in first-seen order, each
     with its 95 % interval (`<measure>_ci95`: [low, high], a bootstrap over the
-    group's worlds, `scoutsim.stats`). Rows are records or stored dicts; the table is
-    dicts (it is shown and stored)."""
+    group's worlds, `scoutsim.stats`; for a replicated SCOUt over its training
+    replicates and the worlds within each, and the group gets `replicates`, their
+    number). Rows are records or stored dicts; the table is dicts (it is shown and
+    stored)."""
     from scoutsim.stats import mean_interval
 
     groups: dict[tuple[Any, ...], list[ResultRow | Row]] = {}
@@ -194,8 +202,13 @@ def averages(rows: Iterable[ResultRow | Row], keys: Sequence[str] = ("controller
         entry["operations"] = len(members)
         entry.update({measure: getattr(means, measure) for measure in MEASURES})
         worlds = [(value(r, "template"), value(r, "world_index")) for r in members]
+        replicates = [_replicate(r) for r in members]
+        replicated = any(replicates)
+        if replicated:
+            entry["replicates"] = len(set(replicates))
         for measure in MEASURES:
             values = [float(value(r, measure)) for r in members]
-            entry[f"{measure}_ci95"] = mean_interval(values, worlds).as_list()
+            interval = mean_interval(values, worlds, replicates if replicated else None)
+            entry[f"{measure}_ci95"] = interval.as_list()
         out.append(entry)
     return out

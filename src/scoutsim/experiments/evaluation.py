@@ -13,9 +13,12 @@ CSV_COLUMNS = COLUMNS
 
 
 def rows_csv(rows: Iterable[ResultRow | Row]) -> str:
-    """The rows (records or stored dicts) as CSV, one line per operation."""
+    """The rows (records or stored dicts) as CSV, one line per operation; with a
+    `replicate` column when a replicated SCOUt is among them."""
+    dicts = [row.to_dict() if isinstance(row, ResultRow) else row for row in rows]
+    columns = list(CSV_COLUMNS) + (["replicate"] if any(d.get("replicate") for d in dicts) else [])
     buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=list(CSV_COLUMNS), extrasaction="ignore")
+    writer = csv.DictWriter(buffer, fieldnames=columns, extrasaction="ignore", restval=0)
     writer.writeheader()
-    writer.writerows(row.to_dict() if isinstance(row, ResultRow) else row for row in rows)
+    writer.writerows(dicts)
     return buffer.getvalue()

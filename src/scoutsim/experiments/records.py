@@ -61,19 +61,26 @@ class ResultRow:
     end_reason: str
     rules: str = "thesis"
     """The label of the rule set the operation ran under."""
+    replicate: int = 0
+    """Which training replicate of a replicated SCOUt ran it (1, 2, ...); 0 for a
+    controller that is not replicated (its dict then leaves the key out)."""
 
     def to_dict(self) -> dict[str, Any]:
-        return {name: getattr(self, name) for name in COLUMNS}
+        row = {name: getattr(self, name) for name in COLUMNS}
+        if self.replicate:
+            row["replicate"] = self.replicate
+        return row
 
     @classmethod
     def from_dict(cls, data: Row) -> ResultRow:
-        """A row from its dict; a row stored before rule sets existed ran under the thesis's."""
+        """A row from its dict; a row stored before rule sets existed ran under the
+        thesis's, one without a replicate is not replicated."""
         fields_ = {name: data[name] for name in COLUMNS if name != "rules"}
-        return cls(**fields_, rules=data.get("rules", "thesis"))
+        return cls(**fields_, rules=data.get("rules", "thesis"), replicate=int(data.get("replicate", 0)))
 
 
-COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(ResultRow))
-"""A result row's keys, in stored (and CSV) order."""
+COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(ResultRow) if f.name != "replicate")
+"""A result row's keys, in stored (and CSV) order; a replicated row adds `replicate`."""
 
 
 @dataclass(frozen=True)

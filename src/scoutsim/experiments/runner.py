@@ -17,16 +17,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from scoutsim.compose import AgentConfig, BatchConfig, Resolver
 from scoutsim.controllers.scout.weights import ScoutWeights
 from scoutsim.errors import Invalid, ScoutError
 from scoutsim.experiments.backends import Backend
 from scoutsim.experiments.batch import OperationSpec, averages, configured, plan_operations
-from scoutsim.experiments.records import GAEntry, GAState, ResultRow
-from scoutsim.experiments.seeds import derive_seed
-from scoutsim.experiments.specs import EvaluateSpec, TrainSpec, TuneSpec
+from scoutsim.experiments.records import ResultRow
+from scoutsim.experiments.specs import EvaluateSpec, TrainSpec, TuneSpec, replicate_name
 from scoutsim.experiments.training import Progress, Tester, TrainingSettings, train
 from scoutsim.experiments.units import ControllerSpec, MemoryRef, WorkUnit, split
 from scoutsim.progress import ProgressReporter
@@ -176,26 +173,40 @@ def check_memory_rules(path: Path, rules: Rules, allowed: bool, label: str) -> N
 def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[ControllerSpec], dict[str, str]]:
     controllers, inputs = [], {}
     for entry in spec.controllers:
-        memory, weights = None, None
+        weights = None
+        memories: list[tuple[int, MemoryRef | None]] = [(0, None)]
         if entry.spec == "scout" and entry.memory:
-            path = ctx.memory_path(entry.memory)
-            if not path.is_file():
-                raise ScoutError(
-                    f"controller {entry.label!r}: memory {str(path)!r} does not exist "
-                    "(train it first, e.g. with its train spec)"
-                )
-            check_memory_rules(path, spec.rules, spec.any_memory_rules, entry.label)
-            memory = MemoryRef.from_path(path)
-            inputs[f"memory:{entry.memory}"] = _memory_fingerprint(path)
+            memories = []
+            for k in range(1, spec.replicates + 1):
+                name = replicate_name(entry.memory, k)
+                path = ctx.memory_path(name)
+                if not path.is_file():
+                    raise ScoutError(
+                        f"controller {entry.label!r}: memory {str(path)!r} does not exist "
+                        + (f"(replicate {k} of {spec.replicates}; " if spec.replicates > 1 else "(")
+                        + "train it first, e.g. with its train spec)"
+                    )
+                check_memory_rules(path, spec.rules, spec.any_memory_rules, entry.label)
+                memories.append((k if spec.replicates > 1 else 0, MemoryRef.from_path(path)))
+                inputs[f"memory:{name}"] = _memory_fingerprint(path)
         if entry.spec.startswith("sb3:"):
             inputs[f"policy:{entry.label}"] = _fingerprint(Path(entry.spec[4:]))
         if entry.weights:
             path = ctx.weights_path(entry.weights)
             weights = ScoutWeights.load(path).model_dump()
             inputs[f"weights:{entry.weights}"] = _fingerprint(path)
-        controllers.append(
-            ControllerSpec(entry.label, entry.spec, memory=memory, weights=weights, sensors=entry.sensors)
-        )
+        for replicate, memory in memories:
+            controllers.append(
+                ControllerSpec(
+                    entry.label,
+                    entry.spec,
+                    memory=memory,
+                    weights=weights,
+                    sensors=entry.sensors,
+                    replicate=replicate,
+                    replicates=spec.replicates if replicate else 0,
+                )
+            )
     return controllers, inputs
 
 
@@ -231,30 +242,72 @@ def run_evaluate(spec: EvaluateSpec, ctx: RunContext) -> list[dict[str, Any]]:
 
 
 def run_train(spec: TrainSpec, ctx: RunContext) -> list[dict[str, Any]]:
-    """Run (or continue, or serve from the store) a training; its curves as stored."""
-    path = ctx.memory_path(spec.memory)
+    """Run (or continue, or serve from the store) a training, replicate by replicate
+    (each its own memory and seed); the first replicate's curves as stored (the
+    others are stored as `curves-r<k>`)."""
+    replicates = spec.replicate_memories()
+    paths = {k: ctx.memory_path(name) for k, name, _ in replicates}
     inputs = {}
     if spec.start_from:
-        inputs["start_from"] = _memory_fingerprint(ctx.memory_path(spec.start_from))
+        for k, _, _ in replicates:
+            inputs[f"start_from-r{k}"] = _memory_fingerprint(ctx.memory_path(replicate_name(spec.start_from, k)))
     weights = ScoutWeights.load(ctx.weights_path(spec.weights)) if spec.weights else ScoutWeights()
     identity = json.dumps({"spec": spec.identity(), "inputs": inputs}, sort_keys=True)
-    if ctx.force and path.exists():
-        for leftover in (path, path.with_name(path.name + "-wal"), path.with_name(path.name + "-shm")):
-            leftover.unlink(missing_ok=True)
+    if ctx.force:
+        for path in paths.values():
+            for leftover in (path, path.with_name(path.name + "-wal"), path.with_name(path.name + "-shm")):
+                leftover.unlink(missing_ok=True)
     store = ctx.store
     status = store.begin_experiment(spec.name, "train", spec.model_dump(mode="json"), identity, ctx.force)
-    if status == "done" and path.exists():
+    if status == "done" and all(path.exists() for path in paths.values()):
         ctx.log(f"{spec.name}: served from the results store (force a re-run to train again)")
         curves: list[dict[str, Any]] = store.data(spec.name).get("curves", [])
         return curves
-    if spec.start_from and not path.exists():
-        copy_memory(ctx.memory_path(spec.start_from), path)
+    for k, _, seed in replicates:
+        source = ctx.memory_path(replicate_name(spec.start_from, k)) if spec.start_from else None
+        curves = _train_replicate(spec, ctx, k, paths[k], seed, weights, source)
+    first = store.data(spec.name).get("curves", [])
+    store.set_data(spec.name, "memory", str(paths[1]))
+    store.finish_experiment(
+        spec.name,
+        {
+            "iterations": len(first),
+            "memory": str(paths[1]),
+            "replicates": len(replicates),
+            "last": first[-1] if first else None,
+        },
+    )
+    return list(first)
+
+
+def curves_key(replicate: int) -> str:
+    """Where a training experiment stores the curves of replicate `replicate`."""
+    return "curves" if replicate <= 1 else f"curves-r{replicate}"
+
+
+def _train_replicate(
+    spec: TrainSpec,
+    ctx: RunContext,
+    replicate: int,
+    path: Path,
+    seed: int,
+    weights: ScoutWeights,
+    source: Path | None,
+) -> list[dict[str, Any]]:
+    """Train (or continue) one replicate's memory; its curves."""
+    store = ctx.store
+    key = curves_key(replicate)
+    label = spec.name if spec.replicates == 1 else f"{spec.name} replicate {replicate}/{spec.replicates}"
+    if source is not None and not path.exists():
+        copy_memory(source, path)
     settings = TrainingSettings(
         goal=spec.goal,
         iterations=spec.iterations,
         templates=tuple(spec.templates),
         sensors=spec.sensors,
-        seed=spec.seed,
+        seed=seed,
+        test_seed=spec.seed,
+        test_share=(replicate, spec.replicates),
         variation=spec.variation,
         test_operations=spec.test_operations,
         weights=weights,
@@ -264,27 +317,23 @@ def run_train(spec: TrainSpec, ctx: RunContext) -> list[dict[str, Any]]:
 
     def start(done: int, total: int) -> None:
         if progress is not None:
-            progress.start(total, done, spec.name)
+            progress.start(total, done, label)
 
     def operation(text: str) -> None:
         if progress is not None:
-            progress.advance(1, f"{spec.name}: {text}")
+            progress.advance(1, f"{label}: {text}")
 
     def iteration(row: dict[str, Any]) -> None:
-        store.set_data(spec.name, "curves", store.data(spec.name).get("curves", []) + [row])
+        store.set_data(spec.name, key, store.data(spec.name).get(key, []) + [row])
         ctx.log(
-            f"{spec.name} iteration {row['iteration']}: goal completion SCOUt "
+            f"{label} iteration {row['iteration']}: goal completion SCOUt "
             f"{row['scout_goal_completion']:.1f} % vs Random {row['random_goal_completion']:.1f} %"
         )
 
     path.parent.mkdir(parents=True, exist_ok=True)
     curves_path = path.with_name(path.name.removesuffix(".scoutmem") + "-curves.csv")
-    curves = train(settings, path, curves_path, Progress(start, operation, iteration), batch_tester(ctx, spec.name))
-    store.set_data(spec.name, "curves", curves)
-    store.set_data(spec.name, "memory", str(path))
-    store.finish_experiment(
-        spec.name, {"iterations": len(curves), "memory": str(path), "last": curves[-1] if curves else None}
-    )
+    curves = train(settings, path, curves_path, Progress(start, operation, iteration), batch_tester(ctx, label))
+    store.set_data(spec.name, key, curves)
     return curves
 
 
@@ -310,91 +359,8 @@ def copy_memory(source: Path, target: Path) -> None:
 
 
 def run_tune(spec: TuneSpec, ctx: RunContext) -> dict[str, Any]:
-    """Run (or resume, or serve from the store) a GA tuning; its state as stored."""
-    from scoutsim.experiments.tuning import GASettings, best_weights, evolve
+    """Run (or resume, or serve from the store) a GA tuning; its state as stored
+    (`scoutsim.experiments.tune_run`)."""
+    from scoutsim.experiments.tune_run import run_tuning
 
-    memory_path = ctx.memory_path(spec.memory)
-    if not memory_path.is_file():
-        raise ScoutError(f"memory {str(memory_path)!r} to tune does not exist (train it first)")
-    check_memory_rules(memory_path, spec.rules, False, "tuned")
-    identity = json.dumps(
-        {"spec": spec.identity(), "inputs": {"memory": _memory_fingerprint(memory_path)}}, sort_keys=True
-    )
-    store = ctx.store
-    status = store.begin_experiment(spec.name, "tune", spec.model_dump(mode="json"), identity, ctx.force)
-    output = ctx.weights_path(spec.output)
-    stored = store.data(spec.name).get("ga")
-    if status == "done" and stored is not None and output.exists():
-        ctx.log(f"{spec.name}: served from the results store (force a re-run to tune again)")
-        served: dict[str, Any] = stored
-        return served
-    ga = GASettings(
-        population=spec.population,
-        generations=spec.generations,
-        mutants=spec.mutants,
-        crossovers=spec.crossovers,
-        elite=spec.elite,
-        mutation_probability=spec.mutation_probability,
-        max_actions=spec.max_actions,
-        seed=spec.seed,
-    )
-    per_generation = (spec.population + spec.mutants + spec.crossovers) * sum(spec.operations.values())
-    if ctx.progress is not None:
-        done = (stored["generation"] + 1) * per_generation if stored else 0
-        ctx.progress.start((spec.generations + 1) * per_generation, done, spec.name)
-
-    def checkpoint(state: GAState) -> None:
-        store.set_data(spec.name, "ga", state.to_dict())
-
-    def report(entry: GAEntry) -> None:
-        ctx.log(
-            f"{spec.name} generation {entry.generation}: best fitness {entry.best_fitness:.4f}, "
-            f"mean {entry.mean_fitness:.4f}"
-        )
-
-    resumed = GAState.from_dict(stored) if status == "resume" and stored is not None else None
-    state = evolve(ga, fitness_evaluator(spec, ctx, MemoryRef.from_path(memory_path)), resumed, checkpoint, report)
-    weights = best_weights(state)
-    output.parent.mkdir(parents=True, exist_ok=True)
-    weights.save(output)
-    store.finish_experiment(
-        spec.name, {"generations": state.generation, "best_fitness": max(state.fitness), "weights": str(output)}
-    )
-    return state.to_dict()
-
-
-def fitness_evaluator(spec: TuneSpec, ctx: RunContext, memory: MemoryRef) -> Callable[[int, np.ndarray], np.ndarray]:
-    """`evaluate(generation, genomes)`: each genome's fitness over the generation's
-    fitness operations, the operations fanned out over the backend."""
-    from scoutsim.experiments.tuning import fitness, genome_weights
-
-    config = configured(
-        AgentConfig, goal=spec.goal, sensors=spec.sensors, max_actions=spec.max_actions, rules=spec.rules
-    )
-
-    def evaluate(generation: int, genomes: np.ndarray) -> np.ndarray:
-        seed = derive_seed(spec.seed, "ga-fitness", generation)
-        plans = {t: plan_operations(seed, "fitness", spec.goal, [t], n, 1) for t, n in spec.operations.items()}
-        units: list[WorkUnit] = []
-        owner: list[int] = []
-        for i, genome in enumerate(genomes):
-            controller = ControllerSpec(
-                f"individual-{i}", "scout", memory=memory, weights=genome_weights(genome).model_dump()
-            )
-            for template, plan in plans.items():
-                units.append(WorkUnit(len(units), plan, [controller], config, _templates_json([template])))
-                owner.append(i)
-        results: dict[int, list[ResultRow]] = {}
-
-        def done(unit: WorkUnit, rows: list[ResultRow]) -> None:
-            results[unit.index] = rows
-            if ctx.progress is not None:
-                ctx.progress.advance(len(rows), f"{spec.name}: generation {generation}")
-
-        ctx.backend.run(units, done)
-        rows_by: list[list[ResultRow]] = [[] for _ in genomes]
-        for index, i in enumerate(owner):
-            rows_by[i] += results[index]
-        return np.array([fitness(rows, spec.max_actions) for rows in rows_by])
-
-    return evaluate
+    return run_tuning(spec, ctx)

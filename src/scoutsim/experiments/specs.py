@@ -31,6 +31,7 @@ from pydantic import (
     ValidationError,
     field_serializer,
     field_validator,
+    model_validator,
 )
 
 from scoutsim.compose import defaults
@@ -40,6 +41,29 @@ from scoutsim.experiments.goals import HYBRID, training_goals
 from scoutsim.rules import THESIS_RULES, Rules
 
 NAME = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"
+REPLICATES = 5
+"""Training replicates of a training spec (each its own seeded memory)."""
+MAX_REPLICATES = 50
+
+
+def replicate_name(memory: str, replicate: int) -> str:
+    """The memory (name or path) of training replicate `replicate`: the first is
+    `memory` itself, replicate k is `<memory>-r<k>` (before a file suffix)."""
+    if replicate <= 1:
+        return memory
+    for suffix in (".scoutmem",):
+        if memory.endswith(suffix):
+            return f"{memory.removesuffix(suffix)}-r{replicate}{suffix}"
+    return f"{memory}-r{replicate}"
+
+
+def replicate_seed(seed: int, replicate: int) -> int:
+    """The seed of training replicate `replicate`: the spec's own for the first."""
+    if replicate <= 1:
+        return seed
+    from scoutsim.experiments.seeds import derive_seed
+
+    return derive_seed(seed, "replicate", replicate)
 
 
 def _known_sensors(value: str) -> str:
@@ -112,6 +136,28 @@ class TrainSpec(_Spec):
     memory: str = Field(description="Name of the memory this training writes")
     start_from: str | None = Field(None, description="Memory to copy first (additional training)")
     weights: str | None = Field(None, description="Weights file for SCOUt (default: table 4.1)")
+    replicates: int = Field(
+        REPLICATES,
+        ge=1,
+        le=MAX_REPLICATES,
+        description="Training replicates: each its own memory (memory, memory-r2, ...) from its own seed",
+    )
+
+    @model_validator(mode="after")
+    def _shares(self) -> TrainSpec:
+        if self.replicates > self.test_operations:
+            raise ValueError(
+                f"the {self.replicates} replicates share the iteration tests' {self.test_operations} operations per "
+                "template: test_operations must be at least replicates"
+            )
+        return self
+
+    def replicate_memories(self) -> list[tuple[int, str, int]]:
+        """(replicate, memory name, seed) of each replicate: the first keeps the
+        spec's memory name and seed, replicate k writes `<memory>-r<k>`."""
+        return [
+            (k, replicate_name(self.memory, k), replicate_seed(self.seed, k)) for k in range(1, self.replicates + 1)
+        ]
 
 
 class ControllerEntry(BaseModel):
@@ -136,6 +182,21 @@ class EvaluateSpec(_Spec):
     any_memory_rules: bool = Field(
         False, description="Run SCOUt memories trained under other rules (refused otherwise)"
     )
+    replicates: int = Field(
+        1,
+        ge=1,
+        le=MAX_REPLICATES,
+        description="Training replicates of each SCOUt memory (memory, memory-r2, ...); each runs its share of the worlds",
+    )
+
+    @model_validator(mode="after")
+    def _shares(self) -> EvaluateSpec:
+        if self.replicates > self.worlds:
+            raise ValueError(
+                f"the {self.replicates} replicates of each SCOUt share the {self.worlds} worlds per template: "
+                "worlds must be at least replicates"
+            )
+        return self
 
     @field_validator("controllers")
     @classmethod

@@ -1,10 +1,15 @@
 """The thesis's whole study (`scout reproduce`, `scout demo`): the shipped specs in
-order — training, optional GA tuning, Experiment 1, Experiment 2 — then the report.
+order — training, optional GA tuning, Experiment 1, Experiment 2 — then the report,
+under one rule set or several (`thesis`, `scout-2018`).
 
 Scales: `full` is the thesis's budget; `quick` keeps every step, table and plot at a
 fraction of it (a few minutes here); `demo` is smaller still. Scaled runs store
-their results and memories under names ending in `-quick` / `-demo`, so they never
-mix with full-budget results.
+their results and memories under names ending in `-quick` / `-demo`, and a rule set
+other than `thesis` adds its own ending (`-2018`), so they never mix.
+
+Under a rule set with C5 (the 2018 training length) every training runs
+`C5_ITERATIONS / ITERATIONS` times the spec's iterations (120 for the thesis's 30),
+scaled budgets likewise.
 """
 
 from __future__ import annotations
@@ -16,7 +21,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from scoutsim.compose import defaults
 from scoutsim.experiments.specs import EvaluateSpec, TrainSpec, TuneSpec, resolve_spec
+from scoutsim.rules import THESIS_RULES, Rules
 
 AnySpec = TrainSpec | EvaluateSpec | TuneSpec
 
@@ -35,6 +42,8 @@ class Budget:
     crossovers: int
     operations: Mapping[str, int] = field(default_factory=dict)
     """GA fitness operations per template (replacing the spec's)."""
+    replicates: int = 2
+    """Training replicates (of trainings, and of the SCOUt memories evaluations run)."""
 
 
 SCALES: dict[str, Budget | None] = {
@@ -49,6 +58,7 @@ SCALES: dict[str, Budget | None] = {
         mutants=2,
         crossovers=2,
         operations={"EASY": 5, "MEDIUM": 3, "HARD": 2},
+        replicates=2,
     ),
     "demo": Budget(
         iterations=3,
@@ -60,8 +70,11 @@ SCALES: dict[str, Budget | None] = {
         mutants=2,
         crossovers=2,
         operations={"EASY": 3, "MEDIUM": 2, "HARD": 1},
+        replicates=2,
     ),
 }
+C5_ITERATIONS = 120
+"""C5 (scout-2018): the 2018 software trained for 120 iterations where the thesis says 30."""
 
 
 def stages() -> dict[str, list[str]]:
@@ -69,53 +82,80 @@ def stages() -> dict[str, list[str]]:
     return tomllib.loads(text)
 
 
-def suffix(scale: str) -> str:
-    return "" if scale == "full" else f"-{scale}"
+def suffix(scale: str, rules: Rules = THESIS_RULES) -> str:
+    """The ending of a scaled, or other-rules, study's experiment and memory names."""
+    return ("" if scale == "full" else f"-{scale}") + rules_suffix(rules)
 
 
-def scaled(spec: AnySpec, scale: str) -> AnySpec:
-    """`spec` at `scale`: smaller budgets, and names (of the experiment and of the
-    memories and weights it reads or writes) with the scale's suffix."""
+def rules_suffix(rules: Rules) -> str:
+    """ "" for the thesis's rules, "-2018" for scout-2018, else the label made a name."""
+    if rules.is_thesis:
+        return ""
+    if rules.profile == "scout-2018" and not rules.overrides:
+        return "-2018"
+    return "-" + "".join(c if c.isalnum() else "-" for c in rules.label()).strip("-")[:40]
+
+
+def iteration_factor(rules: Rules) -> float:
+    return C5_ITERATIONS / defaults.ITERATIONS if rules.on("C5") else 1.0
+
+
+def scaled(spec: AnySpec, scale: str, rules: Rules | None = None) -> AnySpec:
+    """`spec` at `scale` (and under `rules`, if given): smaller budgets, and names (of
+    the experiment and of the memories and weights it reads or writes) with the
+    scale's and rule set's ending."""
     budget = SCALES[scale]
-    if budget is None:
+    rules = spec.rules if rules is None else rules
+    end = suffix(scale, rules)
+    if budget is None and not end and rules == spec.rules:
         return spec
-    end = suffix(scale)
-    update: dict[str, Any] = {"name": spec.name + end}
+    factor = iteration_factor(rules)
+    update: dict[str, Any] = {"name": spec.name + end, "rules": rules}
     if isinstance(spec, TrainSpec):
-        update.update(
-            iterations=min(spec.iterations, budget.iterations),
-            test_operations=min(spec.test_operations, budget.test_operations),
-            memory=spec.memory + end,
-        )
+        iterations = round(spec.iterations * factor)
+        update.update(memory=spec.memory + end, iterations=iterations)
+        if budget is not None:
+            update.update(
+                iterations=min(iterations, round(budget.iterations * factor)),
+                test_operations=min(spec.test_operations, budget.test_operations),
+                replicates=min(spec.replicates, budget.replicates),
+            )
         if spec.start_from:
             update["start_from"] = spec.start_from + end
     elif isinstance(spec, EvaluateSpec):
-        update.update(
-            worlds=min(spec.worlds, budget.worlds),
-            per_world=min(spec.per_world, budget.per_world),
-            controllers=tuple(
-                c.model_copy(update={"memory": c.memory + end}) if c.memory else c for c in spec.controllers
-            ),
+        update["controllers"] = tuple(
+            c.model_copy(update={"memory": c.memory + end}) if c.memory else c for c in spec.controllers
         )
+        if budget is not None:
+            update.update(
+                worlds=min(spec.worlds, budget.worlds),
+                per_world=min(spec.per_world, budget.per_world),
+                replicates=min(spec.replicates, budget.replicates),
+            )
     else:
-        population = min(spec.population, budget.population)
-        update.update(
-            generations=min(spec.generations, budget.generations),
-            population=population,
-            mutants=min(spec.mutants, budget.mutants),
-            crossovers=min(spec.crossovers, budget.crossovers),
-            elite=min(spec.elite, population),
-            operations=dict(budget.operations),
-            memory=spec.memory + end,
-            output=spec.output + end,
-        )
+        update.update(memory=spec.memory + end, output=spec.output + end)
+        if budget is not None:
+            population = min(spec.population, budget.population)
+            update.update(
+                generations=min(spec.generations, budget.generations),
+                population=population,
+                mutants=min(spec.mutants, budget.mutants),
+                crossovers=min(spec.crossovers, budget.crossovers),
+                elite=min(spec.elite, population),
+                operations=dict(budget.operations),
+            )
     return type(spec).model_validate({**spec.model_dump(), **update})
 
 
-def study_specs(scale: str = "full", tune: bool = False) -> list[AnySpec]:
+RULE_SETS = ("thesis", "scout-2018")
+"""The rule sets `scout reproduce` runs the study under, in order."""
+
+
+def study_specs(scale: str = "full", tune: bool = False, rules: Rules | None = None) -> list[AnySpec]:
+    """The study's specs at `scale` under `rules` (default: the thesis's)."""
     order = stages()
     names = order["train"] + (order["tune"] if tune else []) + order["experiment-1"] + order["experiment-2"]
-    return [scaled(resolve_spec(name), scale) for name in names]
+    return [scaled(resolve_spec(name), scale, rules or THESIS_RULES) for name in names]
 
 
 def memories_folder(out: Path) -> Path:

@@ -52,6 +52,13 @@ class TrainingSettings:
     weights: ScoutWeights = field(default_factory=ScoutWeights)
     rules: Rules = THESIS_RULES
     """The rule set the memory is trained under (recorded in the memory file)."""
+    test_seed: int | None = None
+    """The seed of the iteration tests' operations (default: `seed`); replicates of
+    one training share it."""
+    test_share: tuple[int, int] = (1, 1)
+    """(replicate, replicates): replicate k of R runs the iteration-test worlds whose
+    index is k − 1 modulo R, so the R replicates together run the test operations
+    of one training (thesis 5.3: 20 per template) rather than R times as many."""
 
     def goals(self) -> tuple[str, ...]:
         return training_goals(self.goal)
@@ -71,6 +78,7 @@ class TrainingSettings:
             "test_operations": self.test_operations,
             "weights": self.weights.model_dump(),
             **({} if self.rules.is_thesis else {"rules": self.rules.to_dict()}),
+            **({} if self.test_share == (1, 1) else {"test_seed": self.test_seed, "test_share": list(self.test_share)}),
         }
 
 
@@ -116,17 +124,21 @@ def training_operations(settings: TrainingSettings, iteration: int) -> list[Trai
 
 
 def iteration_plan(settings: TrainingSettings, iteration: int) -> list[OperationSpec]:
+    """The iteration test's operations: `test_operations` per template (and goal),
+    or this replicate's share of them."""
     plan = []
+    seed = settings.seed if settings.test_seed is None else settings.test_seed
+    replicate, replicates = settings.test_share
     for goal in settings.goals():
         plan += plan_operations(
-            derive_seed(settings.seed, "iteration-test", iteration),
+            derive_seed(seed, "iteration-test", iteration),
             "iteration-test",
             goal,
             settings.templates,
             settings.test_operations,
             1,
         )
-    return plan
+    return [op for op in plan if op.world_index % replicates == replicate - 1]
 
 
 def serial_tester(

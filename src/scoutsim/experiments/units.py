@@ -18,7 +18,7 @@ from __future__ import annotations
 import hashlib
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +28,7 @@ from scoutsim.controllers.scout.controller import ScoutController
 from scoutsim.controllers.scout.kernel import PreparedMemory
 from scoutsim.controllers.scout.memory import Memory
 from scoutsim.controllers.scout.weights import ScoutWeights
-from scoutsim.experiments.batch import OperationSpec, run_batch, with_sensors
+from scoutsim.experiments.batch import OperationSpec, WorldCache, run_batch, with_sensors
 from scoutsim.experiments.records import ResultRow
 from scoutsim.world.template import parse_template
 
@@ -66,6 +66,20 @@ class ControllerSpec:
     memory: MemoryRef | None = None
     weights: dict[str, Any] | None = None
     sensors: str | None = None
+    replicate: int = 0
+    """Which training replicate's memory this is (rows are tagged with it); 0: none."""
+    replicates: int = 0
+    """With `replicate`: the number of replicates sharing the batch's worlds; this one
+    runs the operations of worlds whose index is `replicate - 1` modulo it."""
+
+    def runs(self, operation: OperationSpec) -> bool:
+        """Whether this controller runs `operation` (a replicate runs its share)."""
+        return not self.replicates or operation.world_index % self.replicates == self.replicate - 1
+
+    @property
+    def key(self) -> str:
+        """The controller's label, made distinct per replicate within a unit."""
+        return f"{self.label}\x00{self.replicate}" if self.replicate else self.label
 
 
 @dataclass
@@ -129,36 +143,58 @@ def controller_factory(spec: ControllerSpec) -> ControllerFactory:
 
 
 def run_unit(unit: WorkUnit) -> list[ResultRow]:
-    """Every controller of the unit on every one of its operations -> rows."""
+    """Every controller of the unit on every one of its operations -> rows (a
+    replicate's rows carry its label and its replicate number)."""
+    rows = _run_unit(unit)
+    replicates = {s.key: s for s in unit.controllers if s.replicate}
+    if not replicates:
+        return rows
+    return [
+        replace(row, controller=replicates[row.controller].label, replicate=replicates[row.controller].replicate)
+        if row.controller in replicates
+        else row
+        for row in rows
+    ]
+
+
+def _run_unit(unit: WorkUnit) -> list[ResultRow]:
     templates = {name: parse_template(data) for name, data in unit.templates.items()}
-    rows: list[ResultRow] = []
-    groups: list[tuple[str | None, list[ControllerSpec]]] = []
-    for spec in unit.controllers:
-        if groups and groups[-1][0] == spec.sensors:
-            groups[-1][1].append(spec)
-        else:
-            groups.append((spec.sensors, [spec]))
-    if len(groups) == 1:
+    groups = _sensor_groups(unit.controllers)
+    if len(groups) == 1 and not any(s.replicates for s in unit.controllers):
         sensors, specs = groups[0]
         return run_batch(
             unit.operations,
             [controller_factory(s) for s in specs],
             with_sensors(unit.config, sensors),
-            labels=[s.label for s in specs],
+            labels=[s.key for s in specs],
             templates=templates,
         )
-    # controllers with their own sensor sets: run per operation so rows keep the
-    # (operation, controller) order of the single-group case
+    # controllers with their own sensor sets or their own share of the worlds: run
+    # per operation, one world kept across, so rows keep the (operation, controller)
+    # order of the single-group case
+    rows: list[ResultRow] = []
+    worlds = WorldCache(templates, unit.config.rules)
     for operation in unit.operations:
-        for sensors, specs in groups:
+        for sensors, specs in _sensor_groups([s for s in unit.controllers if s.runs(operation)]):
             rows += run_batch(
                 [operation],
                 [controller_factory(s) for s in specs],
                 with_sensors(unit.config, sensors),
-                labels=[s.label for s in specs],
-                templates=templates,
+                labels=[s.key for s in specs],
+                worlds=worlds,
             )
     return rows
+
+
+def _sensor_groups(controllers: Sequence[ControllerSpec]) -> list[tuple[str | None, list[ControllerSpec]]]:
+    """Consecutive controllers with the same sensors, grouped."""
+    groups: list[tuple[str | None, list[ControllerSpec]]] = []
+    for spec in controllers:
+        if groups and groups[-1][0] == spec.sensors:
+            groups[-1][1].append(spec)
+        else:
+            groups.append((spec.sensors, [spec]))
+    return groups
 
 
 def split(operations: Sequence[OperationSpec], size: int) -> list[list[OperationSpec]]:
