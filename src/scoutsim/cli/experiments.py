@@ -10,7 +10,7 @@ from typing import Any
 import typer
 
 from scoutsim.cli import common, options, present
-from scoutsim.errors import EntryNotFound
+from scoutsim.errors import EntryNotFound, Invalid
 
 experiment_group = typer.Typer(help="Declarative experiment specs (TOML): list, show, run.", no_args_is_help=True)
 results_group = typer.Typer(help="The results store: experiments kept in the workspace.", no_args_is_help=True)
@@ -163,37 +163,82 @@ def study(
     address: str | None,
     out_dir: Path,
     force: bool,
+    rule_sets: str = "thesis,scout-2018",
 ) -> Path:
-    """Run the study's specs at `scale` and write its report; the report page."""
-    from scoutsim.experiments.runner import run_spec
-    from scoutsim.experiments.study import memories_folder, study_specs, suffix
-    from scoutsim.progress import ProgressReporter
-    from scoutsim.reports import build_report
+    """Run the study's specs at `scale` under each rule set, the explain walk, and
+    write the report with its findings; the report page."""
+    import time
 
-    specs = study_specs(scale, tune)
+    from scoutsim.experiments.explain import explain
+    from scoutsim.experiments.runner import run_spec
+    from scoutsim.experiments.specs import EvaluateSpec, TrainSpec
+    from scoutsim.experiments.study import explain_budget, memories_folder, study_specs, suffix
+    from scoutsim.progress import ProgressReporter
+    from scoutsim.reports.study import build_study_report
+    from scoutsim.rules import Rules
+
+    chosen = [Rules.parse(name.strip()) for name in rule_sets.split(",") if name.strip()]
+    if not chosen:
+        raise Invalid("--rule-sets: name at least one rule set (thesis, scout-2018)")
+    plans = [(rules, study_specs(scale, tune, rules)) for rules in chosen]
+    total = sum(len(specs) for _, specs in plans)
+    started = time.monotonic()
+    worlds, per_world = explain_budget(scale)
     runner = common.backend(backend, workers, address)
     with common.interruptible(), ProgressReporter(present.err) as bar, runner as runner_backend:
         context = common.run_context(ctx, runner_backend, memories_folder(out_dir), force, bar)
-        for number, spec in enumerate(specs, start=1):
-            bar.log(f"[{number}/{len(specs)}] {spec.name}")
-            run_spec(spec, context)
+        number = 0
+        for rules, specs in plans:
+            for spec in specs:
+                number += 1
+                bar.log(f"[{number}/{total}] {spec.name} ({rules.label()})")
+                run_spec(spec, context)
+        ablation = []
+        if len(chosen) > 1:
+            bar.log(f"explain: thesis → scout-2018, {worlds} worlds × {per_world} per template and step")
+            ablation = explain(runner_backend, worlds=worlds, per_world=per_world, log=bar.log)
+    first = plans[0][1]
+    how = {
+        "scale": scale,
+        "rule sets": ", ".join(r.label() for r in chosen),
+        "training iterations": ", ".join(
+            f"{r.label()} {next(s.iterations for s in specs if isinstance(s, TrainSpec))}" for r, specs in plans
+        ),
+        "replicates": next(s.replicates for s in first if isinstance(s, TrainSpec)),
+        "operations per template": next(s.worlds * s.per_world for s in first if isinstance(s, EvaluateSpec)),
+        "GA tuning": "yes" if tune else "no (--tune)",
+        "minutes": round((time.monotonic() - started) / 60, 1),
+    }
     title = "SCOUt: the thesis's study" + ("" if scale == "full" else f" ({scale} scale)")
-    return build_report(common.workspace(ctx), [s.name for s in specs], out_dir / "report", title, suffix(scale))
+    names = [s.name for _, specs in plans for s in specs]
+    suffixes = {r.label(): suffix(scale, r) for r in chosen}
+    return build_study_report(common.workspace(ctx), names, suffixes, out_dir / "report", title, how, ablation)
 
 
 def reproduce_command(
     ctx: typer.Context,
-    quick: bool = typer.Option(False, "--quick", help="A scaled-down run (a few minutes) with every table and plot."),
-    tune: bool = typer.Option(False, "--tune", help="Also run GA weight tuning (thesis 4.2)."),
+    quick: bool = typer.Option(
+        False, "--quick", help="A scaled-down run (minutes) with every table, plot and finding."
+    ),
+    tune: bool | None = typer.Option(
+        None, "--tune/--no-tune", help="Also run GA weight tuning (thesis 4.2); default: on with --quick, off in full."
+    ),
+    rule_sets: str = typer.Option(
+        "thesis,scout-2018", "--rule-sets", help="Comma-separated rule sets to run the study under (scout rules list)."
+    ),
     backend: str = options.backend(),
     workers: int | None = options.workers(),
     address: str | None = options.address(),
     out_dir: Path = typer.Option(Path("scout-reproduction"), "--out", help="Folder for memories and the report."),
     force: bool = options.force("Run everything again instead of using stored results."),
 ) -> None:
-    """Run the thesis's study: training, (tuning), Experiment 1, Experiment 2, report."""
-    page = study(ctx, "quick" if quick else "full", tune, backend, workers, address, out_dir, force)
+    """Run the thesis's study under each rule set (training with replicates, tuning,
+    Experiment 1, Experiment 2), explain the gap between the rule sets, and write the
+    report: OUT/report/index.html with the findings first, findings.json, ablation.csv."""
+    scale = "quick" if quick else "full"
+    page = study(ctx, scale, quick if tune is None else tune, backend, workers, address, out_dir, force, rule_sets)
     typer.echo(f"report: {page}")
+    typer.echo(f"findings: {page.parent / 'findings.json'}")
 
 
 def demo_command(
@@ -203,6 +248,10 @@ def demo_command(
     out_dir: Path = typer.Option(Path("scout-demo"), "--out", help="Folder for memories and the report."),
     force: bool = options.force("Run again instead of using stored results."),
 ) -> None:
-    """A small end-to-end run of the study (train, Experiment 1 and 2, report)."""
-    page = study(ctx, "demo", True, backend, workers, None, out_dir, force)
+    """The study's headline in under a minute, under both rule sets: SCOUt-FH and
+    SCOUt-MW trained (2 replicates each), Experiment 1 against Random and the
+    heuristics, the gap explained, and the findings these decide (the others need
+    `scout reproduce --quick`)."""
+    page = study(ctx, "demo", False, backend, workers, None, out_dir, force)
     typer.echo(f"report: {page}")
+    typer.echo(f"findings: {page.parent / 'findings.json'}")

@@ -14,6 +14,7 @@ import os
 import signal
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from typing import Any
 
 from scoutsim.errors import Invalid, ScoutError
 from scoutsim.experiments.records import ResultRow
@@ -21,6 +22,8 @@ from scoutsim.experiments.units import MemoryRef, WorkUnit, load_memory, run_uni
 from scoutsim.registry import Registry
 
 OnDone = Callable[[WorkUnit, list[ResultRow]], None]
+Call = tuple[Callable[..., Any], tuple[Any, ...]]
+"""A whole job for `Backend.call_all`: a picklable function and its arguments."""
 
 
 def _worker_init() -> None:
@@ -41,6 +44,22 @@ class Backend:
 
     def run(self, units: Sequence[WorkUnit], on_done: OnDone | None = None) -> list[list[ResultRow]]:
         raise NotImplementedError
+
+    def call_all(self, calls: Sequence[Call], on_done: Callable[[int, Any], None] | None = None) -> list[Any]:
+        """Run whole jobs (`(function, arguments)`, picklable) and hand each result to
+        `on_done(position, result)` as it finishes; here one after another."""
+        results = []
+        for position, (function, arguments) in enumerate(calls):
+            result = function(*arguments)
+            if on_done is not None:
+                on_done(position, result)
+            results.append(result)
+        return results
+
+    @property
+    def runs_jobs_in_parallel(self) -> bool:
+        """Whether `call_all` runs its jobs side by side."""
+        return False
 
     def close(self) -> None:
         pass
@@ -80,8 +99,17 @@ class LocalBackend(Backend):
         self._interrupted = False
 
     def run(self, units: Sequence[WorkUnit], on_done: OnDone | None = None) -> list[list[ResultRow]]:
-        futures = {self._pool.submit(run_unit, unit): position for position, unit in enumerate(units)}
-        results: dict[int, list[ResultRow]] = {}
+        def done(position: int, rows: Any) -> None:
+            if on_done is not None:
+                on_done(units[position], rows)
+
+        return self.call_all([(run_unit, (unit,)) for unit in units], done)
+
+    def call_all(self, calls: Sequence[Call], on_done: Callable[[int, Any], None] | None = None) -> list[Any]:
+        futures = {
+            self._pool.submit(function, *arguments): position for position, (function, arguments) in enumerate(calls)
+        }
+        results: dict[int, Any] = {}
         pending = set(futures)
         try:
             while pending:
@@ -90,11 +118,15 @@ class LocalBackend(Backend):
                     position = futures[future]
                     results[position] = future.result()
                     if on_done is not None:
-                        on_done(units[position], results[position])
+                        on_done(position, results[position])
         except BaseException:
             self._interrupted = True
             raise
-        return [results[position] for position in range(len(units))]
+        return [results[position] for position in range(len(calls))]
+
+    @property
+    def runs_jobs_in_parallel(self) -> bool:
+        return self.workers > 1
 
     def close(self) -> None:
         if self._interrupted:

@@ -9,9 +9,6 @@ same spec and inputs is served from the store unless `force`.
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import tempfile
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +21,7 @@ from scoutsim.experiments.backends import Backend
 from scoutsim.experiments.batch import OperationSpec, averages, configured, plan_operations
 from scoutsim.experiments.records import ResultRow
 from scoutsim.experiments.specs import EvaluateSpec, TrainSpec, TuneSpec, replicate_name
-from scoutsim.experiments.training import Progress, Tester, TrainingSettings, train
+from scoutsim.experiments.training import Tester
 from scoutsim.experiments.units import ControllerSpec, MemoryRef, WorkUnit, split
 from scoutsim.progress import ProgressReporter
 from scoutsim.rules import Rules
@@ -243,116 +240,15 @@ def run_evaluate(spec: EvaluateSpec, ctx: RunContext) -> list[dict[str, Any]]:
 
 def run_train(spec: TrainSpec, ctx: RunContext) -> list[dict[str, Any]]:
     """Run (or continue, or serve from the store) a training, replicate by replicate
-    (each its own memory and seed); the first replicate's curves as stored (the
-    others are stored as `curves-r<k>`)."""
-    replicates = spec.replicate_memories()
-    paths = {k: ctx.memory_path(name) for k, name, _ in replicates}
-    inputs = {}
-    if spec.start_from:
-        for k, _, _ in replicates:
-            inputs[f"start_from-r{k}"] = _memory_fingerprint(ctx.memory_path(replicate_name(spec.start_from, k)))
-    weights = ScoutWeights.load(ctx.weights_path(spec.weights)) if spec.weights else ScoutWeights()
-    identity = json.dumps({"spec": spec.identity(), "inputs": inputs}, sort_keys=True)
-    if ctx.force:
-        for path in paths.values():
-            for leftover in (path, path.with_name(path.name + "-wal"), path.with_name(path.name + "-shm")):
-                leftover.unlink(missing_ok=True)
-    store = ctx.store
-    status = store.begin_experiment(spec.name, "train", spec.model_dump(mode="json"), identity, ctx.force)
-    if status == "done" and all(path.exists() for path in paths.values()):
-        ctx.log(f"{spec.name}: served from the results store (force a re-run to train again)")
-        curves: list[dict[str, Any]] = store.data(spec.name).get("curves", [])
-        return curves
-    for k, _, seed in replicates:
-        source = ctx.memory_path(replicate_name(spec.start_from, k)) if spec.start_from else None
-        curves = _train_replicate(spec, ctx, k, paths[k], seed, weights, source)
-    first = store.data(spec.name).get("curves", [])
-    store.set_data(spec.name, "memory", str(paths[1]))
-    store.finish_experiment(
-        spec.name,
-        {
-            "iterations": len(first),
-            "memory": str(paths[1]),
-            "replicates": len(replicates),
-            "last": first[-1] if first else None,
-        },
-    )
-    return list(first)
+    (`scoutsim.experiments.train_run`); the first replicate's curves as stored."""
+    from scoutsim.experiments.train_run import run_training
+
+    return run_training(spec, ctx)
 
 
 def curves_key(replicate: int) -> str:
     """Where a training experiment stores the curves of replicate `replicate`."""
     return "curves" if replicate <= 1 else f"curves-r{replicate}"
-
-
-def _train_replicate(
-    spec: TrainSpec,
-    ctx: RunContext,
-    replicate: int,
-    path: Path,
-    seed: int,
-    weights: ScoutWeights,
-    source: Path | None,
-) -> list[dict[str, Any]]:
-    """Train (or continue) one replicate's memory; its curves."""
-    store = ctx.store
-    key = curves_key(replicate)
-    label = spec.name if spec.replicates == 1 else f"{spec.name} replicate {replicate}/{spec.replicates}"
-    if source is not None and not path.exists():
-        copy_memory(source, path)
-    settings = TrainingSettings(
-        goal=spec.goal,
-        iterations=spec.iterations,
-        templates=tuple(spec.templates),
-        sensors=spec.sensors,
-        seed=seed,
-        test_seed=spec.seed,
-        test_share=(replicate, spec.replicates),
-        variation=spec.variation,
-        test_operations=spec.test_operations,
-        weights=weights,
-        rules=spec.rules,
-    )
-    progress = ctx.progress
-
-    def start(done: int, total: int) -> None:
-        if progress is not None:
-            progress.start(total, done, label)
-
-    def operation(text: str) -> None:
-        if progress is not None:
-            progress.advance(1, f"{label}: {text}")
-
-    def iteration(row: dict[str, Any]) -> None:
-        store.set_data(spec.name, key, store.data(spec.name).get(key, []) + [row])
-        ctx.log(
-            f"{label} iteration {row['iteration']}: goal completion SCOUt "
-            f"{row['scout_goal_completion']:.1f} % vs Random {row['random_goal_completion']:.1f} %"
-        )
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    curves_path = path.with_name(path.name.removesuffix(".scoutmem") + "-curves.csv")
-    curves = train(settings, path, curves_path, Progress(start, operation, iteration), batch_tester(ctx, label))
-    store.set_data(spec.name, key, curves)
-    return curves
-
-
-def copy_memory(source: Path, target: Path) -> None:
-    """Copy a memory file for additional training, without its training record."""
-    if not source.is_file():
-        raise ScoutError(f"memory {str(source)!r} to start from does not exist (train it first)")
-    MemoryFile(source, create=False).checkpoint()
-    target.parent.mkdir(parents=True, exist_ok=True)
-    handle, temp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
-    os.close(handle)
-    try:
-        shutil.copyfile(source, temp)
-        MemoryFile(temp, create=False).clear_progress()
-        MemoryFile(temp, create=False).checkpoint()
-        os.replace(temp, target)
-    finally:
-        for leftover in (Path(temp), Path(temp + "-wal"), Path(temp + "-shm")):
-            leftover.unlink(missing_ok=True)
 
 
 # ----------------------------- tune -----------------------------

@@ -3,7 +3,8 @@ order — training, optional GA tuning, Experiment 1, Experiment 2 — then the 
 under one rule set or several (`thesis`, `scout-2018`).
 
 Scales: `full` is the thesis's budget; `quick` keeps every step, table and plot at a
-fraction of it (a few minutes here); `demo` is smaller still. Scaled runs store
+fraction of it (a few minutes here); `demo` runs the study's headline only
+(SCOUt-FH and SCOUt-MW trained, Experiment 1) at a small budget. Scaled runs store
 their results and memories under names ending in `-quick` / `-demo`, and a rule set
 other than `thesis` adds its own ending (`-2018`), so they never mix.
 
@@ -44,6 +45,9 @@ class Budget:
     """GA fitness operations per template (replacing the spec's)."""
     replicates: int = 2
     """Training replicates (of trainings, and of the SCOUt memories evaluations run)."""
+    explain_worlds: int = 20
+    explain_per_world: int = 2
+    """The budget of `scout explain`'s walk (per template, step and goal)."""
 
 
 SCALES: dict[str, Budget | None] = {
@@ -59,18 +63,20 @@ SCALES: dict[str, Budget | None] = {
         crossovers=2,
         operations={"EASY": 5, "MEDIUM": 3, "HARD": 2},
         replicates=2,
+        explain_worlds=30,
     ),
     "demo": Budget(
-        iterations=3,
-        test_operations=3,
-        worlds=4,
-        per_world=2,
+        iterations=4,
+        test_operations=4,
+        worlds=40,
+        per_world=5,
         generations=1,
         population=4,
         mutants=2,
         crossovers=2,
         operations={"EASY": 3, "MEDIUM": 2, "HARD": 1},
         replicates=2,
+        explain_worlds=10,
     ),
 }
 C5_ITERATIONS = 120
@@ -111,6 +117,8 @@ def scaled(spec: AnySpec, scale: str, rules: Rules | None = None) -> AnySpec:
         return spec
     factor = iteration_factor(rules)
     update: dict[str, Any] = {"name": spec.name + end, "rules": rules}
+    if budget is not None and spec.description:
+        update["description"] = f"{spec.description} — the thesis's budget; this run is scaled down ({scale})"
     if isinstance(spec, TrainSpec):
         iterations = round(spec.iterations * factor)
         update.update(memory=spec.memory + end, iterations=iterations)
@@ -124,7 +132,13 @@ def scaled(spec: AnySpec, scale: str, rules: Rules | None = None) -> AnySpec:
             update["start_from"] = spec.start_from + end
     elif isinstance(spec, EvaluateSpec):
         update["controllers"] = tuple(
-            c.model_copy(update={"memory": c.memory + end}) if c.memory else c for c in spec.controllers
+            c.model_copy(
+                update={
+                    "memory": c.memory + end if c.memory else None,
+                    "weights": c.weights + end if c.weights else None,
+                }
+            )
+            for c in spec.controllers
         )
         if budget is not None:
             update.update(
@@ -154,8 +168,19 @@ RULE_SETS = ("thesis", "scout-2018")
 def study_specs(scale: str = "full", tune: bool = False, rules: Rules | None = None) -> list[AnySpec]:
     """The study's specs at `scale` under `rules` (default: the thesis's)."""
     order = stages()
-    names = order["train"] + (order["tune"] if tune else []) + order["experiment-1"] + order["experiment-2"]
+    if scale == "demo":
+        names = order["demo"]
+    else:
+        names = order["train"] + (order["tune"] if tune else []) + order["experiment-1"] + order["experiment-2"]
     return [scaled(resolve_spec(name), scale, rules or THESIS_RULES) for name in names]
+
+
+def explain_budget(scale: str) -> tuple[int, int]:
+    """(worlds per template, operations per world) of the study's explain walk."""
+    budget = SCALES[scale]
+    return (
+        (defaults.WORLDS, defaults.PER_WORLD) if budget is None else (budget.explain_worlds, budget.explain_per_world)
+    )
 
 
 def memories_folder(out: Path) -> Path:

@@ -196,7 +196,7 @@ def train(
         curves.append(row)
         memory_file.append([], _progress(TrainingProgress(state.settings, iteration + 1, 0, tuple(curves))))
         if curves_path is not None:
-            write_curves(curves, curves_path)
+            write_curves(curves, curves_path, plot=False)
         progress.iteration(row.to_dict())
     if curves_path is not None and curves:
         write_curves(curves, curves_path)
@@ -261,8 +261,9 @@ def iteration_test(
     return CurveRow.of(iteration + 1, trained.memory.size, scout, random)
 
 
-def write_curves(curves: Sequence[CurveRow], path: Path) -> None:
-    """The curves as CSV at `path` (.csv) and a PNG plot beside it (.png)."""
+def write_curves(curves: Sequence[CurveRow], path: Path, plot: bool = True) -> None:
+    """The curves as CSV at `path` (.csv) and (with `plot`) a PNG plot beside it
+    (.png); training writes the CSV after every iteration, the plot at the end."""
     path = Path(path)
     csv_path = path.with_suffix(".csv")
     rows = curve_dicts(curves)
@@ -271,7 +272,8 @@ def write_curves(curves: Sequence[CurveRow], path: Path) -> None:
     writer.writeheader()
     writer.writerows(rows)
     atomic_write_text(csv_path, buffer.getvalue())
-    atomic_write_bytes(path.with_suffix(".png"), plot_curves(curves))
+    if plot:
+        atomic_write_bytes(path.with_suffix(".png"), plot_curves(curves))
 
 
 def plot_curves(curves: Sequence[CurveRow], title: str = "SCOUt training: iteration tests") -> bytes:

@@ -1,13 +1,19 @@
 """`scout report`: a folder with the tables (the four averages per controller and
-difficulty, as in the thesis), PNG plots matching the thesis's figures, and one
+difficulty, as in the thesis, each a mean with its 95 % interval and the published
+value beside it where the thesis printed one), the paired differences between the
+controllers, PNG plots matching the thesis's figures (with error bars), and one
 self-contained HTML page (images embedded) that shows them all.
 
-- training experiments: iteration-test curves of SCOUt − Random (figures 5.3–5.6,
-  5.19–5.20), and, when the original / variation 1 / variation 2 runs of one
-  controller are all in the report, their overlay (figures 5.7–5.10);
-- evaluations: grouped bars per difficulty (figures 5.11–5.14) and bars averaged
-  over the difficulties (figures 5.15–5.18, 5.21–5.22);
-- GA tuning: best and mean fitness per generation, and the best weights.
+- training experiments: iteration-test curves of SCOUt − Random, the mean over the
+  training replicates with their interval as a band (figures 5.3–5.6, 5.19–5.20),
+  and, when the original / variation 1 / variation 2 runs of one controller are all
+  in the report, their overlay (figures 5.7–5.10);
+- evaluations: grouped bars per difficulty (figures 5.11–5.14) and averaged over the
+  difficulties (figures 5.15–5.18, 5.21–5.22), and a table of paired differences;
+- GA tuning: best and mean fitness per generation.
+
+Every table and figure says how it was made: operations, worlds, replicates,
+iterations and the rule set. `preamble` sections (the study's findings) go first.
 """
 
 from __future__ import annotations
@@ -18,142 +24,65 @@ import html
 import io
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from itertools import combinations
 from pathlib import Path
 from typing import Any
 
 from scoutsim.errors import ScoutError
 from scoutsim.experiments.batch import MEASURES, averages
-from scoutsim.experiments.records import CurveRow, GAEntry, GAState, ResultRow, curve_dicts
+from scoutsim.experiments.claims import PUBLISHED_EXPERIMENT_1, PUBLISHED_SCOUT_MW_EASY_HEALTH, TEMPLATES
+from scoutsim.experiments.records import CurveRow, GAEntry, GAState, ResultRow
+from scoutsim.experiments.runner import curves_key
+from scoutsim.reports.plots import LABELS, TEMPLATE_ORDER, difference_plot, ga_plot, grouped_bars
+from scoutsim.stats import mean_interval
 from scoutsim.store.files import atomic_write_bytes, atomic_write_text
 from scoutsim.store.workspace import Workspace
 
-LABELS = {
-    "goal_completion": "goal completion (%)",
-    "actions": "actions",
-    "remaining_health": "remaining health",
-    "remaining_energy": "remaining energy",
-}
-TEMPLATE_ORDER = {"EASY": 0, "MEDIUM": 1, "HARD": 2}
+__all__ = ["LABELS", "TEMPLATE_ORDER", "build_report", "overall"]
 
 
-def _plt() -> Any:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _png(figure: Any) -> bytes:
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=110)
-    _plt().close(figure)
-    return buffer.getvalue()
+def overall(rows: Sequence[ResultRow | Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """The averages over all difficulties of each controller, with their intervals."""
+    table = averages(rows, ("controller",))
+    return [
+        {"controller": r["controller"], "template": "all", **{k: v for k, v in r.items() if k != "controller"}}
+        for r in table
+    ]
 
 
-def difference_plot(series: Mapping[str, Sequence[CurveRow]], title: str) -> bytes:
-    """SCOUt − Random per measure over training iterations; one line per series."""
-    plt = _plt()
-    figure, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
-    for axis, measure in zip(axes.ravel(), MEASURES):
-        for label, curves in series.items():
-            axis.plot(
-                [r.iteration for r in curves],
-                [getattr(r.difference, measure) for r in curves],
-                marker="o",
-                ms=3,
-                label=label,
-            )
-        axis.axhline(0.0, color="grey", lw=0.6)
-        axis.set_title(f"{LABELS[measure]}: SCOUt − Random")
-        axis.grid(alpha=0.3)
-    for axis in axes[1]:
-        axis.set_xlabel("training iterations completed")
-    axes[0, 0].legend(fontsize=8)
-    figure.suptitle(title)
-    figure.tight_layout()
-    return _png(figure)
+def published_value(experiment: str, goal: str, controller: str, template: str, measure: str) -> float | None:
+    """The thesis's printed value of a cell of Experiment 1, if it printed one."""
+    if experiment not in ("experiment-1-find-human", "experiment-1-map-water"):
+        return None
+    if measure == "remaining_health" and (goal, controller, template) == ("map-water", "SCOUt-MW", "EASY"):
+        return PUBLISHED_SCOUT_MW_EASY_HEALTH
+    values = PUBLISHED_EXPERIMENT_1.get((goal, controller))
+    if measure != "goal_completion" or values is None:
+        return None
+    if template == "all":
+        return round(sum(values) / 3, 2)
+    return values[TEMPLATES.index(template)] if template in TEMPLATES else None
 
 
-def grouped_bars(table: Sequence[dict[str, Any]], title: str, by_template: bool = True) -> bytes:
-    """The four averages as bars: per difficulty (groups) and controller (bars), or
-    one bar per controller averaged over the difficulties."""
-    plt = _plt()
-    controllers = list(dict.fromkeys(r["controller"] for r in table))
-    groups = (
-        sorted({r["template"] for r in table}, key=lambda t: (TEMPLATE_ORDER.get(t, 9), t)) if by_template else ["all"]
-    )
-    figure, axes = plt.subplots(2, 2, figsize=(11, 7))
-    width = 0.8 / max(len(controllers), 1)
-    for axis, measure in zip(axes.ravel(), MEASURES):
-        for k, controller in enumerate(controllers):
-            values = []
-            for group in groups:
-                rows = [
-                    r for r in table if r["controller"] == controller and (group == "all" or r["template"] == group)
-                ]
-                if group == "all":
-                    total = sum(r["operations"] for r in rows)
-                    values.append(sum(r[measure] * r["operations"] for r in rows) / total if total else 0.0)
-                else:
-                    values.append(rows[0][measure] if rows else 0.0)
-            positions = [g + (k - (len(controllers) - 1) / 2) * width for g in range(len(groups))]
-            bars = axis.bar(positions, values, width=width * 0.95, label=controller)
-            if len(controllers) * len(groups) <= 21:
-                axis.bar_label(bars, fmt="%.0f", fontsize=6, padding=1)
-        axis.set_xticks(range(len(groups)), groups)
-        axis.set_title(LABELS[measure])
-        axis.grid(axis="y", alpha=0.3)
-    axes[0, 0].legend(fontsize=7)
-    figure.suptitle(title)
-    figure.tight_layout()
-    return _png(figure)
-
-
-def ga_plot(history: Sequence[GAEntry], title: str) -> bytes:
-    plt = _plt()
-    figure, axis = plt.subplots(figsize=(8, 4.5))
-    generations = [h.generation for h in history]
-    axis.plot(generations, [h.best_fitness for h in history], marker="o", ms=3, label="best")
-    axis.plot(generations, [h.mean_fitness for h in history], marker="s", ms=3, label="mean")
-    axis.set_xlabel("generation")
-    axis.set_ylabel("fitness")
-    axis.grid(alpha=0.3)
-    axis.legend()
-    axis.set_title(title)
-    figure.tight_layout()
-    return _png(figure)
-
-
-def overall(table: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Averages over all difficulties, weighted by operations."""
-    out = []
-    for controller in dict.fromkeys(r["controller"] for r in table):
-        rows = [r for r in table if r["controller"] == controller]
-        total = sum(r["operations"] for r in rows)
-        entry: dict[str, Any] = {"controller": controller, "template": "all", "operations": total}
-        for measure in MEASURES:
-            entry[measure] = sum(r[measure] * r["operations"] for r in rows) / total
-        out.append(entry)
-    return out
-
-
-def _markdown(table: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> str:
-    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
-    for row in table:
-        lines.append("| " + " | ".join(_cell(row[c]) for c in columns) + " |")
-    return "\n".join(lines) + "\n"
+def _with_ci(value: float, interval: Sequence[float] | None) -> str:
+    return f"{value:.1f} [{interval[0]:.1f}, {interval[1]:.1f}]" if interval else f"{value:.1f}"
 
 
 def _cell(value: Any) -> str:
     return f"{value:.2f}" if isinstance(value, float) else str(value)
 
 
-def _html_table(table: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> str:
+def _markdown(table: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> str:
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(_cell(row[c]) for c in columns) + " |" for row in table]
+    return "\n".join(lines) + "\n"
+
+
+def _html_table(table: Sequence[Mapping[str, Any]], columns: Sequence[str], cls: str = "") -> str:
     head = "".join(f"<th>{html.escape(c)}</th>" for c in columns)
     body = "".join("<tr>" + "".join(f"<td>{html.escape(_cell(r[c]))}</td>" for c in columns) + "</tr>" for r in table)
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+    attribute = f' class="{cls}"' if cls else ""
+    return f"<table{attribute}><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
 def _csv(table: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> str:
@@ -164,18 +93,27 @@ def _csv(table: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> str:
     return buffer.getvalue()
 
 
-TABLE_COLUMNS = ("controller", "template", "operations", *MEASURES)
+CSV_COLUMNS = (
+    "controller",
+    "template",
+    "operations",
+    *(f"{m}{end}" for m in MEASURES for end in ("", "_low", "_high")),
+    "replicates",
+    *(f"published_{m}" for m in MEASURES),
+)
+SHOWN_COLUMNS = ("controller", "template", "operations", "replicates", *(LABELS[m] for m in MEASURES))
 
 
 @dataclass
 class _Report:
-    """The report being written: its folder, the HTML sections, the Markdown and the
-    training curves seen (for the training-variation overlays)."""
+    """The report being written: its folder, the HTML sections, the Markdown, the
+    name endings of its rule sets and the training curves seen."""
 
     out: Path
+    suffixes: Sequence[str]
     sections: list[str] = field(default_factory=list)
     markdown: list[str] = field(default_factory=list)
-    trainings: dict[str, list[CurveRow]] = field(default_factory=dict)
+    trainings: dict[str, dict[int, list[CurveRow]]] = field(default_factory=dict)
 
     def add(self, html_section: str, markdown: str) -> None:
         self.sections.append(html_section)
@@ -183,16 +121,33 @@ class _Report:
 
     def image(self, filename: str, data: bytes) -> str:
         atomic_write_bytes(self.out / filename, data)
-        return _img(data)
+        return f'<img alt="{html.escape(filename)}" src="data:image/png;base64,{base64.b64encode(data).decode()}">'
+
+    def base(self, name: str) -> str:
+        """The shipped spec's name of a stored experiment (its endings removed)."""
+        for end in sorted(self.suffixes, key=len, reverse=True):
+            if end and name.endswith(end):
+                return name[: -len(end)]
+        return name
 
 
 def build_report(
-    workspace: Workspace, names: Sequence[str], out: Path, title: str = "SCOUt report", suffix: str = ""
+    workspace: Workspace,
+    names: Sequence[str],
+    out: Path,
+    title: str = "SCOUt report",
+    suffix: str | Sequence[str] = "",
+    preamble: Sequence[tuple[str, str]] = (),
 ) -> Path:
-    """Write the report of the experiments `names` into `out`; return the HTML page."""
+    """Write the report of the experiments `names` into `out`; return the HTML page.
+    `suffix`: the name ending(s) of the study's runs (scale, rule set), `preamble`:
+    (HTML, Markdown) sections shown first."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    report = _Report(out, markdown=[f"# {title}\n"])
+    suffixes = [suffix] if isinstance(suffix, str) else list(suffix)
+    report = _Report(out, suffixes, markdown=[f"# {title}\n"])
+    for html_section, markdown in preamble:
+        report.add(html_section, markdown)
     for name in names:
         entry = workspace.experiment(name)
         if entry is None:
@@ -200,66 +155,174 @@ def build_report(
         if entry["status"] != "done":
             raise ScoutError(f"experiment {name!r} has not finished; run it first")
         spec = entry["spec"]
-        heading = f"<h2>{html.escape(name)}</h2><p>{html.escape(spec.get('description', ''))}</p>"
-        report.markdown.append(f"## {name}\n\n{spec.get('description', '')}\n")
+        how = how_made(entry["kind"], spec)
+        heading = (
+            f"<h2 id='{html.escape(name)}'>{html.escape(name)}</h2><p>{html.escape(spec.get('description', ''))}</p>"
+            f"<p class='how'>{html.escape(how)}</p>"
+        )
+        report.markdown.append(f"## {name}\n\n{spec.get('description', '')}\n\n{how}\n")
         if entry["kind"] == "evaluate":
             rows = [ResultRow.from_dict(row) for row in workspace.experiment_rows(name)]
-            _evaluation(report, name, heading, rows)
+            _evaluation(report, name, spec, heading, how, rows)
         elif entry["kind"] == "train":
-            curves = [CurveRow.from_dict(row) for row in workspace.data(name).get("curves", [])]
-            report.trainings[name] = curves
-            _training(report, name, spec["name"], heading, curves)
+            replicates = int(spec.get("replicates", 1))
+            data = workspace.data(name)
+            curves = {k: [CurveRow.from_dict(r) for r in data.get(curves_key(k), [])] for k in range(1, replicates + 1)}
+            report.trainings[name] = {k: rows for k, rows in curves.items() if rows}
+            _training(report, name, heading, how, report.trainings[name])
         elif entry["kind"] == "tune":
             state = workspace.data(name).get("ga")
-            _tuning(report, name, heading, GAState.from_dict(state).history if state else ())
-    _variations(report, suffix)
+            _tuning(report, name, heading, how, GAState.from_dict(state).history if state else ())
+    for end in suffixes:
+        _variations(report, end)
     atomic_write_text(out / "tables.md", "\n".join(report.markdown))
     page = out / "index.html"
     atomic_write_text(page, _page(title, report.sections))
     return page
 
 
-def _evaluation(report: _Report, name: str, heading: str, rows: Sequence[ResultRow]) -> None:
+def how_made(kind: str, spec: Mapping[str, Any]) -> str:
+    """One line saying how an experiment's numbers were made."""
+    rules = spec.get("rules", "thesis")
+    rules_text = (
+        rules
+        if isinstance(rules, str)
+        else rules.get("profile", "thesis") + "".join(f" {k}={v}" for k, v in rules.items() if k != "profile")
+    )
+    replicates = int(spec.get("replicates", 1))
+    if kind == "evaluate":
+        per = int(spec.get("worlds", 0)) * int(spec.get("per_world", 0))
+        text = f"{per} operations per template ({spec.get('worlds')} worlds × {spec.get('per_world')}), seed {spec.get('seed')}"
+        if replicates > 1:
+            text += f"; each SCOUt is {replicates} training replicates sharing those worlds"
+    elif kind == "train":
+        text = (
+            f"{spec.get('iterations')} training iterations, {replicates} replicate(s); iteration tests of "
+            f"{spec.get('test_operations')} operations per template, shared among the replicates; seed {spec.get('seed')}"
+        )
+    else:
+        text = (
+            f"GA: population {spec.get('population')}, {spec.get('generations')} generations, fitness operations "
+            f"{spec.get('operations')}; seed {spec.get('seed')}"
+        )
+    return f"{text}; rules {rules_text}. Intervals: 95 %, bootstrap over replicates and worlds."
+
+
+def _shown(rows: Sequence[Mapping[str, Any]], experiment: str, goal: str) -> list[dict[str, Any]]:
+    """Table rows for the page: each measure as 'mean [low, high]' and the published
+    value beside it where there is one."""
+    out = []
+    for r in rows:
+        entry: dict[str, Any] = {
+            "controller": r["controller"],
+            "template": r["template"],
+            "operations": r["operations"],
+            "replicates": r.get("replicates", "–"),
+        }
+        for m in MEASURES:
+            cell = _with_ci(r[m], r.get(f"{m}_ci95"))
+            published = published_value(experiment, goal, r["controller"], r["template"], m)
+            entry[LABELS[m]] = cell + (f" (thesis {published:.1f})" if published is not None else "")
+        out.append(entry)
+    return out
+
+
+def _csv_rows(rows: Sequence[Mapping[str, Any]], experiment: str, goal: str) -> list[dict[str, Any]]:
+    out = []
+    for r in rows:
+        entry = {"controller": r["controller"], "template": r["template"], "operations": r["operations"]}
+        entry["replicates"] = r.get("replicates", 1)
+        for m in MEASURES:
+            low, high = r.get(f"{m}_ci95", (r[m], r[m]))
+            entry.update({m: r[m], f"{m}_low": low, f"{m}_high": high})
+            published = published_value(experiment, goal, r["controller"], r["template"], m)
+            entry[f"published_{m}"] = "" if published is None else published
+        out.append(entry)
+    return out
+
+
+def paired_differences(rows: Sequence[ResultRow]) -> list[dict[str, Any]]:
+    """Every pair of controllers: A − B on their identical operations (all
+    difficulties), each measure with its paired 95 % interval."""
+    by: dict[str, dict[tuple[str, int, int], ResultRow]] = {}
+    for r in rows:
+        by.setdefault(r.controller, {})[(r.template, r.world_index, r.operation_index)] = r
+    out = []
+    for a, b in combinations(by, 2):
+        keys = [k for k in by[a] if k in by[b]]
+        if not keys:
+            continue
+        worlds = [(k[0], k[1]) for k in keys]
+        reps = [(by[a][k].replicate, by[b][k].replicate) for k in keys]
+        entry: dict[str, Any] = {"difference": f"{a} − {b}", "operations": len(keys)}
+        for m in MEASURES:
+            d = mean_interval([float(getattr(by[a][k], m)) - float(getattr(by[b][k], m)) for k in keys], worlds, reps)
+            entry[LABELS[m]] = f"{d.mean:+.1f} [{d.low:+.1f}, {d.high:+.1f}]"
+        out.append(entry)
+    return out
+
+
+def _evaluation(
+    report: _Report, name: str, spec: Mapping[str, Any], heading: str, how: str, rows: Sequence[ResultRow]
+) -> None:
     table = averages(rows)
     table.sort(key=lambda r: (TEMPLATE_ORDER.get(r["template"], 9), r["template"]))
-    both = table + overall(table)
-    atomic_write_text(report.out / f"{name}.csv", _csv(both, TABLE_COLUMNS))
-    per = report.image(f"{name}-by-difficulty.png", grouped_bars(table, f"{name}: per difficulty"))
+    both = table + overall(rows)
+    experiment, goal = report.base(name), str(spec.get("goal", ""))
+    atomic_write_text(report.out / f"{name}.csv", _csv(_csv_rows(both, experiment, goal), CSV_COLUMNS))
+    per = report.image(f"{name}-by-difficulty.png", grouped_bars(table, f"{name}: per difficulty", how))
     summed = report.image(
-        f"{name}-overall.png", grouped_bars(table, f"{name}: averaged over difficulties", by_template=False)
+        f"{name}-overall.png", grouped_bars(overall(rows), f"{name}: averaged over difficulties", how)
     )
-    report.add(heading + _html_table(both, TABLE_COLUMNS) + per + summed, _markdown(both, TABLE_COLUMNS))
+    shown = _shown(both, experiment, goal)
+    pairs = paired_differences(rows)
+    pair_columns = ("difference", "operations", *(LABELS[m] for m in MEASURES))
+    report.add(
+        heading
+        + _html_table(shown, SHOWN_COLUMNS, "averages")
+        + "<h3>Paired differences (identical operations, all difficulties)</h3>"
+        + _html_table(pairs, pair_columns, "pairs")
+        + per
+        + summed,
+        _markdown(shown, SHOWN_COLUMNS) + "\nPaired differences:\n\n" + _markdown(pairs, pair_columns),
+    )
 
 
-def _training(report: _Report, name: str, label: str, heading: str, curves: Sequence[CurveRow]) -> None:
+def _training(report: _Report, name: str, heading: str, how: str, curves: Mapping[int, Sequence[CurveRow]]) -> None:
     if not curves:
         report.sections.append(heading + "<p>No iterations.</p>")
         return
     image = report.image(
-        f"{name}-curves.png", difference_plot({label: curves}, f"{name}: iteration tests, SCOUt − Random")
+        f"{name}-curves.png", difference_plot({name: curves}, f"{name}: iteration tests, SCOUt − Random", how)
     )
-    rows = curve_dicts(curves)
+    rows = [{"replicate": k, **r.to_dict()} for k, rs in curves.items() for r in rs]
     atomic_write_text(report.out / f"{name}-curves.csv", _csv(rows, tuple(rows[0])))
-    last = curves[-1]
-    summary = [
-        {
-            "measure": LABELS[m],
-            "SCOUt": getattr(last.scout, m),
-            "Random": getattr(last.random, m),
-            "difference": getattr(last.difference, m),
-        }
-        for m in MEASURES
-    ]
+    lasts = [rs[-1] for rs in curves.values()]
+    summary = []
+    for m in MEASURES:
+        cells = {}
+        for side in ("scout", "random", "difference"):
+            interval = mean_interval([float(getattr(getattr(r, side), m)) for r in lasts])
+            cells[side] = _with_ci(interval.mean, interval.as_list() if len(lasts) > 1 else None)
+        summary.append(
+            {
+                "measure": LABELS[m],
+                "SCOUt": cells["scout"],
+                "Random": cells["random"],
+                "difference": cells["difference"],
+            }
+        )
     columns = ("measure", "SCOUt", "Random", "difference")
+    last = lasts[0]
+    caption = f"Last iteration test (iteration {last.iteration}; mean over {len(lasts)} replicate(s)):"
     report.add(
-        heading + _html_table(summary, columns) + image,
-        f"Last iteration test (iteration {last.iteration}, memory {last.memory_sars} SARs):\n\n"
-        + _markdown(summary, columns),
+        heading + f"<p>{html.escape(caption)}</p>" + _html_table(summary, columns) + image,
+        f"{caption}\n\n" + _markdown(summary, columns),
     )
 
 
-def _tuning(report: _Report, name: str, heading: str, history: Sequence[GAEntry]) -> None:
-    image = report.image(f"{name}-fitness.png", ga_plot(history, f"{name}: GA fitness"))
+def _tuning(report: _Report, name: str, heading: str, how: str, history: Sequence[GAEntry]) -> None:
+    image = report.image(f"{name}-fitness.png", ga_plot(history, f"{name}: GA fitness", how))
     table = [
         {"generation": h.generation, "best fitness": h.best_fitness, "mean fitness": h.mean_fitness} for h in history
     ]
@@ -278,23 +341,22 @@ def _variations(report: _Report, suffix: str) -> None:
         }
         found = {variant: report.trainings[key] for variant, key in keys.items() if report.trainings.get(key)}
         if len(found) == 3:
-            image = difference_plot(found, f"{label}: training variations (thesis 5.3.2)")
+            heading = f"{label}: training variations (thesis 5.3.2){suffix and ' — ' + suffix.lstrip('-')}"
+            image = difference_plot(found, heading, "mean over the replicates, band: 95 % interval over them")
             report.add(
-                f"<h2>{label}: training variations</h2>" + report.image(f"training-variations-{short}.png", image),
-                f"## {label}: training variations\n\nSee training-variations-{short}.png.\n",
+                f"<h2>{html.escape(heading)}</h2>" + report.image(f"training-variations-{short}{suffix}.png", image),
+                f"## {heading}\n\nSee training-variations-{short}{suffix}.png.\n",
             )
-
-
-def _img(data: bytes) -> str:
-    return f'<img alt="plot" src="data:image/png;base64,{base64.b64encode(data).decode()}">'
 
 
 def _page(title: str, sections: Sequence[str]) -> str:
     style = (
-        "body{font-family:system-ui,sans-serif;max-width:1150px;margin:2em auto;padding:0 1em;color:#222}"
-        "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:3px 8px;"
+        "body{font-family:system-ui,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}"
+        "table{border-collapse:collapse;margin:1em 0;font-size:0.9em}td,th{border:1px solid #ccc;padding:3px 8px;"
         "text-align:right}th{background:#f2f2f2}td:first-child,td:nth-child(2){text-align:left}"
         "img{max-width:100%;display:block;margin:1em 0}h2{border-bottom:1px solid #ddd;padding-top:1em}"
+        ".how{color:#555;font-size:0.9em}.reproduced{background:#e3f4e3}.reversed{background:#f8dcdc}"
+        ".not-reproduced{background:#fbeed5}.inconclusive{background:#eee}.not-run{color:#888}"
     )
     body = "\n".join(f"<section>{s}</section>" for s in sections)
     return (

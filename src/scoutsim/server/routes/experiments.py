@@ -54,7 +54,7 @@ def get_experiment(name: str, workspace: WorkspaceDep) -> Response:
         rows = workspace.experiment_rows(entry["name"])
         table = averages(rows) if rows else []
         table.sort(key=lambda r: (TEMPLATE_ORDER.get(r["template"], 9), r["template"]))
-        reply.update(operations=len(rows), table=table, overall=overall(table) if table else [])
+        reply.update(operations=len(rows), table=table, overall=overall(rows) if rows else [])
     elif entry["kind"] == "train":
         reply["curves"] = data.get("curves", [])
     elif entry["kind"] == "tune":

@@ -1,0 +1,127 @@
+"""The report's plots (PNG bytes), each with its 95 % intervals as error bars or
+bands, and a caption line saying how its numbers were made."""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from scoutsim.experiments.batch import MEASURES
+from scoutsim.experiments.records import CurveRow, GAEntry
+from scoutsim.stats import mean_interval
+
+LABELS = {
+    "goal_completion": "goal completion (%)",
+    "actions": "actions",
+    "remaining_health": "remaining health",
+    "remaining_energy": "remaining energy",
+}
+TEMPLATE_ORDER = {"EASY": 0, "MEDIUM": 1, "HARD": 2}
+
+
+def _plt() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def png(figure: Any) -> bytes:
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=110)
+    _plt().close(figure)
+    return buffer.getvalue()
+
+
+def _title(figure: Any, title: str, how: str) -> None:
+    figure.suptitle(f"{title}\n{how}" if how else title, fontsize=11)
+
+
+def curve_band(
+    curves: Mapping[int, Sequence[CurveRow]], measure: str
+) -> tuple[list[int], list[float], list[float], list[float]]:
+    """Per iteration: the mean over the replicates of SCOUt − Random, and the 95 %
+    interval over the replicates (the mean itself when there is one)."""
+    by_iteration: dict[int, list[float]] = {}
+    for rows in curves.values():
+        for row in rows:
+            by_iteration.setdefault(row.iteration, []).append(float(getattr(row.difference, measure)))
+    iterations = sorted(by_iteration)
+    means, lows, highs = [], [], []
+    for i in iterations:
+        interval = mean_interval(by_iteration[i])
+        means.append(interval.mean)
+        lows.append(interval.low)
+        highs.append(interval.high)
+    return iterations, means, lows, highs
+
+
+def difference_plot(series: Mapping[str, Mapping[int, Sequence[CurveRow]]], title: str, how: str = "") -> bytes:
+    """SCOUt − Random per measure over training iterations: one line per series (the
+    mean over its replicates) with a band for its 95 % interval over them."""
+    plt = _plt()
+    figure, axes = plt.subplots(2, 2, figsize=(11, 7.4), sharex=True)
+    for axis, measure in zip(axes.ravel(), MEASURES):
+        for label, curves in series.items():
+            iterations, means, lows, highs = curve_band(curves, measure)
+            (line,) = axis.plot(iterations, means, marker="o", ms=3, label=label)
+            if len(curves) > 1:
+                axis.fill_between(iterations, lows, highs, color=line.get_color(), alpha=0.2, lw=0)
+        axis.axhline(0.0, color="grey", lw=0.6)
+        axis.set_title(f"{LABELS[measure]}: SCOUt − Random")
+        axis.grid(alpha=0.3)
+    for axis in axes[1]:
+        axis.set_xlabel("training iterations completed")
+    axes[0, 0].legend(fontsize=8)
+    _title(figure, title, how)
+    figure.tight_layout()
+    return png(figure)
+
+
+def grouped_bars(table: Sequence[dict[str, Any]], title: str, how: str = "") -> bytes:
+    """The four averages as bars with 95 % error bars: groups are the table's
+    templates (difficulties, or "all"), one bar per controller."""
+    plt = _plt()
+    controllers = list(dict.fromkeys(r["controller"] for r in table))
+    groups = sorted({r["template"] for r in table}, key=lambda t: (TEMPLATE_ORDER.get(t, 9), t))
+    figure, axes = plt.subplots(2, 2, figsize=(11, 7.4))
+    width = 0.8 / max(len(controllers), 1)
+    for axis, measure in zip(axes.ravel(), MEASURES):
+        for k, controller in enumerate(controllers):
+            cells = [
+                next((r for r in table if r["controller"] == controller and r["template"] == g), None) for g in groups
+            ]
+            values = [c[measure] if c else 0.0 for c in cells]
+            below = [c[measure] - c[f"{measure}_ci95"][0] if c and f"{measure}_ci95" in c else 0.0 for c in cells]
+            above = [c[f"{measure}_ci95"][1] - c[measure] if c and f"{measure}_ci95" in c else 0.0 for c in cells]
+            positions = [g + (k - (len(controllers) - 1) / 2) * width for g in range(len(groups))]
+            bars = axis.bar(
+                positions, values, width=width * 0.95, label=controller, yerr=[below, above], capsize=2, ecolor="#333"
+            )
+            if len(controllers) * len(groups) <= 21:
+                axis.bar_label(bars, fmt="%.0f", fontsize=6, padding=1)
+        axis.set_xticks(range(len(groups)), groups)
+        axis.set_title(LABELS[measure])
+        axis.grid(axis="y", alpha=0.3)
+    axes[0, 0].legend(fontsize=7)
+    _title(figure, title, how)
+    figure.tight_layout()
+    return png(figure)
+
+
+def ga_plot(history: Sequence[GAEntry], title: str, how: str = "") -> bytes:
+    plt = _plt()
+    figure, axis = plt.subplots(figsize=(8, 4.8))
+    generations = [h.generation for h in history]
+    axis.plot(generations, [h.best_fitness for h in history], marker="o", ms=3, label="best")
+    axis.plot(generations, [h.mean_fitness for h in history], marker="s", ms=3, label="mean")
+    axis.set_xlabel("generation")
+    axis.set_ylabel("fitness")
+    axis.grid(alpha=0.3)
+    axis.legend()
+    _title(figure, title, how)
+    figure.tight_layout()
+    return png(figure)
