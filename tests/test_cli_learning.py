@@ -208,31 +208,35 @@ def test_learning_commands_report_bad_input(tmp_path):
 
 
 @pytest.mark.slow
-def test_demo_runs_the_study_end_to_end_and_reruns_from_the_store(tmp_path):
+def test_demo_runs_the_headline_under_both_rule_sets_and_reruns_from_the_store(tmp_path):
     env = {"SCOUT_WORKSPACE": str(tmp_path / "ws.sqlite")}
     out = tmp_path / "demo"
     first = scout("demo", "--out", str(out), "--workers", "2", env=env)
     assert first.returncode == 0, first.stderr[-2000:]
-    page = out / "report" / "index.html"
-    assert page.exists() and page.stat().st_size > 100_000
+    report = out / "report"
+    page = (report / "index.html").read_text()
+    assert page.index("Findings: which of the thesis") < page.index("experiment-1-find-human-demo")
     for name in (
         "experiment-1-find-human-demo-by-difficulty.png",
+        "experiment-1-map-water-demo-2018-overall.png",
         "train-scout-fh-demo-curves.png",
-        "training-variations-fh.png",
-        "tune-scout-fh-demo-fitness.png",
+        "ablation.csv",
+        "waterfall-find-human.png",
         "tables.md",
     ):
-        assert (out / "report" / name).exists(), name
-    assert (out / "memories" / "scout-fh-demo.scoutmem").exists()
-    assert (out / "memories" / "weights-fh-demo.weights.json").exists()
+        assert (report / name).exists(), name
+    for k in ("", "-r2"):
+        assert (out / "memories" / f"scout-fh-demo{k}.scoutmem").exists()
+        assert (out / "memories" / f"scout-mw-demo-2018{k}.scoutmem").exists()
+    findings = json.loads((report / "findings.json").read_text())
+    decided = [f for f in findings["findings"] if f["verdict"] != "not run"]
+    assert {f["rule_set"] for f in decided} == {"thesis", "scout-2018"}
+    headline = {f["rule_set"]: f for f in decided if f["id"] == "headline-fh"}
+    assert set(headline) == {"thesis", "scout-2018"} and all(f["replicates"] == 2 for f in headline.values())
+    assert findings["study"]["training iterations"] == "thesis 4, scout-2018 16"  # C5 under scout-2018
     listing = json.loads(scout("results", "ls", "--json", env=env).stdout)
     names = {e["name"] for e in listing}
-    assert {
-        "train-scout-fh-demo",
-        "experiment-1-find-human-demo",
-        "experiment-2-additional-find-human-demo",
-        "tune-scout-fh-demo",
-    } <= names
+    assert {"train-scout-fh-demo", "experiment-1-find-human-demo", "experiment-1-map-water-demo-2018"} <= names
     assert all(e["status"] == "done" for e in listing)
     again = scout("demo", "--out", str(out), env=env)
     assert again.returncode == 0
@@ -244,7 +248,8 @@ def test_demo_runs_the_study_end_to_end_and_reruns_from_the_store(tmp_path):
     assert exported[0].startswith("controller,goal,template,world_index")
     assert len(exported) - 1 == sum(r["operations"] for r in shown)
     curves = scout("results", "export", "train-scout-fh-demo", "--csv", env=env).stdout.splitlines()
-    assert curves[0].startswith("iteration,memory_sars") and len(curves) == 4
+    assert curves[0].startswith("replicate,iteration,memory_sars") and len(curves) == 1 + 4 * 2  # 2 replicates
+    assert {line.split(",")[0] for line in curves[1:]} == {"1", "2"}
     report = scout("report", "experiment-1-find-human-demo", "--out", str(tmp_path / "r"), env=env)
     assert report.returncode == 0 and (tmp_path / "r" / "index.html").exists()
     missing = scout("report", "nothing-here", env=env)

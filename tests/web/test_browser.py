@@ -297,8 +297,11 @@ def test_experiment_results_in_the_browser(server, page):
     for i, row in enumerate(table):
         cells = rows.nth(i).locator("td").all_inner_texts()
         assert cells[:3] == [row["controller"], row["template"], str(row["operations"])]
-        assert cells[3] == fmt(row["goal_completion"])
+        low, high = row["goal_completion_ci95"]
+        assert cells[3] == f"{fmt(row['goal_completion'])} [{fmt(low)}, {fmt(high)}]"
     page.wait_for_selector("#experiment-bars-goal_completion .main-svg")
+    errors = page.evaluate("() => document.getElementById('experiment-bars-goal_completion').data[0].error_y.array")
+    assert errors[0] == pytest.approx(table[0]["goal_completion_ci95"][1] - table[0]["goal_completion"])
     bars = page.evaluate("() => document.getElementById('experiment-bars-goal_completion').data.map(t => t.name)")
     assert bars == [row["controller"] for row in table]
     shot(page, "experiment-results")

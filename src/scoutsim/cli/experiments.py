@@ -133,6 +133,10 @@ def results_export(
     else:
         data = workspace.data(name)
         records = data.get("curves") or data.get("ga", {}).get("history", [])
+        if "curves-r2" in data:  # a replicated training: every replicate's curves
+            replicates = int(entry["spec"].get("replicates", 1))
+            keys = [("curves" if k == 1 else f"curves-r{k}", k) for k in range(1, replicates + 1)]
+            records = [{"replicate": k, **row} for key, k in keys for row in data.get(key, [])]
         text = present.records_csv(records) if as_csv and records else json.dumps(data) + "\n"
     common.emit(text, output)
 

@@ -176,9 +176,15 @@ const MEASURES = ["goal_completion", "actions", "remaining_health", "remaining_e
 const LABELS = { goal_completion: "goal completion (%)", actions: "actions", remaining_health: "remaining health",
                  remaining_energy: "remaining energy" };
 
+// a measure with its 95 % interval, "mean [low, high]", where the row carries one
+function cell(r, c) {
+  const ci = r[`${c}_ci95`];
+  return ci ? `${fmt(r[c])} [${fmt(ci[0])}, ${fmt(ci[1])}]` : fmt(r[c]);
+}
+
 function table(rows, columns, id) {
   return h("table", { class: "results", id }, h("thead", {}, h("tr", {}, columns.map((c) => h("th", {}, c)))),
-    h("tbody", {}, rows.map((r) => h("tr", {}, columns.map((c) => h("td", {}, fmt(r[c])))))));
+    h("tbody", {}, rows.map((r) => h("tr", {}, columns.map((c) => h("td", {}, cell(r, c)))))));
 }
 
 function plotGrid(id) {
@@ -202,14 +208,19 @@ async function experimentPage(name) {
   const draw = [];
   if (e.kind === "evaluate") {
     const columns = ["controller", "template", "operations", ...MEASURES];
-    parts.push(h("h2", {}, "Averages per difficulty"), table(e.table, columns, "experiment-table"),
+    parts.push(h("p", { class: "muted" }, "Each measure: mean [95 % interval], a bootstrap over worlds (and training replicates)."),
+      h("h2", {}, "Averages per difficulty"), table(e.table, columns, "experiment-table"),
       h("h2", {}, "Averaged over the difficulties"), table(e.overall, columns, "experiment-overall"), plotGrid("experiment-bars"));
     draw.push(() => {
       const controllers = [...new Set(e.table.map((r) => r.controller))];
       const templates = [...new Set(e.table.map((r) => r.template))];
       for (const m of MEASURES) {
+        const at = (c, t) => e.table.find((r) => r.controller === c && r.template === t) || {};
         Plotly.newPlot(`experiment-bars-${m}`, controllers.map((c) => ({ type: "bar", name: c, x: templates,
-          y: templates.map((t) => (e.table.find((r) => r.controller === c && r.template === t) || {})[m]) })),
+          y: templates.map((t) => at(c, t)[m]),
+          error_y: { type: "data", symmetric: false,
+                     array: templates.map((t) => (at(c, t)[`${m}_ci95`] || [0, at(c, t)[m]])[1] - at(c, t)[m]),
+                     arrayminus: templates.map((t) => at(c, t)[m] - (at(c, t)[`${m}_ci95`] || [at(c, t)[m]])[0]) } })),
           { title: { text: LABELS[m], font: { size: 13 } }, barmode: "group", margin: { t: 30, l: 40, r: 10, b: 30 } },
           { displayModeBar: false, responsive: true });
       }

@@ -1,0 +1,179 @@
+"""The findings: verdict logic, claims decided from stored results (paired, across
+difficulties, iteration-test curves), and the study report that carries them."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from scoutsim.experiments.claims import CLAIMS, Across, Claim, Curve, CurveVs, Paired
+from scoutsim.experiments.findings import (
+    NOT_RUN,
+    VERDICTS,
+    StudyResults,
+    _contrast,
+    decide,
+    decide_all,
+    decide_claim,
+)
+from scoutsim.experiments.records import CurveRow, Measures, ResultRow
+from scoutsim.reports.study import build_study_report
+from scoutsim.stats import Interval
+from scoutsim.store.workspace import Workspace
+
+
+def test_a_claimed_difference_is_read_from_its_interval():
+    assert decide(Interval(5, 2, 8), 1, 2.0) == "reproduced"
+    assert decide(Interval(-5, -8, -2), 1, 2.0) == "reversed"
+    assert decide(Interval(-5, -8, -2), -1, 2.0) == "reproduced"  # "less" claims flip the sign
+    assert decide(Interval(5, 2, 8), -1, 2.0) == "reversed"
+    assert decide(Interval(0.2, -1.0, 1.5), 1, 2.0) == "not reproduced"  # no difference worth the name
+    assert decide(Interval(1.0, -1.0, 6.0), 1, 2.0) == "inconclusive"  # too wide to tell
+    assert decide(Interval(0.0, -2.0, 2.0), 1, 2.0) == "not reproduced"  # the margin's edge is inside
+
+
+def test_a_claimed_equivalence_is_read_against_its_margin():
+    assert decide(Interval(0.5, -1.0, 1.8), 0, 2.0) == "reproduced"
+    assert decide(Interval(6.0, 3.0, 9.0), 0, 2.0) == "not reproduced"
+    assert decide(Interval(-6.0, -9.0, -3.0), 0, 2.0) == "not reproduced"
+    assert decide(Interval(1.0, -1.0, 4.0), 0, 2.0) == "inconclusive"
+
+
+def test_the_contrast_values_average_to_the_difference_of_the_two_means():
+    rng = np.random.default_rng(1)
+    values = rng.normal(size=37).tolist()
+    first = [bool(x) for x in rng.integers(0, 2, size=37)]
+    expected = np.mean([v for v, f in zip(values, first) if f]) - np.mean([v for v, f in zip(values, first) if not f])
+    assert np.mean(_contrast(values, first)) == pytest.approx(expected)
+
+
+def _row(controller: str, template: str, world: int, op: int, goal: float, health: float = 50.0, rep: int = 0):
+    return ResultRow(
+        controller,
+        "find-human",
+        template,
+        world,
+        op,
+        1000 + world,
+        7 * world + op,
+        goal,
+        40,
+        health,
+        60.0,
+        "goal",
+        "thesis",
+        rep,
+    )
+
+
+def _store(workspace: Workspace, name: str, rows: list[ResultRow], spec: dict | None = None) -> None:
+    workspace.begin_experiment(name, "evaluate", spec or {"name": name}, name, force=False)
+    workspace.store_unit(name, 0, [r.to_dict() for r in rows])
+    workspace.finish_experiment(name, {})
+
+
+def _experiment(better: float, rng: np.random.Generator) -> list[ResultRow]:
+    """Random and HeuristicFH on 30 worlds × 2 operations per template; "SCOUt-FH",
+    two replicates sharing the worlds, `better` points above the heuristic."""
+    rows = []
+    for template in ("EASY", "MEDIUM", "HARD"):
+        for world in range(30):
+            for op in range(2):
+                base = float(rng.uniform(0, 60))
+                rows.append(_row("Random", template, world, op, base))
+                rows.append(_row("HeuristicFH", template, world, op, base + 10, health=60))
+                rows.append(
+                    _row("SCOUt-FH", template, world, op, base + 10 + better + rng.normal(0, 3), 40, world % 2 + 1)
+                )
+    return rows
+
+
+def test_paired_claims_are_decided_on_the_identical_operations(tmp_path):
+    workspace = Workspace(tmp_path / "ws.sqlite")
+    rng = np.random.default_rng(3)
+    _store(workspace, "experiment-1-find-human", _experiment(8.0, rng))
+    _store(workspace, "experiment-1-find-human-2018", _experiment(-8.0, rng))
+    headline = next(c for c in CLAIMS if c.id == "headline-fh")
+    ours = decide_claim(headline, StudyResults(workspace, ""), "thesis")
+    assert ours.verdict == "reproduced" and ours.replicates == 2 and ours.operations == 180
+    assert ours.difference is not None and ours.difference.low > 5 and ours.difference.high < 11
+    assert set(ours.sides) == {"SCOUt-FH", "HeuristicFH"}
+    theirs = decide_claim(headline, StudyResults(workspace, "-2018"), "scout-2018")
+    assert theirs.verdict == "reversed"
+    health = next(c for c in CLAIMS if c.id == "discussion-fh-health")  # SCOUt-FH keeps less health
+    assert decide_claim(health, StudyResults(workspace, ""), "thesis").verdict == "reproduced"
+    same = Claim("x", "5.4", "Random and Random", Paired("experiment-1-find-human", "Random", "Random"), direction=1)
+    assert decide_claim(same, StudyResults(workspace, ""), "thesis").verdict == "not reproduced"
+    record = ours.to_dict()
+    assert record["published"] == {"SCOUt-FH": 44.37, "HeuristicFH": 23.93}
+    assert record["difference"]["low"] < record["difference"]["mean"] < record["difference"]["high"]
+
+
+def test_a_claim_across_difficulties_compares_two_sets_of_worlds(tmp_path):
+    workspace = Workspace(tmp_path / "ws.sqlite")
+    rows = []
+    for world in range(40):
+        rows += [_row("A", "EASY", world, 0, 30.0 + world % 3), _row("B", "EASY", world, 0, 10.0)]
+        rows += [_row("A", "HARD", world, 0, 12.0 + world % 3), _row("B", "HARD", world, 0, 10.0)]
+    _store(workspace, "e", rows)
+    shrinks = Claim("s", "5.4", "A's lead shrinks", Across("e", "A", "B", "EASY", "HARD"))
+    finding = decide_claim(shrinks, StudyResults(workspace, ""), "thesis")
+    assert finding.verdict == "reproduced"
+    assert finding.difference is not None and finding.difference.mean == pytest.approx(18.0)
+
+
+def _curves(workspace: Workspace, name: str, slope: float, replicates: int = 2) -> None:
+    workspace.begin_experiment(name, "train", {"name": name, "replicates": replicates}, name, force=False)
+    for k in range(1, replicates + 1):
+        rows = []
+        for i in range(1, 13):
+            scout = Measures(20 + slope * i + (k - 1) + 0.5 * (i % 2), 50.0, 40.0, 60.0)
+            random = Measures(20.0, 60.0, 45.0, 55.0)
+            rows.append(CurveRow.of(i, 50 * i, scout, random).to_dict())
+        workspace.set_data(name, "curves" if k == 1 else f"curves-r{k}", rows)
+    workspace.finish_experiment(name, {})
+
+
+def test_curve_claims_read_the_growth_and_the_level_over_replicates(tmp_path):
+    workspace = Workspace(tmp_path / "ws.sqlite")
+    _curves(workspace, "train-scout-fh", slope=2.0)
+    _curves(workspace, "train-scout-h", slope=0.0)
+    results = StudyResults(workspace, "")
+    grows = decide_claim(next(c for c in CLAIMS if c.id == "train-fh-grows"), results, "thesis")
+    assert grows.verdict == "reproduced" and grows.replicates == 2
+    assert grows.difference is not None and grows.difference.mean == pytest.approx(16.0, abs=0.5)  # 2 × 8 iterations
+    flat = decide_claim(next(c for c in CLAIMS if c.id == "train-h-flat"), results, "thesis")
+    assert flat.verdict == "reproduced"  # no trend, as the thesis says of SCOUt-H
+    fewer = decide_claim(next(c for c in CLAIMS if c.id == "train-fh-actions"), results, "thesis")
+    assert fewer.verdict == "reproduced"  # 10 actions fewer than Random throughout
+    versus = Claim("v", "5.3.2", "fh above h", CurveVs("train-scout-fh", "train-scout-h"))
+    assert decide_claim(versus, results, "thesis").verdict == "reproduced"
+    missing = decide_claim(Claim("m", "5.3", "m", Curve("train-scout-mw", "level")), results, "thesis")
+    assert missing.verdict == NOT_RUN and "train-scout-mw" in missing.reason
+
+
+def test_the_study_report_puts_every_claim_under_every_rule_set_first(tmp_path):
+    workspace = Workspace(tmp_path / "ws.sqlite")
+    rng = np.random.default_rng(5)
+    spec = {"name": "x", "goal": "find-human", "worlds": 30, "per_world": 2, "replicates": 2, "seed": 0}
+    _store(workspace, "experiment-1-find-human-quick", _experiment(8.0, rng), spec)
+    _store(workspace, "experiment-1-find-human-quick-2018", _experiment(-2.0, rng), spec)
+    names = ["experiment-1-find-human-quick", "experiment-1-find-human-quick-2018"]
+    suffixes = {"thesis": "-quick", "scout-2018": "-quick-2018"}
+    page = build_study_report(workspace, names, suffixes, tmp_path / "report", "study", {"scale": "quick"})
+    document = json.loads((tmp_path / "report" / "findings.json").read_text())
+    assert len(document["findings"]) == 2 * len(CLAIMS)
+    assert {f["verdict"] for f in document["findings"]} <= set(VERDICTS) | {NOT_RUN}
+    decided = {(f["id"], f["rule_set"]): f["verdict"] for f in document["findings"]}
+    assert decided[("headline-fh", "thesis")] == "reproduced" and decided[("headline-fh", "scout-2018")] != "reproduced"
+    html = page.read_text()
+    assert html.index("Findings: which of the thesis") < html.index("<h2 id='experiment-1-find-human-quick'>")
+    assert "(thesis 66.1)" in html  # the published value beside ours
+    table = (tmp_path / "report" / "experiment-1-find-human-quick.csv").read_text().splitlines()
+    assert table[0].startswith(
+        "controller,template,operations,goal_completion,goal_completion_low,goal_completion_high"
+    )
+    assert "published_goal_completion" in table[0]
+    assert decide_all(workspace, suffixes)[0].rule_set == "thesis"
