@@ -230,3 +230,13 @@ def test_replicates_are_their_own_memories_and_share_the_operations(tmp_path):
 def test_replicates_must_fit_the_shared_operations():
     with pytest.raises(ScoutError, match="test_operations must be at least replicates"):
         parse_spec({**SMALL_TRAIN, "replicates": 3})
+
+
+def test_a_training_under_c5_defaults_to_the_2018_length():
+    base = {"kind": "train", "name": "a", "goal": "find-human", "memory": "m"}
+    assert parse_spec(base).iterations == 30
+    assert parse_spec({**base, "rules": "scout-2018"}).iterations == 120
+    assert parse_spec({**base, "rules": {"profile": "scout-2018", "C5": "off"}}).iterations == 30
+    assert parse_spec({**base, "rules": "scout-2018", "iterations": 7}).iterations == 7
+    with pytest.raises(ScoutError, match="rules"):
+        parse_spec({**base, "rules": "no-such-profile"})

@@ -828,6 +828,9 @@ def test_an_evaluation_table_is_the_average_of_its_rows(client, tmp_path):
         "remaining_energy": 10.0,
     }
     overall = {o["controller"]: o for o in body["overall"]}
+    overall_intervals = {c: {k: o.pop(k) for k in list(o) if k.endswith("_ci95")} for c, o in overall.items()}
+    low, high = overall_intervals["Random"]["goal_completion_ci95"]
+    assert low <= overall["Random"]["goal_completion"] <= high and low < high  # the overall rows carry intervals too
     assert overall["Random"] == pytest.approx(
         {
             "controller": "Random",

@@ -27,8 +27,12 @@ def register(app: typer.Typer) -> None:
 
 def train_command(
     goal: str = options.default(defaults.GOAL, "--goal", "-g", help="find-human, map-water or both (SCOUt-H)."),
-    iterations: int = options.default(
-        defaults.ITERATIONS, "--iterations", "-n", min=0, help="Training iterations (thesis: 30)."
+    iterations: int | None = typer.Option(
+        None,
+        "--iterations",
+        "-n",
+        min=0,
+        help="Training iterations (default: the thesis's 30; 120 under a rule set with C5, as the 2018 software).",
     ),
     memory: Path = typer.Option(..., "--memory", "-m", help="Memory file to create or to continue training."),
     templates: str = options.default(
@@ -66,6 +70,9 @@ def train_command(
     from scoutsim.experiments.runner import RunContext, batch_tester
     from scoutsim.experiments.training import TrainingSettings, train
 
+    chosen = common.parse_rules(rules, rule)
+    if iterations is None:
+        iterations = defaults.ITERATIONS_2018 if chosen.on("C5") else defaults.ITERATIONS
     settings = TrainingSettings(
         goal=goal,
         iterations=iterations,
@@ -75,7 +82,7 @@ def train_command(
         variation=variation,
         test_operations=test_operations,
         weights=ScoutWeights.load(weights) if weights else ScoutWeights(),
-        rules=common.parse_rules(rules, rule),
+        rules=chosen,
     )
     settings.goals()
     curves_path = curves or memory.with_name(memory.stem + "-curves.csv")

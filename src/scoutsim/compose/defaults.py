@@ -30,6 +30,9 @@ PER_WORLD = 5
 
 ITERATIONS = 30
 """Training iterations (thesis 5.3)."""
+ITERATIONS_2018 = 120
+"""Training iterations of the 2018 software (RULES-2018 C5): a training under a
+rule set with C5 on runs this many unless told otherwise."""
 TEST_OPERATIONS = 20
 """Iteration-test operations per template (thesis 5.3)."""
 TRAINING_TEMPLATES: tuple[str, ...] = TEMPLATES

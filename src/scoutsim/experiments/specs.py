@@ -92,6 +92,7 @@ def _controller_spec(value: str) -> str:
     return value
 
 
+_RULES: TypeAdapter[Rules] = TypeAdapter(RuleSet)
 SensorList = Annotated[str, AfterValidator(_known_sensors)]
 """Comma-separated registered sensor names, kept as written (the spec's identity)."""
 TrainingGoal = Annotated[str, AfterValidator(_training_goal)]
@@ -126,6 +127,20 @@ class _Spec(BaseModel):
 
 
 class TrainSpec(_Spec):
+    @model_validator(mode="before")
+    @classmethod
+    def _c5_iterations(cls, data: Any) -> Any:
+        """Without `iterations`, a training under a rule set with C5 runs the 2018
+        software's 120 (RULES-2018 C5) rather than the thesis's 30."""
+        if isinstance(data, dict) and "iterations" not in data and data.get("rules") is not None:
+            try:
+                rules = _RULES.validate_python(data["rules"])
+            except (ValidationError, ScoutError):
+                return data  # the field's own validation names the problem
+            if rules.on("C5"):
+                return {**data, "iterations": defaults.ITERATIONS_2018}
+        return data
+
     kind: Literal["train"] = "train"
     goal: TrainingGoal = Field(description="A registered goal, or both (SCOUt-H)")
     iterations: int = Field(defaults.ITERATIONS, ge=0)

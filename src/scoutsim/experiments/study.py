@@ -79,7 +79,7 @@ SCALES: dict[str, Budget | None] = {
         explain_worlds=10,
     ),
 }
-C5_ITERATIONS = 120
+C5_ITERATIONS = defaults.ITERATIONS_2018
 """C5 (scout-2018): the 2018 software trained for 120 iterations where the thesis says 30."""
 
 
