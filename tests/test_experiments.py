@@ -240,3 +240,33 @@ def test_a_training_under_c5_defaults_to_the_2018_length():
     assert parse_spec({**base, "rules": "scout-2018", "iterations": 7}).iterations == 7
     with pytest.raises(ScoutError, match="rules"):
         parse_spec({**base, "rules": "no-such-profile"})
+
+
+def test_rows_reused_across_evaluations_equal_the_rows_run_afresh(tmp_path):
+    ctx = context(tmp_path)
+    run_train(parse_spec({**SMALL_TRAIN, "name": "rt", "memory": "rm", "replicates": 2, "iterations": 1}), ctx)
+    base = {"kind": "evaluate", "goal": "find-human", "templates": ["EASY"], "worlds": 4, "per_world": 1}
+    first = {
+        **base,
+        "name": "first",
+        "replicates": 2,
+        "controllers": [{"label": "Random", "spec": "random"}, {"label": "S", "spec": "scout", "memory": "rm"}],
+    }
+    second = {
+        **base,
+        "name": "second",
+        "replicates": 2,
+        "controllers": [
+            {"label": "R", "spec": "random"},
+            {"label": "S-All", "spec": "scout", "memory": "rm"},
+            {"label": "S-NoDecibel", "spec": "scout", "memory": "rm", "sensors": "elevation,water,temperature"},
+        ],
+    }
+    run_spec(parse_spec(first), ctx)
+    reused = run_spec(parse_spec(second), ctx)
+    assert ctx.rows.reused == 4 + 4  # Random and S on the 4 operations, S-NoDecibel run
+    fresh_ctx = RunContext(Workspace(tmp_path / "other.sqlite"), SerialBackend(), tmp_path / "memories")
+    fresh = run_spec(parse_spec(second), fresh_ctx)
+    assert fresh_ctx.rows.reused == 0
+    assert reused == fresh
+    assert [r["controller"] for r in reused[:3]] == ["R", "S-All", "S-NoDecibel"]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +20,7 @@ from scoutsim.errors import Invalid, ScoutError
 from scoutsim.experiments.backends import Backend
 from scoutsim.experiments.batch import OperationSpec, averages, configured, plan_operations
 from scoutsim.experiments.records import ResultRow
+from scoutsim.experiments.reuse import RowCache
 from scoutsim.experiments.specs import EvaluateSpec, TrainSpec, TuneSpec, replicate_name
 from scoutsim.experiments.training import Tester
 from scoutsim.experiments.units import ControllerSpec, MemoryRef, WorkUnit, split
@@ -39,6 +40,8 @@ class RunContext:
     memories: Path
     progress: ProgressReporter | None = None
     force: bool = False
+    rows: RowCache = field(default_factory=RowCache)
+    """Rows of this run's evaluations, reused by later units (`experiments.reuse`)."""
 
     def memory_path(self, name: str) -> Path:
         return _named_path(self.memories, name, ".scoutmem")
@@ -119,7 +122,21 @@ def run_units(ctx: RunContext, name: str | None, units: list[WorkUnit], descript
         if ctx.progress is not None:
             ctx.progress.advance(per_unit[unit.index])
 
-    ctx.backend.run(todo, done)
+    reduced: dict[int, tuple[WorkUnit, dict[int, list[ResultRow]]]] = {}
+    to_run = []
+    for unit in todo:
+        left, known = ctx.rows.split(unit)
+        reduced[unit.index] = (unit, known)
+        if left is None:
+            done(unit, ctx.rows.merge(unit, [], known))
+        else:
+            to_run.append(left)
+
+    def ran(left: WorkUnit, rows: list[ResultRow]) -> None:
+        unit, known = reduced[left.index]
+        done(unit, ctx.rows.merge(unit, rows, known))
+
+    ctx.backend.run(to_run, ran)
     return [row for u in units for row in results[u.index]]
 
 
