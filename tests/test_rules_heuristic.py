@@ -107,3 +107,15 @@ def test_h3_the_map_water_agent_carries_elevation_and_water():
     )
     op = build_operation(OperationConfig.of(goal="map-water", template="EASY", rules={"H3": "on"}))
     assert op.sim.sensor_names == ("elevation", "water")
+
+
+def test_a_batch_switching_to_map_water_gives_the_2018_agent_its_two_sensors():
+    from scoutsim.compose import AgentConfig
+    from scoutsim.compose.config import H3_SENSORS
+    from scoutsim.experiments.batch import with_goal
+    from scoutsim.rules import Rules
+
+    hybrid = AgentConfig.of(goal="find-human", rules=Rules.parse("scout-2018"))
+    assert with_goal(hybrid, "map-water").sensors == H3_SENSORS  # SCOUt-H's Map Water tests
+    thesis = AgentConfig.of(goal="find-human")
+    assert with_goal(thesis, "map-water").sensors == thesis.sensors

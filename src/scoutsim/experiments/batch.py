@@ -88,10 +88,11 @@ _SENSORS: TypeAdapter[tuple[str, ...]] = TypeAdapter(Sensors)
 
 
 def with_goal(config: Config, goal: str) -> Config:
-    """`config` for an operation of `goal` (a batch may hold operations of two goals)."""
+    """`config` for an operation of `goal` (a batch may hold operations of two goals),
+    validated again so the goal's own rules apply (H3: the 2018 Map Water agent)."""
     if config.goal == goal:
         return config
-    return config.model_copy(update={"goal": _GOAL.validate_python(goal)})
+    return type(config).model_validate({**dict(config), "goal": _GOAL.validate_python(goal)})
 
 
 def with_sensors(config: Config, sensors: str | None) -> Config:
