@@ -177,3 +177,17 @@ def test_the_study_report_puts_every_claim_under_every_rule_set_first(tmp_path):
     )
     assert "published_goal_completion" in table[0]
     assert decide_all(workspace, suffixes)[0].rule_set == "thesis"
+
+
+def test_a_bad_claim_table_is_refused_with_its_id():
+    from scoutsim.experiments.claims import parse_claim
+
+    good = {"id": "c", "section": "5.4", "text": "t", "paired": ["e", "A", "B"], "published": "find-human"}
+    assert parse_claim(good).comparison == Paired("e", "A", "B")
+    with pytest.raises(ValueError, match="'c': give exactly one of"):
+        parse_claim({**good, "curve": ["t", "level"]})
+    with pytest.raises(ValueError, match="unknown measure"):
+        parse_claim({**good, "measure": "speed"})
+    with pytest.raises(ValueError, match="unknown keys colour"):
+        parse_claim({**good, "colour": "red"})
+    assert len({c.id for c in CLAIMS}) == len(CLAIMS) > 70
