@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from scoutsim.experiments.explain import AblationRow, ablation_csv, waterfall
-from scoutsim.experiments.findings import VERDICT_RULES, Finding, decide_all, findings_json
+from scoutsim.experiments.findings import NOT_RUN, VERDICT_RULES, Finding, decide_all, findings_json
 from scoutsim.reports.report import build_report
 from scoutsim.store.files import atomic_write_text
 from scoutsim.store.workspace import Workspace
@@ -42,8 +42,12 @@ def findings_section(findings: Sequence[Finding], rule_sets: Sequence[str], how:
         "| claim | section | published | " + " | ".join(f"{r} | verdict" for r in rule_sets) + " |",
         "|" + "---|" * (3 + 2 * len(rule_sets)),
     ]
+    not_run = []
     for decided in by_claim.values():
         claim = next(iter(decided.values())).claim
+        if all(f.verdict == NOT_RUN for f in decided.values()):
+            not_run.append(f"{claim.text} ({claim.section}): {next(iter(decided.values())).reason}")
+            continue
         published = ", ".join(f"{k} {v:g}" for k, v in claim.published.items()) or "–"
         where = f"{claim.measure.replace('_', ' ')}, {claim.template or 'all difficulties'}"
         cells = ""
@@ -68,6 +72,10 @@ def findings_section(findings: Sequence[Finding], rule_sets: Sequence[str], how:
         f"<table class='findings'><thead><tr><th>claim</th><th>thesis</th><th>published</th>{head}</tr></thead>"
         f"<tbody>{''.join(body)}</tbody></table><ul class='how'>{rules_list}</ul>"
     )
+    if not_run:
+        items = "".join(f"<li>{html.escape(text)}</li>" for text in not_run)
+        section += f"<details><summary>{len(not_run)} claims this study did not run</summary><ul>{items}</ul></details>"
+        md.append("\nNot run: " + "; ".join(not_run))
     return section, "## Findings\n\n" + how + "\n\n" + summary + "\n\n" + "\n".join(md) + "\n"
 
 
