@@ -171,6 +171,8 @@ def test_the_study_report_puts_every_claim_under_every_rule_set_first(tmp_path):
     html = page.read_text()
     assert html.index("Findings: which of the thesis") < html.index("<h2 id='experiment-1-find-human-quick'>")
     assert "(thesis 66.1)" in html  # the published value beside ours
+    assert "Paired differences" in html and "HeuristicFH − SCOUt-FH" in html
+    assert "each SCOUt is 2 training replicates sharing those worlds" in html  # how it was made
     table = (tmp_path / "report" / "experiment-1-find-human-quick.csv").read_text().splitlines()
     assert table[0].startswith(
         "controller,template,operations,goal_completion,goal_completion_low,goal_completion_high"
