@@ -219,10 +219,12 @@ def _across(claim: Claim, c: Across, results: StudyResults) -> Finding:
     reps = [a[k].replicate for k in keys]
     difference = mean_interval(_contrast(values, first), worlds, reps)
     lead = f"({c.a} − {c.b})" if c.b else c.a
-    sides = {
-        f"{lead} on {t}": mean_interval([v for v, f in zip(values, first) if f == (t == c.first)])
-        for t in (c.first, c.second)
-    }
+    sides = {}
+    for t in (c.first, c.second):
+        chosen = [i for i, f in enumerate(first) if f == (t == c.first)]
+        sides[f"{lead} on {t}"] = mean_interval(
+            [values[i] for i in chosen], [worlds[i] for i in chosen], [reps[i] for i in chosen]
+        )
     statistic = f"{lead} on {c.first} minus on {c.second}"
     return Finding(claim, "", "", statistic, difference, sides, len(keys), len(set(reps) - {0}))
 
