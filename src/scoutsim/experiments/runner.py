@@ -110,7 +110,7 @@ def run_units(ctx: RunContext, name: str | None, units: list[WorkUnit], descript
     units stored before."""
     stored = stored_units(ctx.store, name) if name else {}
     todo = [u for u in units if u.index not in stored]
-    per_unit = {u.index: len(u.operations) * len(u.controllers) for u in units}
+    per_unit = {u.index: sum(c.runs(op) for c in u.controllers for op in u.operations) for u in units}
     results = dict(stored)
     if ctx.progress is not None:
         ctx.progress.start(sum(per_unit.values()), sum(per_unit[i] for i in stored if i in per_unit), description)
