@@ -59,7 +59,9 @@ def test_world_build_records_the_rule_set():
 
 
 def test_reproduce_names_a_bad_rule_set_before_running_anything(tmp_path):
-    result = scout("reproduce", "--quick", "--rule-sets", "thesis,scout-2019", "--out", str(tmp_path / "r"), cwd=tmp_path)
+    result = scout(
+        "reproduce", "--quick", "--rule-sets", "thesis,scout-2019", "--out", str(tmp_path / "r"), cwd=tmp_path
+    )
     assert result.returncode == 2 and "scout-2019" in result.stderr and "Traceback" not in result.stderr
     assert not (tmp_path / "r" / "report").exists()
     shown = scout("reproduce", "--help", cwd=tmp_path)
