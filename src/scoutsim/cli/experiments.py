@@ -125,6 +125,7 @@ def results_export(
 ) -> None:
     """Export an experiment's per-operation rows (evaluations) or curves/generations."""
     from scoutsim.experiments.evaluation import rows_csv
+    from scoutsim.experiments.runner import replicate_curves
 
     workspace, entry = _experiment(ctx, name)
     if entry["kind"] == "evaluate":
@@ -133,10 +134,9 @@ def results_export(
     else:
         data = workspace.data(name)
         records = data.get("curves") or data.get("ga", {}).get("history", [])
-        if "curves-r2" in data:  # a replicated training: every replicate's curves
-            replicates = int(entry["spec"].get("replicates", 1))
-            keys = [("curves" if k == 1 else f"curves-r{k}", k) for k in range(1, replicates + 1)]
-            records = [{"replicate": k, **row} for key, k in keys for row in data.get(key, [])]
+        curves = replicate_curves(workspace, name)
+        if len(curves) > 1:  # a replicated training: every replicate's curves
+            records = [{"replicate": k, **row} for k, rows in curves.items() for row in rows]
         text = present.records_csv(records) if as_csv and records else json.dumps(data) + "\n"
     common.emit(text, output)
 

@@ -72,7 +72,7 @@ def train_command(
 
     chosen = common.parse_rules(rules, rule)
     if iterations is None:
-        iterations = defaults.ITERATIONS_2018 if chosen.on("C5") else defaults.ITERATIONS
+        iterations = defaults.training_iterations(chosen)
     settings = TrainingSettings(
         goal=goal,
         iterations=iterations,

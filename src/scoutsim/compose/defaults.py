@@ -9,6 +9,8 @@ or SPEC.md's where the thesis is silent.
 
 from __future__ import annotations
 
+from typing import Any
+
 TEMPLATE = "EASY"
 """Template of a single operation when none is given."""
 TEMPLATES: tuple[str, ...] = ("EASY", "MEDIUM", "HARD")
@@ -33,6 +35,14 @@ ITERATIONS = 30
 ITERATIONS_2018 = 120
 """Training iterations of the 2018 software (RULES-2018 C5): a training under a
 rule set with C5 on runs this many unless told otherwise."""
+
+
+def training_iterations(rules: Any) -> int:
+    """The default training length under `rules` (a `Rules`): C5's 120, or the
+    thesis's 30."""
+    return ITERATIONS_2018 if rules.on("C5") else ITERATIONS
+
+
 TEST_OPERATIONS = 20
 """Iteration-test operations per template (thesis 5.3)."""
 TRAINING_TEMPLATES: tuple[str, ...] = TEMPLATES

@@ -27,7 +27,7 @@ from typing import Any
 
 from scoutsim.experiments.claims import CLAIMS, Across, Claim, Curve, CurveVs, Paired
 from scoutsim.experiments.records import CurveRow, ResultRow
-from scoutsim.experiments.runner import curves_key
+from scoutsim.experiments.runner import replicate_curves
 from scoutsim.stats import Interval, mean_interval
 from scoutsim.store.workspace import Workspace
 
@@ -133,10 +133,8 @@ class StudyResults:
 
     def curves(self, name: str) -> dict[int, list[CurveRow]]:
         """The iteration-test curves of each replicate of a training."""
-        data = self.workspace.data(name + self.suffix)
-        replicates = int(self.workspace.experiment(name + self.suffix)["spec"].get("replicates", 1))  # type: ignore[index]
-        found = {k: [CurveRow.from_dict(r) for r in data.get(curves_key(k), [])] for k in range(1, replicates + 1)}
-        return {k: rows for k, rows in found.items() if rows}
+        stored = replicate_curves(self.workspace, name + self.suffix)
+        return {k: [CurveRow.from_dict(r) for r in rows] for k, rows in stored.items()}
 
 
 def _needed(claim: Claim) -> list[str]:
@@ -171,31 +169,60 @@ def decide_claim(claim: Claim, results: StudyResults, rule_set: str) -> Finding:
     return finding
 
 
-def _key(row: ResultRow) -> tuple[str, int, int]:
+OperationKey = tuple[str, int, int]
+
+
+def _key(row: ResultRow) -> OperationKey:
     return (row.template, row.world_index, row.operation_index)
 
 
-def _side(rows: Sequence[ResultRow], label: str, template: str | None) -> dict[tuple[str, int, int], ResultRow]:
+def by_operation(rows: Sequence[ResultRow], label: str, template: str | None = None) -> dict[OperationKey, ResultRow]:
+    """One controller's rows by operation (of one difficulty, if given)."""
     return {_key(r): r for r in rows if r.controller == label and (template is None or r.template == template)}
 
 
+@dataclass(frozen=True)
+class Pairing:
+    """Two controllers' rows on the operations both ran, with what the intervals
+    resample: each operation's world and the replicates of the two sides."""
+
+    a: list[ResultRow]
+    b: list[ResultRow]
+    worlds: list[tuple[str, int]]
+    replicates: list[tuple[int, int]]
+
+    @classmethod
+    def of(cls, a: dict[OperationKey, ResultRow], b: dict[OperationKey, ResultRow]) -> Pairing:
+        keys = [k for k in a if k in b]
+        return cls(
+            [a[k] for k in keys],
+            [b[k] for k in keys],
+            [(k[0], k[1]) for k in keys],
+            [(a[k].replicate, b[k].replicate) for k in keys],
+        )
+
+    def difference(self, measure: str) -> Interval:
+        """A − B on `measure`, paired, with its 95 % interval."""
+        values = [float(getattr(x, measure)) - float(getattr(y, measure)) for x, y in zip(self.a, self.b)]
+        return mean_interval(values, self.worlds, self.replicates)
+
+
 def _paired(claim: Claim, c: Paired, results: StudyResults) -> Finding:
-    a = _side(results.rows(c.experiment), c.a, claim.template)
-    b = _side(results.rows(c.experiment_b or c.experiment), c.b, claim.template)
-    keys = [k for k in a if k in b]
-    if not keys:
+    pairing = Pairing.of(
+        by_operation(results.rows(c.experiment), c.a, claim.template),
+        by_operation(results.rows(c.experiment_b or c.experiment), c.b, claim.template),
+    )
+    if not pairing.a:
         return Finding(claim, "", "inconclusive", reason=f"no operations of both {c.a} and {c.b}")
-    worlds = [(k[0], k[1]) for k in keys]
-    reps = [(a[k].replicate, b[k].replicate) for k in keys]
-    values_a = [float(getattr(a[k], claim.measure)) for k in keys]
-    values_b = [float(getattr(b[k], claim.measure)) for k in keys]
-    difference = mean_interval([x - y for x, y in zip(values_a, values_b)], worlds, reps)
     sides = {
-        c.a: mean_interval(values_a, worlds, [r[0] for r in reps]),
-        c.b: mean_interval(values_b, worlds, [r[1] for r in reps]),
+        label: mean_interval(
+            [float(getattr(r, claim.measure)) for r in rows], pairing.worlds, [p[i] for p in pairing.replicates]
+        )
+        for i, (label, rows) in enumerate(((c.a, pairing.a), (c.b, pairing.b)))
     }
-    replicates = len({r for pair in reps for r in pair if r})
-    return Finding(claim, "", "", f"{c.a} − {c.b} (paired)", difference, sides, len(keys), replicates)
+    replicates = len({r for pair in pairing.replicates for r in pair if r})
+    difference = pairing.difference(claim.measure)
+    return Finding(claim, "", "", f"{c.a} − {c.b} (paired)", difference, sides, len(pairing.a), replicates)
 
 
 def _contrast(values: Sequence[float], first: Sequence[bool]) -> list[float]:
@@ -208,8 +235,8 @@ def _contrast(values: Sequence[float], first: Sequence[bool]) -> list[float]:
 
 def _across(claim: Claim, c: Across, results: StudyResults) -> Finding:
     rows = results.rows(c.experiment)
-    a = _side(rows, c.a, None)
-    b = _side(rows, c.b, None) if c.b else {}
+    a = by_operation(rows, c.a, None)
+    b = by_operation(rows, c.b, None) if c.b else {}
     keys = [k for k in a if k[0] in (c.first, c.second) and (not c.b or k in b)]
     values = [float(getattr(a[k], claim.measure)) - (float(getattr(b[k], claim.measure)) if c.b else 0.0) for k in keys]
     first = [k[0] == c.first for k in keys]

@@ -36,47 +36,56 @@ def controller_key(setting: str, spec: ControllerSpec) -> str:
 
 
 @dataclass
+class Known:
+    """What the cache knows of a unit: its controllers' keys, the rows of those whose
+    rows are all known (by position), and the unit reduced to the others (None if
+    none is left)."""
+
+    keys: list[str]
+    rows: dict[int, list[ResultRow]]
+    left: WorkUnit | None
+
+
+@dataclass
 class RowCache:
     rows: dict[tuple[str, OperationSpec], ResultRow] = field(default_factory=dict)
     reused: int = 0
     """Rows handed out instead of run."""
 
-    def split(self, unit: WorkUnit) -> tuple[WorkUnit | None, dict[int, list[ResultRow]]]:
-        """The unit reduced to the controllers whose rows are not all known (None if
-        none is left), and the known rows of the others, by controller position."""
+    def split(self, unit: WorkUnit) -> Known:
+        """The known rows of the unit's controllers, and the unit left to run."""
         setting = _setting_key(unit)
+        keys = [controller_key(setting, spec) for spec in unit.controllers]
         known: dict[int, list[ResultRow]] = {}
         for position, spec in enumerate(unit.controllers):
-            key = controller_key(setting, spec)
             operations = [op for op in unit.operations if spec.runs(op)]
-            found = [self.rows.get((key, op)) for op in operations]
+            found = [self.rows.get((keys[position], op)) for op in operations]
             if operations and all(row is not None for row in found):
                 known[position] = [replace(row, controller=spec.label) for row in found if row is not None]
         if not known:
-            return unit, {}
+            return Known(keys, {}, unit)
         left = [spec for position, spec in enumerate(unit.controllers) if position not in known]
         self.reused += sum(len(rows) for rows in known.values())
-        return (replace(unit, controllers=left) if left else None), known
+        return Known(keys, known, replace(unit, controllers=left) if left else None)
 
-    def merge(self, unit: WorkUnit, ran: list[ResultRow], known: dict[int, list[ResultRow]]) -> list[ResultRow]:
+    def merge(self, unit: WorkUnit, ran: list[ResultRow], known: Known) -> list[ResultRow]:
         """The unit's rows in (operation, controller) order from the rows it ran and
         the known ones; every row is kept for later units."""
-        setting = _setting_key(unit)
         by_position: dict[int, dict[OperationSpec, ResultRow]] = {}
         ran_at = iter(ran)
-        left = [position for position in range(len(unit.controllers)) if position not in known]
+        left = [position for position in range(len(unit.controllers)) if position not in known.rows]
         for op in unit.operations:
             for position in left:
                 if unit.controllers[position].runs(op):
                     by_position.setdefault(position, {})[op] = next(ran_at)
-        for position, rows in known.items():
+        for position, rows in known.rows.items():
             operations = [op for op in unit.operations if unit.controllers[position].runs(op)]
             by_position[position] = dict(zip(operations, rows))
         out = []
         for op in unit.operations:
-            for position, spec in enumerate(unit.controllers):
+            for position in range(len(unit.controllers)):
                 row = by_position.get(position, {}).get(op)
                 if row is not None:
                     out.append(row)
-                    self.rows[(controller_key(setting, spec), op)] = row
+                    self.rows[(known.keys[position], op)] = row
         return out

@@ -20,7 +20,7 @@ from scoutsim.errors import Invalid, ScoutError
 from scoutsim.experiments.backends import Backend
 from scoutsim.experiments.batch import OperationSpec, averages, configured, plan_operations
 from scoutsim.experiments.records import ResultRow
-from scoutsim.experiments.reuse import RowCache
+from scoutsim.experiments.reuse import Known, RowCache
 from scoutsim.experiments.specs import EvaluateSpec, TrainSpec, TuneSpec, replicate_name
 from scoutsim.experiments.training import Tester
 from scoutsim.experiments.units import ControllerSpec, MemoryRef, WorkUnit, split
@@ -122,15 +122,15 @@ def run_units(ctx: RunContext, name: str | None, units: list[WorkUnit], descript
         if ctx.progress is not None:
             ctx.progress.advance(per_unit[unit.index])
 
-    reduced: dict[int, tuple[WorkUnit, dict[int, list[ResultRow]]]] = {}
+    reduced: dict[int, tuple[WorkUnit, Known]] = {}
     to_run = []
     for unit in todo:
-        left, known = ctx.rows.split(unit)
+        known = ctx.rows.split(unit)
         reduced[unit.index] = (unit, known)
-        if left is None:
+        if known.left is None:
             done(unit, ctx.rows.merge(unit, [], known))
         else:
-            to_run.append(left)
+            to_run.append(known.left)
 
     def ran(left: WorkUnit, rows: list[ResultRow]) -> None:
         unit, known = reduced[left.index]
@@ -266,6 +266,15 @@ def run_train(spec: TrainSpec, ctx: RunContext) -> list[dict[str, Any]]:
 def curves_key(replicate: int) -> str:
     """Where a training experiment stores the curves of replicate `replicate`."""
     return "curves" if replicate <= 1 else f"curves-r{replicate}"
+
+
+def replicate_curves(workspace: Workspace, name: str) -> dict[int, list[dict[str, Any]]]:
+    """The stored curves (as dicts) of each replicate of training `name` that has any."""
+    entry = workspace.experiment(name)
+    replicates = int(entry["spec"].get("replicates", 1)) if entry else 1
+    data = workspace.data(name)
+    found = {k: list(data.get(curves_key(k), [])) for k in range(1, replicates + 1)}
+    return {k: rows for k, rows in found.items() if rows}
 
 
 # ----------------------------- tune -----------------------------

@@ -51,9 +51,8 @@ def replicate_name(memory: str, replicate: int) -> str:
     `memory` itself, replicate k is `<memory>-r<k>` (before a file suffix)."""
     if replicate <= 1:
         return memory
-    for suffix in (".scoutmem",):
-        if memory.endswith(suffix):
-            return f"{memory.removesuffix(suffix)}-r{replicate}{suffix}"
+    if memory.endswith(".scoutmem"):
+        return f"{memory.removesuffix('.scoutmem')}-r{replicate}.scoutmem"
     return f"{memory}-r{replicate}"
 
 
@@ -137,8 +136,7 @@ class TrainSpec(_Spec):
                 rules = _RULES.validate_python(data["rules"])
             except (ValidationError, ScoutError):
                 return data  # the field's own validation names the problem
-            if rules.on("C5"):
-                return {**data, "iterations": defaults.ITERATIONS_2018}
+            return {**data, "iterations": defaults.training_iterations(rules)}
         return data
 
     kind: Literal["train"] = "train"

@@ -9,7 +9,7 @@ their results and memories under names ending in `-quick` / `-demo`, and a rule 
 other than `thesis` adds its own ending (`-2018`), so they never mix.
 
 Under a rule set with C5 (the 2018 training length) every training runs
-`C5_ITERATIONS / ITERATIONS` times the spec's iterations (120 for the thesis's 30),
+`ITERATIONS_2018 / ITERATIONS` times the spec's iterations (120 for the thesis's 30),
 scaled budgets likewise.
 """
 
@@ -79,8 +79,6 @@ SCALES: dict[str, Budget | None] = {
         explain_worlds=10,
     ),
 }
-C5_ITERATIONS = defaults.ITERATIONS_2018
-"""C5 (scout-2018): the 2018 software trained for 120 iterations where the thesis says 30."""
 
 
 def stages() -> dict[str, list[str]]:
@@ -103,7 +101,8 @@ def rules_suffix(rules: Rules) -> str:
 
 
 def iteration_factor(rules: Rules) -> float:
-    return C5_ITERATIONS / defaults.ITERATIONS if rules.on("C5") else 1.0
+    """How many times the thesis's training length `rules` train (4 under C5)."""
+    return defaults.training_iterations(rules) / defaults.ITERATIONS
 
 
 def scaled(spec: AnySpec, scale: str, rules: Rules | None = None) -> AnySpec:

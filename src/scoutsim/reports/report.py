@@ -32,7 +32,7 @@ from scoutsim.errors import ScoutError
 from scoutsim.experiments.batch import MEASURES, averages
 from scoutsim.experiments.claims import PUBLISHED_EXPERIMENT_1, PUBLISHED_SCOUT_MW_EASY_HEALTH, TEMPLATES
 from scoutsim.experiments.records import CurveRow, GAEntry, GAState, ResultRow
-from scoutsim.experiments.runner import curves_key
+from scoutsim.experiments.runner import replicate_curves
 from scoutsim.reports.plots import LABELS, TEMPLATE_ORDER, difference_plot, ga_plot, grouped_bars
 from scoutsim.stats import mean_interval
 from scoutsim.store.files import atomic_write_bytes, atomic_write_text
@@ -165,10 +165,8 @@ def build_report(
             rows = [ResultRow.from_dict(row) for row in workspace.experiment_rows(name)]
             _evaluation(report, name, spec, heading, how, rows)
         elif entry["kind"] == "train":
-            replicates = int(spec.get("replicates", 1))
-            data = workspace.data(name)
-            curves = {k: [CurveRow.from_dict(r) for r in data.get(curves_key(k), [])] for k in range(1, replicates + 1)}
-            report.trainings[name] = {k: rows for k, rows in curves.items() if rows}
+            stored = replicate_curves(workspace, name)
+            report.trainings[name] = {k: [CurveRow.from_dict(r) for r in rows] for k, rows in stored.items()}
             _training(report, name, heading, how, report.trainings[name])
         elif entry["kind"] == "tune":
             state = workspace.data(name).get("ga")
@@ -244,19 +242,17 @@ def _csv_rows(rows: Sequence[Mapping[str, Any]], experiment: str, goal: str) -> 
 def paired_differences(rows: Sequence[ResultRow]) -> list[dict[str, Any]]:
     """Every pair of controllers: A − B on their identical operations (all
     difficulties), each measure with its paired 95 % interval."""
-    by: dict[str, dict[tuple[str, int, int], ResultRow]] = {}
-    for r in rows:
-        by.setdefault(r.controller, {})[(r.template, r.world_index, r.operation_index)] = r
+    from scoutsim.experiments.findings import Pairing, by_operation
+
+    sides = {label: by_operation(rows, label) for label in dict.fromkeys(r.controller for r in rows)}
     out = []
-    for a, b in combinations(by, 2):
-        keys = [k for k in by[a] if k in by[b]]
-        if not keys:
+    for a, b in combinations(sides, 2):
+        pairing = Pairing.of(sides[a], sides[b])
+        if not pairing.a:
             continue
-        worlds = [(k[0], k[1]) for k in keys]
-        reps = [(by[a][k].replicate, by[b][k].replicate) for k in keys]
-        entry: dict[str, Any] = {"difference": f"{a} − {b}", "operations": len(keys)}
+        entry: dict[str, Any] = {"difference": f"{a} − {b}", "operations": len(pairing.a)}
         for m in MEASURES:
-            d = mean_interval([float(getattr(by[a][k], m)) - float(getattr(by[b][k], m)) for k in keys], worlds, reps)
+            d = pairing.difference(m)
             entry[LABELS[m]] = f"{d.mean:+.1f} [{d.low:+.1f}, {d.high:+.1f}]"
         out.append(entry)
     return out
