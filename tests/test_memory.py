@@ -73,7 +73,8 @@ def test_file_round_trips_exactly(tmp_path):
         parts.append(part)
         memory_file.append([(part, {"goal": "find-human", "template": "MEDIUM", "sensors": sensors})])
     loaded = MemoryFile(path, create=False).load()
-    assert loaded.equals(Memory.concatenate(parts))
+    assert loaded.goals == ["find-human"] and (loaded.goal == 0).all()
+    assert loaded.equals(Memory.concatenate([part.with_goal("find-human") for part in parts]))
 
 
 def test_batches_with_other_sensor_sets_share_one_vocabulary(tmp_path):
@@ -118,7 +119,7 @@ def test_append_is_all_or_nothing(tmp_path):
             ]
         )  # second lacks 'goal'
     assert memory_file.info()["batches"] == 1
-    assert memory_file.load().equals(good)
+    assert memory_file.load().equals(good.with_goal("find-human"))
 
 
 def test_not_a_memory_file_is_a_clear_error(tmp_path):

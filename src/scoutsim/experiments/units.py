@@ -49,8 +49,16 @@ class MemoryRef:
     @classmethod
     def from_memory(cls, memory: Memory) -> MemoryRef:
         digest = hashlib.sha1()
-        digest.update("|".join(memory.elements).encode())
-        for array in (memory.health, memory.energy, memory.action, memory.short, memory.long, memory.average):
+        digest.update(("|".join(memory.elements) + "#" + "|".join(map(str, memory.goal_names()))).encode())
+        for array in (
+            memory.health,
+            memory.energy,
+            memory.action,
+            memory.short,
+            memory.long,
+            memory.average,
+            memory.weight,
+        ):
             digest.update(array.tobytes())
         return cls(key=f"memory:{memory.size}:{digest.hexdigest()}", memory=memory)
 

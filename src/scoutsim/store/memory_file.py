@@ -121,16 +121,16 @@ class MemoryFile:
 
     def load(self) -> Memory:
         with closing(self._connect()) as db:
-            rows = db.execute("SELECT elements, count, data FROM batches ORDER BY id").fetchall()
-        groups: list[tuple[list[str], list[np.ndarray]]] = []
-        for elements_json, count, data in rows:
+            rows = db.execute("SELECT elements, goal, count, data FROM batches ORDER BY id").fetchall()
+        groups: list[tuple[list[str], str, list[np.ndarray]]] = []
+        for elements_json, goal, count, data in rows:
             elements = json.loads(elements_json)
             matrix = np.frombuffer(data, dtype="<f8").reshape(count, SAR_COLUMNS + ELEMENT_COLUMNS * len(elements))
-            if groups and groups[-1][0] == elements:
-                groups[-1][1].append(matrix)
+            if groups and groups[-1][0] == elements and groups[-1][1] == goal:
+                groups[-1][2].append(matrix)
             else:
-                groups.append((elements, [matrix]))
-        parts = [Memory.from_rows(elements, np.concatenate(matrices)) for elements, matrices in groups]
+                groups.append((elements, goal, [matrix]))
+        parts = [Memory.from_rows(elements, np.concatenate(matrices), goal) for elements, goal, matrices in groups]
         return Memory.concatenate(parts) if parts else Memory.empty()
 
     def summary(self) -> tuple[int, int, int]:

@@ -91,6 +91,7 @@ class PreparedMemory:
         self.action = np.ascontiguousarray(memory.action, dtype=np.int64)
         self.short = memory.short
         self.long = memory.long
+        self.weight = memory.weight
 
     def normalize_state(self, state: AgentState) -> NormalizedState:
         """The current state over this memory's statistics; elements the memory has
@@ -142,13 +143,16 @@ def predict(
     prepared: PreparedMemory, comparison: Comparison, actions: tuple[str, ...], codes: np.ndarray, weights: ScoutWeights
 ) -> Prediction:
     """Equations 4.6-4.7 and the action score (thesis 4.2.4). `codes` are the
-    candidates' memory codes (-1: nothing in memory can match)."""
+    candidates' memory codes (-1: nothing in memory can match). Each SAR counts
+    with its weight (1 for a recorded SAR; a cluster centroid counts as the SARs it
+    stands for, its rewards being their means), so sums and counts are weighted."""
     size = SCAN_BASE + len(prepared.elements)
     effective = comparison.action
-    count = np.bincount(effective, minlength=size).astype(float)
-    short = np.bincount(effective, weights=prepared.short[comparison.index], minlength=size)
-    long = np.bincount(effective, weights=prepared.long[comparison.index], minlength=size)
-    similarity = np.bincount(effective, weights=1.0 - comparison.difference, minlength=size)
+    weight = prepared.weight[comparison.index]
+    count = np.bincount(effective, weights=weight, minlength=size)
+    short = np.bincount(effective, weights=prepared.short[comparison.index] * weight, minlength=size)
+    long = np.bincount(effective, weights=prepared.long[comparison.index] * weight, minlength=size)
+    similarity = np.bincount(effective, weights=(1.0 - comparison.difference) * weight, minlength=size)
     valid = codes >= 0
     safe = np.where(valid, codes, 0)
     n = np.where(valid, count[safe], 0.0)

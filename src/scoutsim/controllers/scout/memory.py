@@ -7,12 +7,17 @@ produced them. Quadrant order is the state's: north, south, west, east.
 
 Action codes: 0-3 the moves north, south, west, east; 4 + v a scan of vocabulary
 element v (scans are matched by element type, not by sensor name).
+
+Two per-SAR arrays serve SCOUt-2 (thesis 6.1.3, 6.1.4) and leave the thesis's
+controller unchanged: `weight`, how many recorded SARs a row stands for (1 for a
+recorded SAR, the member count for a cluster's centroid), and `goal`, the index of
+the SAR's goal in the memory's goal vocabulary `goals` (-1: not known).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -42,6 +47,8 @@ ARRAY_FIELDS = (
     "action",
     "short",
     "long",
+    "weight",
+    "goal",
 )
 """The per-SAR arrays of a `Memory`, SAR axis first."""
 
@@ -62,6 +69,16 @@ class Memory:
     action: np.ndarray  # (M,) int
     short: np.ndarray  # (M,)
     long: np.ndarray  # (M,)
+    weight: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (M,) SARs a row stands for
+    goal: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # (M,) index in goals, -1
+    goals: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        m = self.health.shape[0]
+        if self.weight.shape[0] != m:
+            self.weight = np.ones(m)
+        if self.goal.shape[0] != m:
+            self.goal = np.full(m, -1, dtype=np.int64)
 
     @property
     def size(self) -> int:
@@ -75,9 +92,9 @@ class Memory:
         return cls.from_rows(list(elements), np.zeros((0, SAR_COLUMNS + ELEMENT_COLUMNS * len(elements))))
 
     @classmethod
-    def from_rows(cls, elements: list[str], rows: np.ndarray) -> Memory:
+    def from_rows(cls, elements: list[str], rows: np.ndarray, goal: str | None = None) -> Memory:
         """A memory from a (M, 5 + 16 × len(elements)) matrix (the file layout) whose
-        SARs all have exactly `elements`."""
+        SARs all have exactly `elements` (and, if given, the goal `goal`)."""
         m, v = rows.shape[0], len(elements)
         block = rows[:, SAR_COLUMNS:].reshape(m, v, ELEMENT_COLUMNS)
         return cls(
@@ -95,6 +112,17 @@ class Memory:
             action=rows[:, 2].astype(np.int64),
             short=rows[:, 3].copy(),
             long=rows[:, 4].copy(),
+            goal=np.full(m, 0 if goal else -1, dtype=np.int64),
+            goals=[goal] if goal else [],
+        )
+
+    def with_goal(self, goal: str) -> Memory:
+        """This memory with every SAR's goal set to `goal`."""
+        return Memory(
+            elements=list(self.elements),
+            **{f: getattr(self, f) for f in ARRAY_FIELDS if f != "goal"},
+            goal=np.zeros(self.size, dtype=np.int64),
+            goals=[goal],
         )
 
     def rows_for(self, elements: list[str]) -> np.ndarray:
@@ -118,23 +146,49 @@ class Memory:
         if not parts:
             return Memory.empty()
         vocabulary: list[str] = []
+        goals: list[str] = []
         for part in parts:
-            for element in part.elements:
-                if element not in vocabulary:
-                    vocabulary.append(element)
-        widened = [_remap(part, vocabulary) for part in parts]
+            vocabulary += [e for e in part.elements if e not in vocabulary]
+            goals += [g for g in part.goals if g not in goals]
+        widened = [_remap_goals(_remap(part, vocabulary), goals) for part in parts]
         return Memory(
-            elements=vocabulary, **{f: np.concatenate([getattr(p, f) for p in widened]) for f in ARRAY_FIELDS}
+            elements=vocabulary,
+            goals=goals,
+            **{f: np.concatenate([getattr(p, f) for p in widened]) for f in ARRAY_FIELDS},
         )
 
     def subset(self, index: np.ndarray) -> Memory:
-        return Memory(elements=list(self.elements), **{f: getattr(self, f)[index] for f in ARRAY_FIELDS})
+        return Memory(
+            elements=list(self.elements), goals=list(self.goals), **{f: getattr(self, f)[index] for f in ARRAY_FIELDS}
+        )
 
     def equals(self, other: Memory) -> bool:
-        """Exact equality (NaN equal to NaN)."""
+        """Exact equality (NaN equal to NaN; each SAR's goal by name)."""
         if self.elements != other.elements or self.size != other.size:
             return False
-        return all(np.array_equal(getattr(self, f), getattr(other, f), equal_nan=True) for f in ARRAY_FIELDS)
+        if self.goal_names() != other.goal_names():
+            return False
+        return all(
+            np.array_equal(getattr(self, f), getattr(other, f), equal_nan=True) for f in ARRAY_FIELDS if f != "goal"
+        )
+
+    def goal_names(self) -> list[str | None]:
+        """Each SAR's goal (None: not known)."""
+        names: list[str | None] = [*self.goals, None]
+        return [names[g] for g in self.goal.tolist()]
+
+
+def _remap_goals(part: Memory, goals: list[str]) -> Memory:
+    """`part` with its goal indices over the goal vocabulary `goals`."""
+    if part.goals == goals:
+        return part
+    where = np.array([goals.index(g) for g in part.goals] + [-1], dtype=np.int64)
+    return Memory(
+        elements=list(part.elements),
+        goals=list(goals),
+        **{f: getattr(part, f) for f in ARRAY_FIELDS if f != "goal"},
+        goal=where[part.goal],
+    )
 
 
 def _remap(part: Memory, vocabulary: list[str]) -> Memory:
@@ -168,6 +222,9 @@ def _remap(part: Memory, vocabulary: list[str]) -> Memory:
         action=action,
         short=part.short,
         long=part.long,
+        weight=part.weight,
+        goal=part.goal,
+        goals=list(part.goals),
     )
 
 
