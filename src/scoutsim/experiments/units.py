@@ -49,7 +49,7 @@ class MemoryRef:
     @classmethod
     def from_memory(cls, memory: Memory) -> MemoryRef:
         digest = hashlib.sha1()
-        digest.update(("|".join(memory.elements) + "#" + "|".join(map(str, memory.goal_names()))).encode())
+        digest.update(("|".join(memory.elements) + "#" + "|".join(memory.goals)).encode())
         for array in (
             memory.health,
             memory.energy,
