@@ -65,9 +65,24 @@ def _goal_name(value: object) -> str:
 Sensors = Annotated[tuple[str, ...], BeforeValidator(_sensor_names)]
 """Sensor names, validated against the sensor registry; a comma-separated string is accepted."""
 GoalName = Annotated[str, BeforeValidator(_goal_name)]
+"""A registered goal's name; other spellings ("Find Human") are normalised."""
 RuleSet = Annotated[Rules, BeforeValidator(_rules)]
 """A rule set: a `Rules`, a profile name, or a table {"profile": ..., "W6": "off"}."""
-"""A registered goal's name; other spellings ("Find Human") are normalised."""
+
+
+def _behaviours(value: object) -> tuple[str, ...]:
+    from scoutsim.controllers.behaviour import parse_behaviours
+
+    if value is not None and not isinstance(value, str | list | tuple):
+        raise ValueError("give behaviour rules as a comma-separated string or a list of names")
+    try:
+        return parse_behaviours(value)
+    except ScoutError as exc:
+        raise ValueError(str(exc)) from None
+
+
+Behaviours = Annotated[tuple[str, ...], BeforeValidator(_behaviours)]
+"""Behaviour rule names (thesis 6.1.1); "all", "thesis" and "none" are accepted."""
 
 
 def agent_for(sensors: tuple[str, ...] | str) -> AgentSpec:
@@ -118,6 +133,9 @@ class AgentConfig(_Config):
     max_actions: int | None = Field(defaults.MAX_ACTIONS, ge=1, description="Stop after this many actions")
     rules: RuleSet = Field(
         default_factory=lambda: THESIS_RULES, description="Rule set: thesis (default) or scout-2018, with overrides"
+    )
+    behaviour: Behaviours = Field(
+        (), description="Behaviour rules every controller runs behind (thesis 6.1.1): names, all, thesis or none"
     )
 
     @model_validator(mode="after")
@@ -288,12 +306,19 @@ def simulation(
     )
 
 
-def controller_context(config: AgentConfig) -> ControllerContext:
-    """What a controller factory may know of `config`: the goal and the sensor names."""
+def controller_context(config: AgentConfig, world: World | None = None) -> ControllerContext:
+    """What a controller factory may know of `config`: the goal, the sensor names, the
+    rules, the behaviour rules and the agent's body, and `world`'s scale."""
     from scoutsim.controllers.base import ControllerContext
 
     return ControllerContext(
-        config.goal, tuple(config.sensors), config.rules, bool(getattr(config, "any_memory_rules", False))
+        config.goal,
+        tuple(config.sensors),
+        config.rules,
+        bool(getattr(config, "any_memory_rules", False)),
+        behaviour=tuple(config.behaviour),
+        agent=config.agent(),
+        scale=None if world is None else float(world.scale),
     )
 
 
@@ -305,7 +330,9 @@ def build_operation(config: OperationConfig, resolver: Resolver | None = None, w
     world = world if world is not None else build_world(config, resolver)
     check_world_rules(world, config.rules)
     sim = simulation(config, world, config.seed, config.start)
-    controller = make_controller(resolve_controller_spec(config.controller, resolver), controller_context(config))
+    controller = make_controller(
+        resolve_controller_spec(config.controller, resolver), controller_context(config, world)
+    )
     return Operation(config, world, sim, controller)
 
 

@@ -9,13 +9,16 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
 from scoutsim.agent.state import AgentState
 from scoutsim.registry import Registry
 from scoutsim.rules import THESIS_RULES, Rules
+
+if TYPE_CHECKING:
+    from scoutsim.agent.body import AgentSpec
 
 
 @runtime_checkable
@@ -40,6 +43,13 @@ class ControllerContext:
     """The operation's rule set (a controller switch such as A1 or C6 acts on it)."""
     any_memory_rules: bool = False
     """Let a SCOUt memory trained under other rules run under these (off: refused)."""
+    behaviour: tuple[str, ...] = ()
+    """Behaviour rules (thesis 6.1.1, `controllers.behaviour`) every controller of the
+    operation runs behind."""
+    agent: AgentSpec | None = None
+    """The agent's body (its durabilities and mobility, which behaviour rules read)."""
+    scale: float | None = None
+    """The map's scale in feet per cell (None: not known yet)."""
 
 
 ControllerFactory = Callable[[str | None, ControllerContext], Controller]
@@ -93,6 +103,22 @@ def register_controller(
 
 
 def make_controller(spec: str, context: ControllerContext | None = None) -> Controller:
-    """A controller from a spec 'name' or 'name:argument'."""
+    """A controller from a spec 'name' or 'name:argument', behind the context's
+    behaviour rules when it names any."""
     name, _, argument = spec.partition(":")
-    return CONTROLLERS.get(name).factory(argument or None, context or ControllerContext())
+    context = context or ControllerContext()
+    controller = CONTROLLERS.get(name).factory(argument or None, context)
+    return behind_rules(controller, context.behaviour, context)
+
+
+def behind_rules(controller: Controller, names: Sequence[str], context: ControllerContext) -> Controller:
+    """`controller` behind the behaviour rules `names` (itself when there are none)."""
+    if not names:
+        return controller
+    from scoutsim.agent.body import default_agent
+    from scoutsim.controllers.behaviour import BehaviourLayer, Body
+
+    if context.scale is None:
+        raise ValueError("behaviour rules need the map's scale in the controller context")
+    agent = context.agent if context.agent is not None else default_agent()
+    return BehaviourLayer(controller, names, Body(agent, float(context.scale), context.rules.on("A3")))

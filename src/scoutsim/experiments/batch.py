@@ -125,13 +125,16 @@ def run_batch(
     )
     worlds = worlds or WorldCache(templates, config.rules)
     configs: dict[str, AgentConfig] = {}
+    contexts: dict[tuple[str, float], ControllerContext] = {}
     rows = []
     for spec in plan:
         world = worlds.get(spec)
         operation = configs.get(spec.goal)
         if operation is None:
             operation = configs[spec.goal] = with_goal(config, spec.goal)
-        context = controller_context(operation)
+        context = contexts.get((spec.goal, world.scale))
+        if context is None:
+            context = contexts[(spec.goal, world.scale)] = controller_context(operation, world)
         for label, source in zip(labels, controllers):
             controller = make_controller(source, context) if isinstance(source, str) else source(context)
             summary = run_operation(simulation(operation, world, spec.seed), controller).summary

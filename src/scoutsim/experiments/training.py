@@ -24,7 +24,9 @@ from pathlib import Path
 from typing import Any
 
 from scoutsim.compose import AgentConfig, Resolver, defaults, simulation
+from scoutsim.controllers.behaviour import with_behaviour
 from scoutsim.controllers.scout.controller import ScoutController
+from scoutsim.controllers.scout.variant import THESIS_VARIANT, ScoutVariant
 from scoutsim.controllers.scout.weights import ScoutWeights
 from scoutsim.errors import Invalid, ScoutError
 from scoutsim.experiments.batch import MEASURES, OperationSpec, configured, plan_operations, run_batch
@@ -55,6 +57,9 @@ class TrainingSettings:
     test_seed: int | None = None
     """The seed of the iteration tests' operations (default: `seed`); replicates of
     one training share it."""
+    variant: ScoutVariant = THESIS_VARIANT
+    """The SCOUt variant trained (SCOUt-2's features, `scout.variant`); recorded in
+    the memory file."""
     test_share: tuple[int, int] = (1, 1)
     """(replicate, replicates): replicate k of R runs the iteration-test worlds whose
     index is k − 1 modulo R, so the R replicates together run the test operations
@@ -76,8 +81,9 @@ class TrainingSettings:
             "seed": self.seed,
             "variation": self.variation,
             "test_operations": self.test_operations,
-            "weights": self.weights.model_dump(),
+            "weights": self.weights.thesis_dump() if self.variant.is_thesis else self.weights.model_dump(),
             **({} if self.rules.is_thesis else {"rules": self.rules.to_dict()}),
+            **({} if self.variant.is_thesis else {"variant": self.variant.to_dict()}),
             **({} if self.test_share == (1, 1) else {"test_seed": self.test_seed, "test_share": list(self.test_share)}),
         }
 
@@ -174,9 +180,12 @@ def train(
     templates = {name: resolver.template(name) for name in settings.templates}
     memory_file = MemoryFile(memory_path)
     memory_file.claim_rules(settings.rules)
+    memory_file.claim_variant(settings.variant)
     state = resumed_progress(settings, memory_file, memory_path)
     sensors = next(iter(configs.values())).sensors
-    controller = ScoutController(memory_file.load(), settings.weights, sensors, training=True, rules=settings.rules)
+    controller = ScoutController(
+        memory_file.load(), settings.weights, sensors, training=True, rules=settings.rules, variant=settings.variant
+    )
     per_iteration = len(training_operations(settings, 0)) + len(iteration_plan(settings, 0)) * 2
     done = min(state.iterations_done, settings.iterations) * per_iteration
     done += state.operations_done if state.iterations_done < settings.iterations else 0
@@ -188,7 +197,9 @@ def train(
             if number < first:
                 continue
             world = build_world(templates[operation.template], operation.world_seed, settings.rules)
-            run_operation(simulation(configs[operation.goal], world, operation.seed), controller)
+            sim = simulation(configs[operation.goal], world, operation.seed)
+            controller.goal = operation.goal
+            run_operation(sim, with_behaviour(controller, settings.variant.rules_applied, sim))
             record = TrainingProgress(state.settings, iteration, number + 1, tuple(curves))
             memory_file.append(_new_batches(controller, operation, sensors, iteration, number), _progress(record))
             progress.operation(f"iteration {iteration + 1}: trained on {operation.template} ({operation.goal})")
@@ -246,8 +257,9 @@ def iteration_test(
     """The iteration test: SCOUt with the current memory (no learning) and Random on
     the same operations; the four averages of each and their differences."""
     weights = settings.weights.model_dump()
+    memory = MemoryRef.from_memory(trained.memory)
     controllers = [
-        ControllerSpec("scout", "scout", memory=MemoryRef.from_memory(trained.memory), weights=weights),
+        ControllerSpec("scout", "scout", memory=memory, weights=weights, variant=settings.variant),
         ControllerSpec("random", "random"),
     ]
     rows = tester(

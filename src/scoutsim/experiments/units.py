@@ -23,10 +23,11 @@ from pathlib import Path
 from typing import Any
 
 from scoutsim.compose import AgentConfig
-from scoutsim.controllers.base import Controller, ControllerContext, make_controller
+from scoutsim.controllers.base import Controller, ControllerContext, behind_rules, make_controller
 from scoutsim.controllers.scout.controller import ScoutController
 from scoutsim.controllers.scout.kernel import PreparedMemory
 from scoutsim.controllers.scout.memory import Memory
+from scoutsim.controllers.scout.variant import THESIS_VARIANT, ScoutVariant
 from scoutsim.controllers.scout.weights import ScoutWeights
 from scoutsim.experiments.batch import OperationSpec, WorldCache, run_batch, with_sensors
 from scoutsim.experiments.records import ResultRow
@@ -76,6 +77,10 @@ class ControllerSpec:
     sensors: str | None = None
     replicate: int = 0
     """Which training replicate's memory this is (rows are tagged with it); 0: none."""
+    behaviour: tuple[str, ...] = ()
+    """Behaviour rules for this controller only (beside the batch's own)."""
+    variant: ScoutVariant | None = None
+    """For scout: the SCOUt variant to run (default: the thesis's)."""
     replicates: int = 0
     """With `replicate`: the number of replicates sharing the batch's worlds; this one
     runs the operations of worlds whose index is `replicate - 1` modulo it."""
@@ -143,11 +148,30 @@ def controller_factory(spec: ControllerSpec) -> ControllerFactory:
         prepared = prepared_memory(spec.memory)
         weights = ScoutWeights.model_validate(spec.weights) if spec.weights else ScoutWeights()
 
+        variant = spec.variant or THESIS_VARIANT
+        behaviour = (*spec.behaviour, *variant.rules_applied)
+
         def scout(context: ControllerContext) -> Controller:
-            return ScoutController(weights=weights, sensors=context.sensors, prepared=prepared, rules=context.rules)
+            controller = ScoutController(
+                weights=weights,
+                sensors=context.sensors,
+                prepared=prepared,
+                rules=context.rules,
+                goal=context.goal,
+                variant=variant,
+            )
+            return behind_rules(controller, _merged(context.behaviour, behaviour), context)
 
         return scout
+    if spec.behaviour:
+        return lambda context: make_controller(
+            spec.spec, replace(context, behaviour=_merged(context.behaviour, spec.behaviour))
+        )
     return lambda context: make_controller(spec.spec, context)
+
+
+def _merged(first: Sequence[str], second: Sequence[str]) -> tuple[str, ...]:
+    return tuple(dict.fromkeys([*first, *second]))
 
 
 def run_unit(unit: WorkUnit) -> list[ResultRow]:

@@ -22,6 +22,14 @@ class Goal:
 
     name: ClassVar[str]
     indicators: ClassVar[tuple[str, ...]]
+    goal_type: ClassVar[str] = "other"
+    """The kind of goal (thesis 6.1.4): "anomaly-search", "element-mapping", or other."""
+
+    @classmethod
+    def goal_instance(cls) -> str:
+        """What the goal is about (6.1.4): the anomaly searched for, the element
+        mapped; the goal's name for another kind."""
+        return str(getattr(cls, "anomaly", None) or getattr(cls, "element", None) or cls.name)
 
     def attach(self, sim: Simulation) -> None:
         """Prepare per-world data; called once when the simulation is created."""
@@ -37,6 +45,7 @@ class FindHuman(Goal):
 
     name = "find-human"
     indicators = ("Temperature", "Decibel")
+    goal_type = "anomaly-search"
     anomaly = "Human"
 
     def attach(self, sim: Simulation) -> None:
@@ -56,6 +65,7 @@ class MapWater(Goal):
 
     name = "map-water"
     indicators = ("Water Depth",)
+    goal_type = "element-mapping"
     element = "Water Depth"
 
     def attach(self, sim: Simulation) -> None:
@@ -98,6 +108,12 @@ def register_goal(cls: type[Goal]) -> type[Goal]:
 
 register_goal(FindHuman)
 register_goal(MapWater)
+
+
+def goal_descriptor(name: str) -> tuple[str, str]:
+    """(goal type, goal instance) of the registered goal `name` (thesis 6.1.4)."""
+    cls = GOALS.get(name)
+    return cls.goal_type, cls.goal_instance()
 
 
 def get_goal(name: str) -> Goal:

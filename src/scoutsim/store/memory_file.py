@@ -24,13 +24,16 @@ from collections import Counter
 from collections.abc import Iterable
 from contextlib import closing
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from scoutsim.controllers.scout.memory import ELEMENT_COLUMNS, SAR_COLUMNS, SCAN_BASE, Memory
 from scoutsim.errors import Invalid, ScoutError
 from scoutsim.rules import THESIS_RULES, Rules
+
+if TYPE_CHECKING:
+    from scoutsim.controllers.scout.variant import ScoutVariant
 
 MEMORY_FORMAT = "scoutsim.memory"
 MEMORY_VERSION = 1
@@ -186,6 +189,7 @@ class MemoryFile:
             "actions": dict(actions),
             "progress": self.progress(),
             "rules": self.rules().to_dict(),
+            "variant": self.variant().to_dict(),
         }
 
     def rules(self) -> Rules:
@@ -193,6 +197,30 @@ class MemoryFile:
         with closing(self._connect()) as db:
             row = db.execute("SELECT value FROM meta WHERE key = 'rules'").fetchone()
         return Rules.coerce(json.loads(row[0])) if row else THESIS_RULES
+
+    def variant(self) -> ScoutVariant:
+        """The SCOUt variant this memory was trained as (the thesis's if none is recorded)."""
+        from scoutsim.controllers.scout.variant import THESIS_VARIANT, ScoutVariant
+
+        with closing(self._connect()) as db:
+            row = db.execute("SELECT value FROM meta WHERE key = 'variant'").fetchone()
+        return ScoutVariant.from_dict(json.loads(row[0])) if row else THESIS_VARIANT
+
+    def claim_variant(self, variant: ScoutVariant) -> None:
+        """Record `variant` as the memory's; a memory holding SARs of another variant
+        refuses, so one memory is one variant's (a thesis memory records nothing)."""
+        with closing(self._connect()) as db, db:
+            count = db.execute("SELECT COUNT(*) FROM batches").fetchone()[0]
+            current = self.variant()
+            if count and current != variant:
+                raise Invalid(
+                    f"memory {str(self.path)!r} was trained as {current.label()!r}; training it as "
+                    f"{variant.label()!r} would mix them (use a new memory file)"
+                )
+            if variant.is_thesis:
+                db.execute("DELETE FROM meta WHERE key = 'variant'")
+            else:
+                db.execute("INSERT OR REPLACE INTO meta VALUES ('variant', ?)", (json.dumps(variant.to_dict()),))
 
     def claim_rules(self, rules: Rules) -> None:
         """Record `rules` as the memory's; a memory that already holds SARs trained

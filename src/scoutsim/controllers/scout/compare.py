@@ -9,6 +9,11 @@ health, energy and element terms plus the orientation-free part of its quadrant 
 already reach the threshold cannot qualify, so its 16 quadrant pairings are skipped;
 this changes nothing in the result (tests compare with a plain per-SAR reference).
 
+SCOUt-2's goal in the state (thesis 6.1.4) adds, per SAR, `goal_term[m]` (the
+weighted goal-type and goal-instance mismatches with the current operation) to the
+weighted sum and `goal_weight` (their weights' sum) to the weight total; with the
+feature off both are 0 and every difference is the thesis's, bit for bit.
+
 Two scout-2018 switches act here: C3 (`flag_product`: the indicator and hazard terms
 are the product of the two flags, read as 0/1 multipliers, instead of 1 when the
 flags differ) and C4 (`moves_without_elements`: a movement SAR's difference leaves
@@ -151,7 +156,9 @@ def _best_orientation(pairs, pair_memory):
 
 
 @numba.njit(cache=True, nogil=True)
-def _compare(memory, current, w, threshold, margin, pair_memory, rotate_move, product, moves_without_elements):
+def _compare(
+    memory, current, w, threshold, margin, pair_memory, rotate_move, product, moves_without_elements, goal_term, goal_w
+):
     health, energy, present, indicator, hazard, in_range, immediates, known, average, immediate, action = memory
     (
         cur_health,
@@ -177,15 +184,15 @@ def _compare(memory, current, w, threshold, margin, pair_memory, rotate_move, pr
     element_w = (w[4], w[5], w[6], w[7], w[8], w[9], element_total, quadrant_total)
     quadrant_w = (w[10], w[11], w[12], quadrant_total)
     cur = (cur_index, cur_indicator, cur_hazard, cur_in_range, cur_immediates)
-    scan_total = w_health + w_energy + w_elements
+    scan_total = w_health + w_energy + w_elements + goal_w
     move_elements = 0.0 if moves_without_elements else w_elements
-    move_total = w_health + w_energy + move_elements + w_quadrants
+    move_total = w_health + w_energy + move_elements + w_quadrants + goal_w
     flags = np.empty(c_total)
     absent = np.empty(c_total, dtype=np.bool_)
     pairs = np.empty((4, 4))
     found = 0
     for m in range(m_total):
-        base = w_health * abs(cur_health - health[m]) + w_energy * abs(cur_energy - energy[m])
+        base = w_health * abs(cur_health - health[m]) + w_energy * abs(cur_energy - energy[m]) + goal_term[m]
         element_sum, bound_sum = _elements(
             m, present, indicator, hazard, in_range, immediates, cur, element_w, product, absent, flags
         )
@@ -259,8 +266,11 @@ def compare(
     *,
     flag_product: bool = False,
     moves_without_elements: bool = False,
+    goal_term: np.ndarray | None = None,
+    goal_weight: float = 0.0,
 ) -> Comparison:
-    """The SARs of `prepared` similar to `state` (C3 and C4 as the flags say)."""
+    """The SARs of `prepared` similar to `state` (C3 and C4 as the flags say; with
+    `goal_term`, SCOUt-2's goal mismatch per SAR weighing `goal_weight` in all)."""
     memory = (
         prepared.health,
         prepared.energy,
@@ -296,5 +306,7 @@ def compare(
         ROTATE_MOVE,
         bool(flag_product),
         bool(moves_without_elements),
+        prepared.no_goal_term if goal_term is None else np.ascontiguousarray(goal_term, dtype=float),
+        float(goal_weight),
     )
     return Comparison(index, difference, action, orientation)

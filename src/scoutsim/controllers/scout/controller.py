@@ -8,20 +8,28 @@ the repetition penalty (compounded per earlier choice), then pick by roulette wh
 small floor, SPEC) or the best otherwise.
 
 In training mode, `shutdown` selects the operation's SARs for memory (last 20 plus
-5 % of the rest, thesis 4.2.1) and adds them to the controller's memory; the
+5 % of the rest, thesis 4.2.1; every SAR under SCOUt-2's `cluster` feature) and
+adds them, tagged with the operation's goal, to the controller's memory; the
 trainer persists them (`take_new_sars`).
+
+A `ScoutVariant` switches SCOUt-2's features on (`scout.variant`); with none on (the
+default) the controller is the thesis's. `goal-state` adds the goal mismatch of
+each SAR to the comparison; `ann` blends a reward network's predictions into the
+memory's (`blend`).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Protocol
 
 import numpy as np
 
 from scoutsim.agent.state import AgentState
-from scoutsim.controllers.scout.kernel import Comparison, Prediction, PreparedMemory, compare, predict
+from scoutsim.controllers.scout.kernel import Comparison, Prediction, PreparedMemory, action_scores, compare, predict
 from scoutsim.controllers.scout.memory import MOVE_CODES, SCAN_BASE, Memory, encode_sars, select_for_memory
+from scoutsim.controllers.scout.variant import THESIS_VARIANT, ScoutVariant
 from scoutsim.controllers.scout.weights import ScoutWeights
 from scoutsim.rules import THESIS_RULES, Rules
 from scoutsim.sim.rules2018 import biased_index
@@ -41,6 +49,9 @@ class ScoutController:
         training: bool = False,
         prepared: PreparedMemory | None = None,
         rules: Rules | None = None,
+        goal: str | None = None,
+        variant: ScoutVariant | None = None,
+        network: RewardModel | None = None,
     ) -> None:
         self.rules = rules or THESIS_RULES
         self._c3, self._c4, self._c6 = (self.rules.on(code) for code in ("C3", "C4", "C6"))
@@ -54,6 +65,12 @@ class ScoutController:
         self._rng = np.random.default_rng(0)
         self._codes: dict[tuple, np.ndarray] = {}
         self.last_prediction: Prediction | None = None
+        self.goal = goal
+        """The operation's goal (SARs are tagged with it; the goal state compares it)."""
+        self.variant = variant or THESIS_VARIANT
+        self.network = network
+        """SCOUt-2's reward network (the `ann` feature), if it has one."""
+        self._goal_terms: tuple[int, str, np.ndarray] | None = None
 
     @property
     def memory(self) -> Memory:
@@ -99,14 +116,39 @@ class ScoutController:
                 np.zeros(0, dtype=np.intp), np.zeros(0), np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
             )
         else:
+            goal_term = self._goal_term(prepared)
             comparison = compare(
                 prepared,
                 prepared.normalize_state(state),
                 self.weights,
                 flag_product=self._c3,
                 moves_without_elements=self._c4,
+                goal_term=goal_term,
+                goal_weight=self.weights.goal_type + self.weights.goal_instance if goal_term is not None else 0.0,
             )
-        return comparison, predict(prepared, comparison, actions, codes, self.weights)
+        prediction = predict(prepared, comparison, actions, codes, self.weights)
+        if self.network is not None and self.variant.on("ann"):
+            short, long = self.network.predict(state, actions, self.sensors or _registered_names(state.element_types))
+            prediction = blend(prediction, short, long, codes, self.weights)
+        return comparison, prediction
+
+    def _goal_term(self, prepared: PreparedMemory) -> np.ndarray | None:
+        """Per SAR, the weighted goal-type and goal-instance mismatch with this
+        operation's goal (thesis 6.1.4); a SAR of no known goal differs in both. None
+        without the goal-state feature or a goal."""
+        if not self.variant.on("goal-state") or self.goal is None:
+            return None
+        cached = self._goal_terms
+        if cached is not None and cached[0] == id(prepared) and cached[1] == self.goal:
+            return cached[2]
+        kind, instance = _descriptor(self.goal)
+        w_type, w_instance = self.weights.goal_type, self.weights.goal_instance
+        per_goal = [
+            w_type * (k != kind) + w_instance * (i != instance) for k, i in map(_descriptor, prepared.memory.goals)
+        ]
+        terms = np.array([*per_goal, w_type + w_instance])[prepared.memory.goal]
+        self._goal_terms = (id(prepared), self.goal, terms)
+        return terms
 
     def select_action(self, actions: Sequence[str], state: AgentState) -> str:
         _, prediction = self.evaluate(actions, state)
@@ -159,11 +201,15 @@ class ScoutController:
     def shutdown(self, state_action_rewards: list) -> None:
         if not self.training or not state_action_rewards:
             return
-        if self.rules.on("C2"):
+        if self.variant.on("cluster"):
+            kept = list(state_action_rewards)  # 6.1.3: every SAR; the clustering cleans up
+        elif self.rules.on("C2"):
             kept = select_first_for_memory(state_action_rewards, self.weights.keep_last, self.weights.sample_fraction)
         else:
             kept = select_for_memory(state_action_rewards, self.weights.keep_last, self.weights.sample_fraction)
         batch = encode_sars(kept, self.sensors or _sensor_names(kept))
+        if self.goal is not None:
+            batch = batch.with_goal(self.goal)
         self._new.append(batch)
         self._memory = Memory.concatenate([self._memory, batch]) if self._memory.size else batch
 
@@ -171,6 +217,36 @@ class ScoutController:
         """The batches added by training operations since the last call."""
         new, self._new = self._new, []
         return new
+
+
+class RewardModel(Protocol):
+    """What the controller needs of a reward network (`scout.ann.RewardNetwork`)."""
+
+    def predict(
+        self, state: AgentState, actions: Sequence[str], sensors: Sequence[str | None]
+    ) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+def blend(
+    prediction: Prediction, short: np.ndarray, long: np.ndarray, codes: np.ndarray, weights: ScoutWeights
+) -> Prediction:
+    """The memory's predicted rewards mixed with a network's (`ann_blend` its share;
+    all of it for an action no similar SAR speaks for), and the scores again."""
+    share = np.where(prediction.count > 0, weights.ann_blend, 1.0)
+    mixed_short = (1.0 - share) * prediction.short + share * short
+    mixed_long = (1.0 - share) * prediction.long + share * long
+    score = action_scores(codes, mixed_short, mixed_long, prediction.confidence, weights)
+    return Prediction(prediction.actions, prediction.count, mixed_short, mixed_long, prediction.confidence, score)
+
+
+def _descriptor(goal: str) -> tuple[str, str]:
+    from scoutsim.errors import ScoutError
+    from scoutsim.sim.goals import goal_descriptor
+
+    try:
+        return goal_descriptor(goal)
+    except ScoutError:  # a goal no longer registered: only its name is known
+        return "other", goal
 
 
 def _weights_under(weights: ScoutWeights, rules: Rules) -> ScoutWeights:

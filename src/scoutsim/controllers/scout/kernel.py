@@ -92,6 +92,7 @@ class PreparedMemory:
         self.short = memory.short
         self.long = memory.long
         self.weight = memory.weight
+        self.no_goal_term = np.zeros(self.size)
 
     def normalize_state(self, state: AgentState) -> NormalizedState:
         """The current state over this memory's statistics; elements the memory has
@@ -162,18 +163,25 @@ def predict(
         confidence = np.where(
             n > 0, np.where(valid, similarity[safe], 0.0) / np.maximum(n, weights.minimum_similar), 0.0
         )
-    is_move = codes < SCAN_BASE
-    is_move &= valid
+    score = action_scores(codes, mean_short, mean_long, confidence, weights)
+    return Prediction(actions, n, mean_short, mean_long, confidence, score)
+
+
+def action_scores(
+    codes: np.ndarray, short: np.ndarray, long: np.ndarray, confidence: np.ndarray, weights: ScoutWeights
+) -> np.ndarray:
+    """Thesis 4.2.4: each action's score, the movement or scanning weights' average of
+    its predicted short- and long-term rewards and confidence."""
+    is_move = (codes < SCAN_BASE) & (codes >= 0)
     w_short = np.where(is_move, weights.movement_short_term, weights.scan_short_term)
     w_long = np.where(is_move, weights.movement_long_term, weights.scan_long_term)
     w_conf = np.where(is_move, weights.movement_confidence, weights.scan_confidence)
     total = w_short + w_long + w_conf
-    score = np.where(
+    return np.where(
         total > 0,
-        (w_short * mean_short + w_long * mean_long + w_conf * confidence) / np.where(total > 0, total, 1.0),
+        (w_short * short + w_long * long + w_conf * confidence) / np.where(total > 0, total, 1.0),
         0.0,
     )
-    return Prediction(actions, n, mean_short, mean_long, confidence, score)
 
 
 def warm_up() -> None:
@@ -207,6 +215,7 @@ __all__ = [
     "NormalizedState",
     "Prediction",
     "PreparedMemory",
+    "action_scores",
     "compare",
     "predict",
     "warm_up",

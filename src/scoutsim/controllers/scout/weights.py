@@ -3,6 +3,12 @@ training selection (SPEC), as one typed config loadable from a JSON file.
 
 The 22 numbers of table 4.1 are the GA genome (SPEC "GA weight tuning"):
 `GENOME` lists them in the SPEC's order.
+
+SCOUt-2 (thesis 6.1) adds three weights, read only when their feature is on
+(`scoutsim.controllers.scout.variant`): `goal_type` and `goal_instance` (the goal in
+the state, 6.1.4) and `ann_blend` (the learned reward network's share, 6.1.2). They
+are not in table 4.1, so they have no thesis value; `GENOME_SCOUT2` adds them to the
+genome the GA tunes for a SCOUt-2 memory.
 """
 
 from __future__ import annotations
@@ -60,6 +66,23 @@ class ScoutWeights(BaseModel):
         0.05, ge=0, le=1, description="Share of the remaining SARs kept, sampled uniformly from index 0"
     )
     roulette_floor: float = Field(0.1, ge=0, description="Added to every score in roulette selection while training")
+    # SCOUt-2 (thesis 6.1; not in table 4.1, read only with their feature on)
+    goal_type: float = Field(
+        0.5, ge=0, description="SCOUt-2 goal state: weight of a goal-type mismatch (anomaly search / element mapping)"
+    )
+    goal_instance: float = Field(
+        0.5, ge=0, description="SCOUt-2 goal state: weight of a goal-instance mismatch (human / water ...)"
+    )
+    ann_blend: float = Field(
+        0.5,
+        ge=0,
+        le=1,
+        description="SCOUt-2 reward network: its share of the predicted rewards (the memory's: the rest)",
+    )
+
+    def thesis_dump(self) -> dict[str, float]:
+        """The weights without SCOUt-2's additions (what a thesis training records)."""
+        return self.model_dump(exclude=set(SCOUT2_WEIGHTS))
 
     @property
     def minimum_similar(self) -> int:
@@ -114,3 +137,8 @@ GENOME = (
     "similarity_threshold",
     "minimum_similar_states",
 )
+
+SCOUT2_WEIGHTS = ("goal_type", "goal_instance", "ann_blend")
+"""SCOUt-2's weights (thesis 6.1.2, 6.1.4), beyond table 4.1."""
+GENOME_SCOUT2 = GENOME + SCOUT2_WEIGHTS
+"""The genome the GA tunes for a SCOUt-2 memory: table 4.1's and SCOUt-2's weights."""
