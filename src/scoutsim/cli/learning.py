@@ -62,10 +62,19 @@ def train_command(
     address: str | None = options.address(),
     rules: str = options.rules(),
     rule: list[str] = options.rule(),
+    variant: str = typer.Option(
+        "scout", "--variant", help="scout (the thesis's controller) or scout2 (docs/scout2.md: its features, weights)."
+    ),
+    features: str | None = typer.Option(
+        None,
+        "--features",
+        help="SCOUt-2 features one by one, replacing the variant's: rules, cluster, goal-state, ann (or all, none).",
+    ),
 ) -> None:
     """Train a SCOUt memory; after each iteration, test it against Random (thesis 5.3).
 
     A memory file that already holds training is continued from where it stopped."""
+    from scoutsim.controllers.scout.variant import resolve_variant
     from scoutsim.controllers.scout.weights import ScoutWeights
     from scoutsim.experiments.runner import RunContext, batch_tester
     from scoutsim.experiments.training import TrainingSettings, train
@@ -83,6 +92,7 @@ def train_command(
         test_operations=test_operations,
         weights=ScoutWeights.load(weights) if weights else ScoutWeights(),
         rules=chosen,
+        variant=resolve_variant(variant, features),
     )
     settings.goals()
     curves_path = curves or memory.with_name(memory.stem + "-curves.csv")
@@ -143,6 +153,10 @@ def evaluate_command(
     rules: str = options.rules(),
     rule: list[str] = options.rule(),
     any_memory_rules: bool = options.any_memory_rules(),
+    behaviour: str = options.behaviour(),
+    features: str | None = typer.Option(
+        None, "--features", help="Run scout memories with these SCOUt-2 features instead of the memory's own."
+    ),
 ) -> None:
     """Run every controller on identical operations; print the four averages per
     controller and template; store the per-operation rows in the workspace."""
@@ -152,7 +166,11 @@ def evaluate_command(
     from scoutsim.experiments.specs import parse_spec
     from scoutsim.progress import ProgressReporter
 
-    entries = [controller_entry(item) for item in common.split(controllers)]
+    entries: list[dict[str, Any]] = [controller_entry(item) for item in common.split(controllers)]
+    for entry in entries:
+        entry["behaviour"] = behaviour
+        if features is not None and entry["spec"] == "scout":
+            entry["features"] = features
     key = _evaluation_name(ctx, name)
     data = {
         "kind": "evaluate",

@@ -84,6 +84,17 @@ def rule() -> Any:
     return typer.Option([], "--rule", help=RULE_HELP, metavar="CODE=on|off")
 
 
+def behaviour() -> Any:
+    from scoutsim.controllers.behaviour import BEHAVIOURS
+
+    return typer.Option(
+        "",
+        "--behaviour",
+        help="Behaviour rules (thesis 6.1.1) the controllers run behind, comma-separated: "
+        f"{', '.join(BEHAVIOURS)}; or all, thesis (the four of 6.1.1), none.",
+    )
+
+
 def any_memory_rules() -> Any:
     return typer.Option(
         False, "--any-memory-rules", help="Run a SCOUt memory trained under other rules (refused otherwise)."

@@ -46,6 +46,7 @@ def run(
     rules: str = options.rules(),
     rule: list[str] = options.rule(),
     any_memory_rules: bool = options.any_memory_rules(),
+    behaviour: str = options.behaviour(),
     log: Path | None = typer.Option(None, "--log", help="Write the full event log (JSON) here."),
     save: str | None = typer.Option(None, "--save", help="Save the operation log in the workspace under this name."),
     force: bool = options.force("Replace a saved operation of the same name."),
@@ -62,6 +63,7 @@ def run(
         controller=controller,
         rules=rule_set,
         any_memory_rules=any_memory_rules,
+        behaviour=behaviour,
     )
     if template is None and world_file is None and saved_world is None:
         template = defaults.TEMPLATE

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from scoutsim.compose import AgentConfig, BatchConfig, Resolver
+from scoutsim.controllers.scout.variant import ScoutVariant
 from scoutsim.controllers.scout.weights import ScoutWeights
 from scoutsim.errors import Invalid, ScoutError
 from scoutsim.experiments.backends import Backend
@@ -188,6 +189,7 @@ def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[Controll
     controllers, inputs = [], {}
     for entry in spec.controllers:
         weights = None
+        variant = None
         memories: list[tuple[int, MemoryRef | None]] = [(0, None)]
         if entry.spec == "scout" and entry.memory:
             memories = []
@@ -201,6 +203,7 @@ def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[Controll
                         + "train it first, e.g. with its train spec)"
                     )
                 check_memory_rules(path, spec.rules, spec.any_memory_rules, entry.label)
+                variant = memory_variant(path, entry.features)
                 memories.append((k if spec.replicates > 1 else 0, MemoryRef.from_path(path)))
                 inputs[f"memory:{name}"] = _memory_fingerprint(path)
         if entry.spec.startswith("sb3:"):
@@ -219,9 +222,22 @@ def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[Controll
                     sensors=entry.sensors,
                     replicate=replicate,
                     replicates=spec.replicates if replicate else 0,
+                    behaviour=entry.behaviour,
+                    variant=variant,
                 )
             )
     return controllers, inputs
+
+
+def memory_variant(path: Path, features: str | None = None) -> ScoutVariant:
+    """The SCOUt variant a memory file records, with `features` in place of its own
+    when given (an ablation runs one memory with a feature switched off)."""
+    variant = MemoryFile(path, create=False).variant()
+    if features is None:
+        return variant
+    from scoutsim.controllers.scout.variant import parse_features
+
+    return variant.model_copy(update={"features": parse_features(features)})
 
 
 def run_evaluate(spec: EvaluateSpec, ctx: RunContext) -> list[dict[str, Any]]:

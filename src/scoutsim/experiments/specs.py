@@ -20,7 +20,7 @@ import json
 import tomllib
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import (
     AfterValidator,
@@ -35,10 +35,13 @@ from pydantic import (
 )
 
 from scoutsim.compose import defaults
-from scoutsim.compose.config import GoalName, RuleSet
+from scoutsim.compose.config import Behaviours, GoalName, RuleSet
 from scoutsim.errors import ScoutError
 from scoutsim.experiments.goals import HYBRID, training_goals
 from scoutsim.rules import THESIS_RULES, Rules
+
+if TYPE_CHECKING:
+    from scoutsim.controllers.scout.variant import ScoutVariant
 
 NAME = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"
 REPLICATES = 5
@@ -83,6 +86,30 @@ def _training_goal(value: str) -> str:
     return value if value == HYBRID else goals[0]
 
 
+def _features(value: str | None) -> str | None:
+    from scoutsim.controllers.scout.variant import parse_features
+
+    if value is None:
+        return None
+    try:
+        return ",".join(parse_features(value))
+    except ScoutError as exc:
+        raise ValueError(str(exc)) from None
+
+
+def _variant(value: str) -> str:
+    from scoutsim.controllers.scout.variant import VARIANTS
+
+    key = value.strip().lower()
+    if key not in VARIANTS:
+        raise ValueError(f"unknown SCOUt variant {value!r}; known: {', '.join(VARIANTS)}")
+    return key
+
+
+Features = Annotated[str | None, AfterValidator(_features)]
+"""SCOUt-2 features, comma-separated (rules, cluster, goal-state, ann; all, none)."""
+
+
 def _controller_spec(value: str) -> str:
     from scoutsim.controllers.base import CONTROLLERS
 
@@ -122,7 +149,16 @@ class _Spec(BaseModel):
         exclude = {"description"} | ({"rules"} if self.rules.is_thesis else set())
         if not getattr(self, "any_memory_rules", False):
             exclude.add("any_memory_rules")
-        return json.dumps(self.model_dump(exclude=exclude), sort_keys=True)
+        if getattr(self, "variant", None) == "scout":
+            exclude.add("variant")
+        if getattr(self, "features", "") is None:
+            exclude.add("features")
+        data = self.model_dump(exclude=exclude)
+        for entry in data.get("controllers", ()):  # SCOUt-2's fields, left out while unused
+            for key, unused in (("behaviour", ()), ("features", None)):
+                if entry.get(key) == unused:
+                    entry.pop(key)
+        return json.dumps(data, sort_keys=True)
 
 
 class TrainSpec(_Spec):
@@ -155,6 +191,15 @@ class TrainSpec(_Spec):
         le=MAX_REPLICATES,
         description="Training replicates: each its own memory (memory, memory-r2, ...) from its own seed",
     )
+    variant: Annotated[str, AfterValidator(_variant)] = Field(
+        "scout", description="SCOUt variant trained: scout (the thesis's) or scout2"
+    )
+    features: Features = Field(None, description="SCOUt-2 features one by one (replace the variant's)")
+
+    def scout_variant(self) -> ScoutVariant:
+        from scoutsim.controllers.scout.variant import resolve_variant
+
+        return resolve_variant(self.variant, self.features)
 
     @model_validator(mode="after")
     def _shares(self) -> TrainSpec:
@@ -183,6 +228,8 @@ class ControllerEntry(BaseModel):
     memory: str | None = Field(None, description="For scout: the memory name or path")
     weights: str | None = Field(None, description="For scout: a weights name or path")
     sensors: SensorList | None = Field(None, description="Sensors for this controller only (sensor-set change)")
+    behaviour: Behaviours = Field((), description="Behaviour rules for this controller (thesis 6.1.1)")
+    features: Features = Field(None, description="For scout: run with these SCOUt-2 features, not the memory's")
 
 
 class EvaluateSpec(_Spec):

@@ -75,6 +75,7 @@ def _settings(spec: TrainSpec, replicate: int, seed: int, weights: ScoutWeights)
         test_operations=spec.test_operations,
         weights=weights,
         rules=spec.rules,
+        variant=spec.scout_variant(),
     )
 
 

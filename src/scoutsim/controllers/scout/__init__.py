@@ -2,14 +2,15 @@
 
 Controller spec: ``scout:MEMORY`` or ``scout:MEMORY@WEIGHTS`` (a memory file and an
 optional weights JSON file). A memory file is loaded and normalized once per
-process and shared by every controller built from it.
+process and shared by every controller built from it; the controller runs as the
+variant the file records (the thesis's SCOUt, or SCOUt-2 with its features).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from scoutsim.controllers.base import ControllerContext, register_controller
+from scoutsim.controllers.base import Controller, ControllerContext, register_controller
 from scoutsim.controllers.scout.controller import ScoutController
 from scoutsim.controllers.scout.kernel import PreparedMemory
 from scoutsim.controllers.scout.memory import Memory
@@ -57,12 +58,23 @@ def _weights_from(path: str | None) -> ScoutWeights:
 
 
 @register_controller("scout", "SCOUt memory-based controller: scout:MEMORY[@WEIGHTS]", argument="MEMORY[@WEIGHTS]")
-def _make_scout(argument: str | None, context: ControllerContext) -> ScoutController:
+def _make_scout(argument: str | None, context: ControllerContext) -> Controller:
     if not argument:
         raise ScoutError("the scout controller needs a memory file: scout:MEMORY or scout:MEMORY@WEIGHTS")
+    from scoutsim.controllers.base import behind_rules
+    from scoutsim.store.memory_file import MemoryFile
+
     memory_path, _, weights_path = argument.partition("@")
     prepared = load_prepared_memory(memory_path)
     check_memory_rules(memory_path, context)
-    return ScoutController(
-        weights=_weights_from(weights_path or None), sensors=context.sensors, prepared=prepared, rules=context.rules
+    variant = MemoryFile(memory_path, create=False).variant()
+    controller = ScoutController(
+        weights=_weights_from(weights_path or None),
+        sensors=context.sensors,
+        prepared=prepared,
+        rules=context.rules,
+        goal=context.goal,
+        variant=variant,
     )
+    own = tuple(name for name in variant.rules_applied if name not in context.behaviour)
+    return behind_rules(controller, own, context)  # the context's rules wrap every controller already

@@ -1,0 +1,147 @@
+"""SCOUt-2's goal in the state (thesis 6.1.4), its variants and how memory files
+record them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scoutsim.agent import default_agent
+from scoutsim.controllers import make_controller
+from scoutsim.controllers.scout.controller import ScoutController
+from scoutsim.controllers.scout.kernel import PreparedMemory, compare
+from scoutsim.controllers.scout.memory import Memory, encode_sars
+from scoutsim.controllers.scout.variant import SCOUT2, THESIS_VARIANT, ScoutVariant, parse_features, resolve_variant
+from scoutsim.controllers.scout.weights import GENOME, GENOME_SCOUT2, ScoutWeights
+from scoutsim.errors import Invalid
+from scoutsim.experiments.training import TrainingSettings
+from scoutsim.sim import Simulation, get_goal, run_operation
+from scoutsim.sim.goals import GOALS, FindHuman, goal_descriptor, register_goal
+from scoutsim.store.memory_file import MemoryFile
+from scoutsim.world import build_world, load_builtin_template
+
+SENSORS = ("elevation", "water", "temperature", "decibel")
+
+
+class FindFire(FindHuman):
+    """An anomaly search for another anomaly: the same goal type, another instance."""
+
+    name = "find-fire"
+    anomaly = "Fire"
+
+
+@pytest.fixture
+def find_fire():
+    register_goal(FindFire)
+    yield "find-fire"
+    GOALS.unregister("find-fire")
+
+
+def operation_sars(seed: int = 1):
+    world = build_world(load_builtin_template("MEDIUM"), seed)
+    sim = Simulation(world, default_agent(), get_goal("find-human"), seed=seed)
+    return run_operation(sim, make_controller("random")).state_action_rewards()
+
+
+def differences_to_itself(memory: Memory, goal: str, sar, index: int) -> float:
+    """The overall difference between SAR `index`'s own state and that SAR, for a
+    SCOUt-2 controller (goal state on) in an operation of `goal`."""
+    prepared = PreparedMemory(memory)
+    controller = ScoutController(
+        prepared=prepared, sensors=SENSORS, goal=goal, variant=ScoutVariant(features=("goal-state",))
+    )
+    weights = controller.weights.model_copy(update={"similarity_threshold": 10.0})  # keep every SAR
+    term = controller._goal_term(prepared)
+    comparison = compare(
+        prepared,
+        prepared.normalize_state(sar.state),
+        weights,
+        goal_term=term,
+        goal_weight=weights.goal_type + weights.goal_instance,
+    )
+    return float(comparison.difference[list(comparison.index).index(index)])
+
+
+def test_goal_descriptors_classify_type_and_instance():
+    assert goal_descriptor("find-human") == ("anomaly-search", "Human")
+    assert goal_descriptor("map-water") == ("element-mapping", "Water Depth")
+
+
+def test_goal_aware_difference_is_zero_for_identical_states_and_grows_with_goal_mismatch(find_fire):
+    sars = operation_sars()
+    memory = encode_sars(sars, SENSORS).with_goal("find-human")
+    for index in (0, len(sars) // 2, len(sars) - 1):
+        same = differences_to_itself(memory, "find-human", sars[index], index)
+        instance = differences_to_itself(memory, "find-fire", sars[index], index)
+        both = differences_to_itself(memory, "map-water", sars[index], index)
+        assert same == 0.0
+        assert 0.0 < instance < both
+        assert both <= 1.0
+
+
+def test_goal_term_weighs_what_differs():
+    sars = operation_sars()
+    memory = Memory.concatenate(
+        [encode_sars(sars[:5], SENSORS).with_goal("find-human"), encode_sars(sars[5:9], SENSORS).with_goal("map-water")]
+    )
+    weights = ScoutWeights(goal_type=0.3, goal_instance=0.2)
+    controller = ScoutController(
+        memory, weights, SENSORS, goal="map-water", variant=ScoutVariant(features=("goal-state",))
+    )
+    term = controller._goal_term(controller.prepared())
+    assert term is not None
+    assert term.tolist() == pytest.approx([0.5] * 5 + [0.0] * 4)
+    thesis = ScoutController(memory, weights, SENSORS, goal="map-water")
+    assert thesis._goal_term(thesis.prepared()) is None  # the thesis's controller never reads goals
+
+
+def test_without_goal_state_the_controller_is_the_thesis_one():
+    sars = operation_sars(2)
+    memory = Memory.concatenate(
+        [encode_sars(sars[:40], SENSORS).with_goal("find-human"), encode_sars(sars[40:], SENSORS).with_goal("map-water")]
+    )
+    prepared = PreparedMemory(memory)
+    plain = ScoutController(prepared=prepared, sensors=SENSORS, goal="find-human")
+    for sar in operation_sars(3)[:30]:
+        actions = ("north", "south", "west", "east", *(f"scan:{s}" for s in SENSORS))
+        _, a = plain.evaluate(actions, sar.state)
+        reference = compare(prepared, prepared.normalize_state(sar.state), ScoutWeights())
+        _, b = ScoutController(prepared=prepared, sensors=SENSORS).evaluate(actions, sar.state)
+        assert np.array_equal(a.score, b.score)
+        assert len(reference.index) == int(a.count.sum())
+
+
+def test_features_parse_and_variants_are_named():
+    assert parse_features("ann, rules") == ("rules", "ann")
+    assert parse_features("all") == ("rules", "cluster", "goal-state", "ann")
+    with pytest.raises(Invalid, match="unknown SCOUt feature 'wings'"):
+        parse_features("rules,wings")
+    assert resolve_variant("scout2") == SCOUT2 and SCOUT2.label() == "scout2"
+    assert resolve_variant(None, "rules,goal-state").label() == "scout+rules+goal-state"
+    assert resolve_variant("scout2", "none") == THESIS_VARIANT
+    assert THESIS_VARIANT.rules_applied == () and SCOUT2.rules_applied
+    with pytest.raises(Invalid, match="unknown SCOUt variant"):
+        resolve_variant("scout3")
+
+
+def test_memory_files_record_their_variant_and_refuse_a_mix(tmp_path):
+    path = tmp_path / "m.scoutmem"
+    memory_file = MemoryFile(path)
+    assert memory_file.variant() == THESIS_VARIANT
+    memory_file.claim_variant(SCOUT2)
+    memory = encode_sars(operation_sars()[:10], SENSORS)
+    memory_file.append([(memory, {"goal": "find-human", "sensors": SENSORS})])
+    assert MemoryFile(path, create=False).variant() == SCOUT2
+    assert memory_file.info()["variant"]["label"] == "scout2"
+    with pytest.raises(Invalid, match="trained as 'scout2'"):
+        memory_file.claim_variant(THESIS_VARIANT)
+
+
+def test_thesis_training_identity_is_unchanged_by_scout2_weights():
+    """A thesis training records table 4.1's weights only, as before SCOUt-2."""
+    identity = TrainingSettings().identity()
+    assert set(identity["weights"]) == set(ScoutWeights.model_fields) - {"goal_type", "goal_instance", "ann_blend"}
+    assert "variant" not in identity
+    scout2 = TrainingSettings(variant=SCOUT2).identity()
+    assert scout2["variant"]["features"] == list(SCOUT2.features)
+    assert GENOME_SCOUT2[: len(GENOME)] == GENOME and len(GENOME) == 22
