@@ -98,7 +98,10 @@ def test_goal_term_weighs_what_differs():
 def test_without_goal_state_the_controller_is_the_thesis_one():
     sars = operation_sars(2)
     memory = Memory.concatenate(
-        [encode_sars(sars[:40], SENSORS).with_goal("find-human"), encode_sars(sars[40:], SENSORS).with_goal("map-water")]
+        [
+            encode_sars(sars[:40], SENSORS).with_goal("find-human"),
+            encode_sars(sars[40:], SENSORS).with_goal("map-water"),
+        ]
     )
     prepared = PreparedMemory(memory)
     plain = ScoutController(prepared=prepared, sensors=SENSORS, goal="find-human")

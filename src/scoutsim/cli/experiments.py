@@ -168,6 +168,7 @@ def study(
     out_dir: Path,
     force: bool,
     rule_sets: str = "thesis,scout-2018",
+    study_name: str = "thesis",
 ) -> Path:
     """Run the study's specs at `scale` under each rule set, the explain walk, and
     write the report with its findings; the report page."""
@@ -176,7 +177,7 @@ def study(
     from scoutsim.experiments.explain import explain
     from scoutsim.experiments.runner import run_spec
     from scoutsim.experiments.specs import EvaluateSpec, TrainSpec
-    from scoutsim.experiments.study import explain_budget, memories_folder, study_specs, suffix
+    from scoutsim.experiments.study import explain_budget, memories_folder, study_files, study_specs, suffix
     from scoutsim.progress import ProgressReporter
     from scoutsim.reports.study import build_study_report
     from scoutsim.rules import Rules
@@ -184,7 +185,7 @@ def study(
     chosen = [Rules.parse(name.strip()) for name in rule_sets.split(",") if name.strip()]
     if not chosen:
         raise Invalid("--rule-sets: name at least one rule set (thesis, scout-2018)")
-    plans = [(rules, study_specs(scale, tune, rules)) for rules in chosen]
+    plans = [(rules, study_specs(scale, tune, rules, study_name)) for rules in chosen]
     total = sum(len(specs) for _, specs in plans)
     started = time.monotonic()
     worlds, per_world = explain_budget(scale)
@@ -198,7 +199,7 @@ def study(
                 bar.log(f"[{number}/{total}] {spec.name} ({rules.label()})")
                 run_spec(spec, context)
         ablation = []
-        if len(chosen) > 1:
+        if len(chosen) > 1 and study_name == "thesis":
             bar.log(f"explain: thesis → scout-2018, {worlds} worlds × {per_world} per template and step")
             ablation = explain(runner_backend, worlds=worlds, per_world=per_world, log=bar.log)
     first = plans[0][1]
@@ -213,10 +214,12 @@ def study(
         "GA tuning": "yes" if tune else "no (--tune)",
         "minutes": round((time.monotonic() - started) / 60, 1),
     }
-    title = "SCOUt: the thesis's study" + ("" if scale == "full" else f" ({scale} scale)")
+    title = study_files(study_name)[2] + ("" if scale == "full" else f" ({scale} scale)")
     names = [s.name for _, specs in plans for s in specs]
     suffixes = {r.label(): suffix(scale, r) for r in chosen}
-    return build_study_report(common.workspace(ctx), names, suffixes, out_dir / "report", title, how, ablation)
+    return build_study_report(
+        common.workspace(ctx), names, suffixes, out_dir / "report", title, how, ablation, study_name
+    )
 
 
 def reproduce_command(
@@ -227,8 +230,16 @@ def reproduce_command(
     tune: bool | None = typer.Option(
         None, "--tune/--no-tune", help="Also run GA weight tuning (thesis 4.2); default: on with --quick, off in full."
     ),
-    rule_sets: str = typer.Option(
-        "thesis,scout-2018", "--rule-sets", help="Comma-separated rule sets to run the study under (scout rules list)."
+    rule_sets: str | None = typer.Option(
+        None,
+        "--rule-sets",
+        help="Comma-separated rule sets to run the study under (scout rules list); "
+        "default: thesis,scout-2018 for the thesis's study, thesis for scout2.",
+    ),
+    study_name: str = typer.Option(
+        "thesis",
+        "--study",
+        help="thesis (the thesis's study) or scout2 (SCOUt-2 against every baseline, docs/scout2.md).",
     ),
     backend: str = options.backend(),
     workers: int | None = options.workers(),
@@ -239,8 +250,14 @@ def reproduce_command(
     """Run the thesis's study under each rule set (training with replicates, tuning,
     Experiment 1, Experiment 2), explain the gap between the rule sets, and write the
     report: OUT/report/index.html with the findings first, findings.json, ablation.csv."""
+    from scoutsim.experiments.study import study_files
+
     scale = "quick" if quick else "full"
-    page = study(ctx, scale, quick if tune is None else tune, backend, workers, address, out_dir, force, rule_sets)
+    study_files(study_name)
+    if rule_sets is None:
+        rule_sets = "thesis,scout-2018" if study_name == "thesis" else "thesis"
+    tuned = quick if tune is None else tune
+    page = study(ctx, scale, tuned, backend, workers, address, out_dir, force, rule_sets, study_name)
     typer.echo(f"report: {page}")
     typer.echo(f"findings: {page.parent / 'findings.json'}")
 

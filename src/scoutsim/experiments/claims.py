@@ -172,12 +172,14 @@ def parse_claim(entry: dict[str, Any]) -> Claim:
     )
 
 
-def load_claims() -> tuple[Claim, ...]:
-    text = resources.files("scoutsim.data").joinpath("claims.toml").read_text(encoding="utf-8")
+def load_claims(file: str = "claims.toml") -> tuple[Claim, ...]:
+    """The claims of a shipped claims file (`claims.toml`: the thesis's;
+    `scout2-claims.toml`: SCOUt-2's targets and ablations)."""
+    text = resources.files("scoutsim.data").joinpath(file).read_text(encoding="utf-8")
     claims = tuple(parse_claim(entry) for entry in tomllib.loads(text)["claim"])
     ids = [c.id for c in claims]
     if len(set(ids)) != len(ids):
-        raise ValueError("claims.toml: claim ids must be distinct")
+        raise ValueError(f"{file}: claim ids must be distinct")
     return claims
 
 

@@ -232,12 +232,10 @@ def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[Controll
 def memory_variant(path: Path, features: str | None = None) -> ScoutVariant:
     """The SCOUt variant a memory file records, with `features` in place of its own
     when given (an ablation runs one memory with a feature switched off)."""
-    variant = MemoryFile(path, create=False).variant()
-    if features is None:
-        return variant
-    from scoutsim.controllers.scout.variant import parse_features
+    from scoutsim.controllers.scout.variant import apply_features
 
-    return variant.model_copy(update={"features": parse_features(features)})
+    variant = MemoryFile(path, create=False).variant()
+    return variant if features is None else apply_features(variant, features)
 
 
 def run_evaluate(spec: EvaluateSpec, ctx: RunContext) -> list[dict[str, Any]]:

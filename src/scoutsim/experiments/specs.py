@@ -87,14 +87,15 @@ def _training_goal(value: str) -> str:
 
 
 def _features(value: str | None) -> str | None:
-    from scoutsim.controllers.scout.variant import parse_features
+    from scoutsim.controllers.scout.variant import THESIS_VARIANT, apply_features
 
     if value is None:
         return None
     try:
-        return ",".join(parse_features(value))
+        apply_features(THESIS_VARIANT, value)
     except ScoutError as exc:
         raise ValueError(str(exc)) from None
+    return ",".join(v.strip().lower() for v in value.split(",") if v.strip())
 
 
 def _variant(value: str) -> str:
@@ -107,7 +108,8 @@ def _variant(value: str) -> str:
 
 
 Features = Annotated[str | None, AfterValidator(_features)]
-"""SCOUt-2 features, comma-separated (rules, cluster, goal-state, ann; all, none)."""
+"""SCOUt-2 features, comma-separated (rules, cluster, goal-state, ann; all, none), or
+changes to a memory's own ("-ann" off, "+rules" on)."""
 
 
 def _controller_spec(value: str) -> str:

@@ -81,8 +81,23 @@ SCALES: dict[str, Budget | None] = {
 }
 
 
-def stages() -> dict[str, list[str]]:
-    text = resources.files("scoutsim.data").joinpath("study.toml").read_text(encoding="utf-8")
+STUDIES: dict[str, tuple[str, str, str]] = {
+    "thesis": ("study.toml", "claims.toml", "SCOUt: the thesis's study"),
+    "scout2": ("scout2-study.toml", "scout2-claims.toml", "SCOUt-2: the thesis's future work, measured"),
+}
+"""The shipped studies: (stages file, claims file, report title)."""
+
+
+def study_files(study: str) -> tuple[str, str, str]:
+    from scoutsim.errors import Invalid
+
+    if study not in STUDIES:
+        raise Invalid(f"unknown study {study!r}; known: {', '.join(STUDIES)}")
+    return STUDIES[study]
+
+
+def stages(study: str = "thesis") -> dict[str, list[str]]:
+    text = resources.files("scoutsim.data").joinpath(study_files(study)[0]).read_text(encoding="utf-8")
     return tomllib.loads(text)
 
 
@@ -164,9 +179,11 @@ RULE_SETS = ("thesis", "scout-2018")
 """The rule sets `scout reproduce` runs the study under, in order."""
 
 
-def study_specs(scale: str = "full", tune: bool = False, rules: Rules | None = None) -> list[AnySpec]:
+def study_specs(
+    scale: str = "full", tune: bool = False, rules: Rules | None = None, study: str = "thesis"
+) -> list[AnySpec]:
     """The study's specs at `scale` under `rules` (default: the thesis's)."""
-    order = stages()
+    order = stages(study)
     if scale == "demo":
         names = order["demo"]
     else:

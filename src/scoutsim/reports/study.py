@@ -26,7 +26,12 @@ def _number(finding: Finding) -> str:
     return f"{d.mean:+.1f} [{d.low:+.1f}, {d.high:+.1f}]" + (f" ({sides})" if sides else "")
 
 
-def findings_section(findings: Sequence[Finding], rule_sets: Sequence[str], how: str) -> tuple[str, str]:
+def findings_section(
+    findings: Sequence[Finding],
+    rule_sets: Sequence[str],
+    how: str,
+    heading: str = "Findings: which of the thesis's claims hold",
+) -> tuple[str, str]:
     """The findings table: claim, thesis section, published, and per rule set our
     difference with its interval and the verdict."""
     by_claim: dict[str, dict[str, Finding]] = {}
@@ -67,7 +72,7 @@ def findings_section(findings: Sequence[Finding], rule_sets: Sequence[str], how:
         md.append(f"| {claim.text} ({where}) | {claim.section} | {published} | " + " | ".join(md_cells) + " |")
     rules_list = "".join(f"<li><b>{html.escape(v)}</b>: {html.escape(t)}</li>" for v, t in VERDICT_RULES.items())
     section = (
-        "<h2 id='findings'>Findings: which of the thesis's claims hold</h2>"
+        f"<h2 id='findings'>{html.escape(heading)}</h2>"
         f"<p class='how'>{html.escape(how)}</p><p><b>{html.escape(summary)}</b></p>"
         f"<table class='findings'><thead><tr><th>claim</th><th>thesis</th><th>published</th>{head}</tr></thead>"
         f"<tbody>{''.join(body)}</tbody></table><ul class='how'>{rules_list}</ul>"
@@ -117,15 +122,24 @@ def build_study_report(
     title: str,
     how: dict[str, Any],
     ablation: Sequence[AblationRow] = (),
+    study: str = "thesis",
 ) -> Path:
     """The study's report in `out`: findings.json and the findings section, the
     ablation, then every experiment. `suffixes`: rule set label → name ending."""
+    from scoutsim.experiments.claims import load_claims
+    from scoutsim.experiments.study import study_files
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    findings = decide_all(workspace, dict(suffixes))
+    findings = decide_all(workspace, dict(suffixes), load_claims(study_files(study)[1]))
     atomic_write_text(out / "findings.json", json.dumps(findings_json(findings, how), indent=1) + "\n")
     how_text = ", ".join(f"{k}: {v}" for k, v in how.items())
-    preamble = [findings_section(findings, list(suffixes), how_text)]
+    heading = "Findings: which of the thesis's claims hold" if study == "thesis" else "Findings: SCOUt-2's targets"
+    preamble = [findings_section(findings, list(suffixes), how_text, heading)]
+    if study == "scout2":
+        from scoutsim.reports.features import features_section
+
+        preamble.append(features_section(findings))
     if ablation:
         preamble.append(ablation_section(ablation, out))
     return build_report(workspace, names, out, title, list(suffixes.values()), preamble)

@@ -126,6 +126,23 @@ VARIANTS: dict[str, ScoutVariant] = {"scout": THESIS_VARIANT, "scout2": SCOUT2}
 """The named variants: the thesis's SCOUt and SCOUt-2."""
 
 
+def apply_features(variant: ScoutVariant, value: str | Sequence[str]) -> ScoutVariant:
+    """`variant` with its features replaced by `value` ("rules,ann"), or changed when
+    every name has a sign ("-ann" switches one off, "+ann" on): an ablation runs a
+    memory with one of its own features off."""
+    items = [v.strip().lower() for v in (value.split(",") if isinstance(value, str) else value) if v.strip()]
+    if items and all(item[:1] in "+-" for item in items):
+        chosen = set(variant.features)
+        for item in items:
+            (feature,) = parse_features(item[1:]) or ("",)
+            if item[0] == "+":
+                chosen.add(feature)
+            else:
+                chosen.discard(feature)
+        return variant.model_copy(update={"features": tuple(f for f in FEATURES if f in chosen)})
+    return variant.model_copy(update={"features": parse_features(items)})
+
+
 def resolve_variant(name: str | None = None, features: str | Sequence[str] | None = None) -> ScoutVariant:
     """A variant by name (`scout`, `scout2`), or the features given one by one (which
     win when both are given: `--features` refines `--variant`)."""
@@ -135,6 +152,4 @@ def resolve_variant(name: str | None = None, features: str | Sequence[str] | Non
         if key not in VARIANTS:
             raise Invalid(f"unknown SCOUt variant {name!r}; known: {', '.join(VARIANTS)}")
         base = VARIANTS[key]
-    if features is None:
-        return base
-    return base.model_copy(update={"features": parse_features(features)})
+    return base if features is None else apply_features(base, features)
