@@ -148,3 +148,59 @@ def test_thesis_training_identity_is_unchanged_by_scout2_weights():
     scout2 = TrainingSettings(variant=SCOUT2).identity()
     assert scout2["variant"]["features"] == list(SCOUT2.features)
     assert GENOME_SCOUT2[: len(GENOME)] == GENOME and len(GENOME) == 22
+
+
+class ConstantNetwork:
+    """A reward model that predicts the same rewards for every action."""
+
+    def __init__(self, short: float, long: float) -> None:
+        self.value = (short, long)
+
+    def predict(self, state, actions, sensors):
+        return np.full(len(actions), self.value[0]), np.full(len(actions), self.value[1])
+
+
+def test_the_ann_feature_blends_the_network_into_the_memory_prediction():
+    sars = operation_sars(4)
+    memory = encode_sars(sars, SENSORS).with_goal("find-human")
+    actions = ("north", "south", "west", "east", *(f"scan:{s}" for s in SENSORS))
+    state = operation_sars(5)[10].state
+    plain = ScoutController(memory, ScoutWeights(), SENSORS, goal="find-human")
+    _, base = plain.evaluate(actions, state)
+    for share in (0.0, 0.25, 1.0):
+        weights = ScoutWeights(ann_blend=share)
+        blended = ScoutController(
+            memory,
+            weights,
+            SENSORS,
+            goal="find-human",
+            variant=ScoutVariant(features=("ann",)),
+            network=ConstantNetwork(0.9, 0.7),
+        )
+        _, mixed = blended.evaluate(actions, state)
+        known = base.count > 0
+        expect = np.where(known, (1 - share) * base.short + share * 0.9, 0.9)
+        assert np.allclose(mixed.short, expect) and np.allclose(mixed.long[~known], 0.7)
+        assert np.array_equal(mixed.confidence, base.confidence)
+    without = ScoutController(memory, ScoutWeights(), SENSORS, network=ConstantNetwork(0.9, 0.7))
+    assert np.array_equal(without.evaluate(actions, state)[1].score, base.score)  # the feature is off
+
+
+def test_training_scout2_stores_its_network_and_scout_file_runs_it(tmp_path):
+    from scoutsim.compose import OperationConfig, build_operation
+    from scoutsim.experiments.training import train
+
+    path = tmp_path / "s2.scoutmem"
+    variant = ScoutVariant(features=("rules", "goal-state", "ann"))
+    settings = TrainingSettings(iterations=1, templates=("EASY",), test_operations=1, variant=variant)
+    train(settings, path)
+    memory_file = MemoryFile(path, create=False)
+    assert memory_file.variant() == variant
+    stored = memory_file.network()
+    assert stored is not None and stored[1] == memory_file.info()["sars"] > 0
+    assert set(memory_file.load().goal_names()) == {"find-human"}
+    operation = build_operation(OperationConfig.of(controller=f"scout:{path}", template="EASY", seed=3))
+    inner = operation.controller.inner  # behind the variant's behaviour rules
+    assert inner.variant == variant and inner.network is not None and inner.goal == "find-human"
+    result = operation.run()
+    assert result.end is not None and inner.last_prediction is not None

@@ -186,6 +186,7 @@ def train(
     controller = ScoutController(
         memory_file.load(), settings.weights, sensors, training=True, rules=settings.rules, variant=settings.variant
     )
+    controller.network = online_network(memory_file, settings)
     per_iteration = len(training_operations(settings, 0)) + len(iteration_plan(settings, 0)) * 2
     done = min(state.iterations_done, settings.iterations) * per_iteration
     done += state.operations_done if state.iterations_done < settings.iterations else 0
@@ -209,9 +210,46 @@ def train(
         if curves_path is not None:
             write_curves(curves, curves_path, plot=False)
         progress.iteration(row.to_dict())
+    if settings.variant.on("ann"):
+        fit_network(memory_file, controller, settings, progress)
     if curves_path is not None and curves:
         write_curves(curves, curves_path)
     return curve_dicts(curves)
+
+
+def online_network(memory_file: MemoryFile, settings: TrainingSettings) -> Any:
+    """With SCOUt-2's `ann` feature set online: the network training keeps learning
+    (the stored one when training continues); None otherwise."""
+    if not settings.variant.on("ann"):
+        return None
+    from scoutsim.controllers.scout.ann import RewardNetwork, RewardNetworkConfig
+
+    config = RewardNetworkConfig.model_validate(settings.variant.network)
+    if not config.online:
+        return None
+    stored = memory_file.network()
+    return RewardNetwork.from_dict(stored[0]) if stored is not None else RewardNetwork(config)
+
+
+def fit_network(
+    memory_file: MemoryFile, controller: ScoutController, settings: TrainingSettings, progress: Progress
+) -> None:
+    """SCOUt-2's reward network (6.1.2), fitted once training ends on every SAR of the
+    memory and stored in the memory file (kept while the memory is unchanged)."""
+    from scoutsim.controllers.scout.ann import RewardNetwork, RewardNetworkConfig
+
+    sars = controller.memory.size
+    stored = memory_file.network()
+    if (stored is not None and stored[1] == sars) or sars == 0:
+        return
+    online = getattr(controller.network, "fitted", False)
+    if online:  # the network learned during training: keep it as it is
+        memory_file.save_network(controller.network.to_dict(), sars)  # type: ignore[union-attr]
+        return
+    progress.operation(f"fitting the reward network on {sars} SARs")
+    network = RewardNetwork(RewardNetworkConfig.model_validate(settings.variant.network))
+    network.fit(controller.memory)
+    memory_file.save_network(network.to_dict(), sars)
 
 
 def resumed_progress(settings: TrainingSettings, memory_file: MemoryFile, memory_path: Path) -> TrainingProgress:
@@ -258,8 +296,9 @@ def iteration_test(
     the same operations; the four averages of each and their differences."""
     weights = settings.weights.model_dump()
     memory = MemoryRef.from_memory(trained.memory)
+    network = trained.network.to_dict() if getattr(trained.network, "fitted", False) else None  # type: ignore[union-attr]
     controllers = [
-        ControllerSpec("scout", "scout", memory=memory, weights=weights, variant=settings.variant),
+        ControllerSpec("scout", "scout", memory=memory, weights=weights, variant=settings.variant, network=network),
         ControllerSpec("random", "random"),
     ]
     rows = tester(

@@ -81,6 +81,9 @@ class ControllerSpec:
     """Behaviour rules for this controller only (beside the batch's own)."""
     variant: ScoutVariant | None = None
     """For scout: the SCOUt variant to run (default: the thesis's)."""
+    network: dict[str, Any] | None = None
+    """For scout with the `ann` feature: the reward network (`RewardNetwork.to_dict`);
+    default: the one the memory file stores."""
     replicates: int = 0
     """With `replicate`: the number of replicates sharing the batch's worlds; this one
     runs the operations of worlds whose index is `replicate - 1` modulo it."""
@@ -150,6 +153,7 @@ def controller_factory(spec: ControllerSpec) -> ControllerFactory:
 
         variant = spec.variant or THESIS_VARIANT
         behaviour = (*spec.behaviour, *variant.rules_applied)
+        network = reward_network(spec) if variant.on("ann") else None
 
         def scout(context: ControllerContext) -> Controller:
             controller = ScoutController(
@@ -159,6 +163,7 @@ def controller_factory(spec: ControllerSpec) -> ControllerFactory:
                 rules=context.rules,
                 goal=context.goal,
                 variant=variant,
+                network=network,
             )
             return behind_rules(controller, _merged(context.behaviour, behaviour), context)
 
@@ -168,6 +173,29 @@ def controller_factory(spec: ControllerSpec) -> ControllerFactory:
             spec.spec, replace(context, behaviour=_merged(context.behaviour, spec.behaviour))
         )
     return lambda context: make_controller(spec.spec, context)
+
+
+_NETWORKS: OrderedDict[str, Any] = OrderedDict()
+
+
+def reward_network(spec: ControllerSpec) -> Any:
+    """The reward network of a scout controller spec (its own, or its memory file's;
+    loaded once per process), or None when there is none."""
+    from scoutsim.controllers.scout.ann import RewardNetwork
+
+    if spec.network is not None:
+        return RewardNetwork.from_dict(spec.network)
+    if spec.memory is None or spec.memory.path is None:
+        return None
+    key = spec.memory.key
+    if key not in _NETWORKS:
+        from scoutsim.store.memory_file import MemoryFile
+
+        stored = MemoryFile(spec.memory.path, create=False).network()
+        _NETWORKS[key] = RewardNetwork.from_dict(stored[0]) if stored is not None else None
+        while len(_NETWORKS) > _PREPARED_LIMIT:
+            _NETWORKS.popitem(last=False)
+    return _NETWORKS[key]
 
 
 def _merged(first: Sequence[str], second: Sequence[str]) -> tuple[str, ...]:

@@ -222,6 +222,23 @@ class MemoryFile:
             else:
                 db.execute("INSERT OR REPLACE INTO meta VALUES ('variant', ?)", (json.dumps(variant.to_dict()),))
 
+    def network(self) -> tuple[dict[str, Any], int] | None:
+        """SCOUt-2's reward network stored with the memory (its `to_dict`) and the
+        number of SARs it was fitted on, or None."""
+        with closing(self._connect()) as db:
+            row = db.execute("SELECT value FROM meta WHERE key = 'network'").fetchone()
+        if row is None:
+            return None
+        stored = json.loads(row[0])
+        return stored["network"], int(stored["sars"])
+
+    def save_network(self, network: dict[str, Any], sars: int) -> None:
+        """Store a reward network (`RewardNetwork.to_dict`) fitted on `sars` SARs."""
+        with closing(self._connect()) as db, db:
+            db.execute(
+                "INSERT OR REPLACE INTO meta VALUES ('network', ?)", (json.dumps({"network": network, "sars": sars}),)
+            )
+
     def claim_rules(self, rules: Rules) -> None:
         """Record `rules` as the memory's; a memory that already holds SARs trained
         under other rules refuses, so one memory never mixes two rule sets."""

@@ -9,6 +9,7 @@ variant the file records (the thesis's SCOUt, or SCOUt-2 with its features).
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from scoutsim.controllers.base import Controller, ControllerContext, register_controller
 from scoutsim.controllers.scout.controller import ScoutController
@@ -16,6 +17,9 @@ from scoutsim.controllers.scout.kernel import PreparedMemory
 from scoutsim.controllers.scout.memory import Memory
 from scoutsim.controllers.scout.weights import ScoutWeights
 from scoutsim.errors import Invalid, ScoutError
+
+if TYPE_CHECKING:
+    from scoutsim.controllers.scout.ann import RewardNetwork
 
 __all__ = ["Memory", "PreparedMemory", "ScoutController", "ScoutWeights", "load_prepared_memory"]
 
@@ -53,6 +57,12 @@ def check_memory_rules(path: str | Path, context: ControllerContext) -> None:
         )
 
 
+def _network(data: dict) -> RewardNetwork:
+    from scoutsim.controllers.scout.ann import RewardNetwork
+
+    return RewardNetwork.from_dict(data)
+
+
 def _weights_from(path: str | None) -> ScoutWeights:
     return ScoutWeights.load(path) if path else ScoutWeights()
 
@@ -67,7 +77,9 @@ def _make_scout(argument: str | None, context: ControllerContext) -> Controller:
     memory_path, _, weights_path = argument.partition("@")
     prepared = load_prepared_memory(memory_path)
     check_memory_rules(memory_path, context)
-    variant = MemoryFile(memory_path, create=False).variant()
+    memory_file = MemoryFile(memory_path, create=False)
+    variant = memory_file.variant()
+    stored = memory_file.network() if variant.on("ann") else None
     controller = ScoutController(
         weights=_weights_from(weights_path or None),
         sensors=context.sensors,
@@ -75,6 +87,7 @@ def _make_scout(argument: str | None, context: ControllerContext) -> Controller:
         rules=context.rules,
         goal=context.goal,
         variant=variant,
+        network=_network(stored[0]) if stored is not None else None,
     )
     own = tuple(name for name in variant.rules_applied if name not in context.behaviour)
     return behind_rules(controller, own, context)  # the context's rules wrap every controller already

@@ -128,7 +128,8 @@ class ScoutController:
             )
         prediction = predict(prepared, comparison, actions, codes, self.weights)
         if self.network is not None and self.variant.on("ann"):
-            short, long = self.network.predict(state, actions, self.sensors or _registered_names(state.element_types))
+            names = self.sensors or tuple(n or "" for n in _registered_names(state.element_types))
+            short, long = self.network.predict(state, actions, names)
             prediction = blend(prediction, short, long, codes, self.weights)
         return comparison, prediction
 
@@ -210,6 +211,11 @@ class ScoutController:
         batch = encode_sars(kept, self.sensors or _sensor_names(kept))
         if self.goal is not None:
             batch = batch.with_goal(self.goal)
+        observe = getattr(self.network, "observe", None)
+        if observe is not None and self.variant.on("ann"):  # 6.1.2: kept learning (when the network is online)
+            observe(
+                batch if len(kept) == len(state_action_rewards) else encode_sars(state_action_rewards, self.sensors)
+            )
         self._new.append(batch)
         self._memory = Memory.concatenate([self._memory, batch]) if self._memory.size else batch
 
@@ -223,7 +229,7 @@ class RewardModel(Protocol):
     """What the controller needs of a reward network (`scout.ann.RewardNetwork`)."""
 
     def predict(
-        self, state: AgentState, actions: Sequence[str], sensors: Sequence[str | None]
+        self, state: AgentState, actions: Sequence[str], sensors: Sequence[str]
     ) -> tuple[np.ndarray, np.ndarray]: ...
 
 
