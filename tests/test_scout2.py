@@ -204,3 +204,20 @@ def test_training_scout2_stores_its_network_and_scout_file_runs_it(tmp_path):
     assert inner.variant == variant and inner.network is not None and inner.goal == "find-human"
     result = operation.run()
     assert result.end is not None and inner.last_prediction is not None
+
+
+def test_the_ga_tunes_scout2_weights_when_asked():
+    from scoutsim.experiments.tuning import GASettings, genome_weights, initial_population, mutate, offspring
+
+    settings = GASettings(population=6, mutants=3, crossovers=2, genome=GENOME_SCOUT2)
+    population = initial_population(settings)
+    assert population.shape == (6, 25)
+    assert (population[:, -3:] <= 1.0).all() and (population[:, -3:] >= 0.0).all()
+    weights = genome_weights(population[0])
+    assert (weights.goal_type, weights.goal_instance, weights.ann_blend) == pytest.approx(tuple(population[0, -3:]))
+    children = offspring(settings, 1, population, np.arange(6.0))
+    assert children.shape == (5, 25)
+    moved = mutate(np.random.default_rng(0), population[0], 0, 1.0)
+    assert not np.array_equal(moved[-3:], population[0, -3:])  # SCOUt-2's genes mutate too
+    thesis = initial_population(GASettings(population=6))
+    assert thesis.shape == (6, 22) and genome_weights(thesis[0]).ann_blend == ScoutWeights().ann_blend

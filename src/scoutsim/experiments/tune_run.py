@@ -11,6 +11,8 @@ from typing import Any
 import numpy as np
 
 from scoutsim.compose import AgentConfig
+from scoutsim.controllers.scout.variant import ScoutVariant
+from scoutsim.controllers.scout.weights import GENOME, GENOME_SCOUT2
 from scoutsim.errors import ScoutError
 from scoutsim.experiments.batch import configured, plan_operations
 from scoutsim.experiments.records import GAEntry, GAState, ResultRow
@@ -18,6 +20,7 @@ from scoutsim.experiments.runner import RunContext, _memory_fingerprint, _templa
 from scoutsim.experiments.seeds import derive_seed
 from scoutsim.experiments.specs import TuneSpec
 from scoutsim.experiments.units import ControllerSpec, MemoryRef, WorkUnit
+from scoutsim.store.memory_file import MemoryFile
 
 
 def run_tuning(spec: TuneSpec, ctx: RunContext) -> dict[str, Any]:
@@ -28,6 +31,7 @@ def run_tuning(spec: TuneSpec, ctx: RunContext) -> dict[str, Any]:
     if not memory_path.is_file():
         raise ScoutError(f"memory {str(memory_path)!r} to tune does not exist (train it first)")
     check_memory_rules(memory_path, spec.rules, False, "tuned")
+    variant = MemoryFile(memory_path, create=False).variant()
     identity = json.dumps(
         {"spec": spec.identity(), "inputs": {"memory": _memory_fingerprint(memory_path)}}, sort_keys=True
     )
@@ -48,6 +52,7 @@ def run_tuning(spec: TuneSpec, ctx: RunContext) -> dict[str, Any]:
         mutation_probability=spec.mutation_probability,
         max_actions=spec.max_actions,
         seed=spec.seed,
+        genome=GENOME if variant.is_thesis else GENOME_SCOUT2,
     )
     per_generation = (spec.population + spec.mutants + spec.crossovers) * sum(spec.operations.values())
     if ctx.progress is not None:
@@ -64,7 +69,8 @@ def run_tuning(spec: TuneSpec, ctx: RunContext) -> dict[str, Any]:
         )
 
     resumed = GAState.from_dict(stored) if status == "resume" and stored is not None else None
-    state = evolve(ga, fitness_evaluator(spec, ctx, MemoryRef.from_path(memory_path)), resumed, checkpoint, report)
+    evaluator = fitness_evaluator(spec, ctx, MemoryRef.from_path(memory_path), variant)
+    state = evolve(ga, evaluator, resumed, checkpoint, report)
     weights = best_weights(state)
     output.parent.mkdir(parents=True, exist_ok=True)
     weights.save(output)
@@ -74,7 +80,9 @@ def run_tuning(spec: TuneSpec, ctx: RunContext) -> dict[str, Any]:
     return state.to_dict()
 
 
-def fitness_evaluator(spec: TuneSpec, ctx: RunContext, memory: MemoryRef) -> Callable[[int, np.ndarray], np.ndarray]:
+def fitness_evaluator(
+    spec: TuneSpec, ctx: RunContext, memory: MemoryRef, variant: ScoutVariant | None = None
+) -> Callable[[int, np.ndarray], np.ndarray]:
     """`evaluate(generation, genomes)`: each genome's fitness over the generation's
     fitness operations, the operations fanned out over the backend."""
     from scoutsim.experiments.tuning import fitness, genome_weights
@@ -90,7 +98,11 @@ def fitness_evaluator(spec: TuneSpec, ctx: RunContext, memory: MemoryRef) -> Cal
         owner: list[int] = []
         for i, genome in enumerate(genomes):
             controller = ControllerSpec(
-                f"individual-{i}", "scout", memory=memory, weights=genome_weights(genome).model_dump()
+                f"individual-{i}",
+                "scout",
+                memory=memory,
+                weights=genome_weights(genome).model_dump(),
+                variant=variant,
             )
             for template, plan in plans.items():
                 units.append(WorkUnit(len(units), plan, [controller], config, _templates_json([template])))

@@ -25,13 +25,17 @@ from typing import Any
 import numpy as np
 
 from scoutsim.compose import defaults
-from scoutsim.controllers.scout.weights import GENOME, ScoutWeights
+from scoutsim.controllers.scout.weights import GENOME, GENOME_SCOUT2, ScoutWeights
 from scoutsim.experiments.records import GAEntry, GAState, ResultRow, Row, value
 from scoutsim.experiments.seeds import derive_seed
 
 GENES = len(GENOME)
-UPPER = np.array([30.0 if name == "minimum_similar_states" else 1.0 for name in GENOME])
-MUTATION_STEP = np.array([15.0 if name == "minimum_similar_states" else 0.5 for name in GENOME])
+_UPPER = np.array([30.0 if name == "minimum_similar_states" else 1.0 for name in GENOME_SCOUT2])
+_STEP = np.array([15.0 if name == "minimum_similar_states" else 0.5 for name in GENOME_SCOUT2])
+UPPER = _UPPER[:GENES]
+MUTATION_STEP = _STEP[:GENES]
+"""Bounds and mutation steps of the thesis's 22 genes; a SCOUt-2 genome
+(`GENOME_SCOUT2`, the 22 and SCOUt-2's three weights) extends both with 1.0 and 0.5."""
 
 
 @dataclass(frozen=True)
@@ -44,15 +48,18 @@ class GASettings:
     mutation_probability: float = defaults.MUTATION_PROBABILITY
     max_actions: int = defaults.TUNE_MAX_ACTIONS
     seed: int = defaults.SEED
+    genome: tuple[str, ...] = GENOME
+    """The weights evolved: table 4.1's 22, or `GENOME_SCOUT2` for a SCOUt-2 memory."""
 
 
 def genome_weights(genome: Sequence[float], base: ScoutWeights | None = None) -> ScoutWeights:
-    values = dict(zip(GENOME, (float(g) for g in genome)))
+    """The weights of a genome: its genes are the first len(genome) of `GENOME_SCOUT2`."""
+    values = dict(zip(GENOME_SCOUT2[: len(genome)], (float(g) for g in genome)))
     return (base or ScoutWeights()).model_copy(update=values)
 
 
-def weights_genome(weights: ScoutWeights) -> np.ndarray:
-    return np.array([getattr(weights, name) for name in GENOME], dtype=float)
+def weights_genome(weights: ScoutWeights, names: Sequence[str] = GENOME) -> np.ndarray:
+    return np.array([getattr(weights, name) for name in names], dtype=float)
 
 
 def fitness(rows: Sequence[ResultRow | Row], max_actions: int = defaults.TUNE_MAX_ACTIONS) -> float:
@@ -90,13 +97,14 @@ def roulette(rng: np.random.Generator, scores: np.ndarray, count: int, replace: 
 
 def mutate(rng: np.random.Generator, genome: np.ndarray, generation: int, probability: float) -> np.ndarray:
     rate = mutation_rate(generation)
-    moves = rng.random(GENES) < probability
-    steps = rng.uniform(-1.0, 1.0, GENES) * MUTATION_STEP * rate
-    return np.clip(np.where(moves, genome + steps, genome), 0.0, UPPER)
+    n = genome.shape[0]
+    moves = rng.random(n) < probability
+    steps = rng.uniform(-1.0, 1.0, n) * _STEP[:n] * rate
+    return np.clip(np.where(moves, genome + steps, genome), 0.0, _UPPER[:n])
 
 
 def crossover(rng: np.random.Generator, first: np.ndarray, second: np.ndarray) -> np.ndarray:
-    a, b = sorted(int(x) for x in rng.choice(GENES + 1, size=2, replace=False))
+    a, b = sorted(int(x) for x in rng.choice(first.shape[0] + 1, size=2, replace=False))
     child = first.copy()
     child[a:b] = second[a:b]
     return child
@@ -104,7 +112,8 @@ def crossover(rng: np.random.Generator, first: np.ndarray, second: np.ndarray) -
 
 def initial_population(settings: GASettings) -> np.ndarray:
     rng = np.random.default_rng(derive_seed(settings.seed, "ga", "initial"))
-    return rng.uniform(0.0, 1.0, (settings.population, GENES)) * UPPER
+    n = len(settings.genome)
+    return rng.uniform(0.0, 1.0, (settings.population, n)) * _UPPER[:n]
 
 
 def offspring(settings: GASettings, generation: int, population: np.ndarray, scores: np.ndarray) -> np.ndarray:
@@ -116,7 +125,7 @@ def offspring(settings: GASettings, generation: int, population: np.ndarray, sco
     for _ in range(settings.crossovers):
         i, j = roulette(rng, scores, 2)
         children.append(crossover(rng, population[i], population[j]))
-    return np.array(children).reshape(-1, GENES)
+    return np.array(children).reshape(-1, population.shape[1])
 
 
 def survivors(settings: GASettings, generation: int, scores: np.ndarray) -> list[int]:
