@@ -187,6 +187,15 @@ def memory_table(info: Mapping[str, Any], title: str) -> Table:
         ("actions", "actions"),
     ):
         table.add_row(label, ", ".join(f"{k}: {v}" for k, v in info[key].items()) or "-")
+    clusterings = info.get("clusterings") or []
+    if clusterings:
+        table.add_row(
+            "clusterings",
+            "; ".join(
+                f"{c['key']}: {c['centroids']} centroids of {c['members']} SARs{'' if c['current'] else ' (stale)'}"
+                for c in clusterings
+            ),
+        )
     training = info["progress"].get("training")
     if training:
         settings = training["settings"]

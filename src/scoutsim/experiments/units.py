@@ -16,6 +16,7 @@ in the cluster's object store.
 from __future__ import annotations
 
 import hashlib
+import json
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
@@ -60,6 +61,8 @@ class MemoryRef:
             memory.weight,
         ):
             digest.update(array.tobytes())
+        if memory.normalization is not None:  # a clustered memory normalizes with its SARs' statistics
+            digest.update(json.dumps(memory.normalization.to_dict()).encode())
         return cls(key=f"memory:{memory.size}:{digest.hexdigest()}", memory=memory)
 
 

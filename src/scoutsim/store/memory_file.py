@@ -10,6 +10,19 @@ Layout (version 1):
   little-endian), so a memory round-trips bit for bit.
 - `progress(key, value)`: JSON values a trainer records in the same transaction as
   the SARs it appends, so a run killed at any moment resumes from a consistent state.
+- `clusters(key, created, params, sars, last_batch, elements, goals, normalization,
+  data, labels)`:
+  stored clusterings (`scoutsim.controllers.scout.cluster`), one per key (a
+  selection: goal and element types); `params` the canonical JSON of what it was
+  built with, `sars` and `last_batch` the file's SAR count and last batch id when it
+  was built (another value now: stale); `normalization` the JSON of the clustered
+  SARs' equation-4.1 statistics (`kernel.Normalization.to_dict`); `data` the float64 matrix of its centroids,
+  per row weight, goal index (into `goals`, -1 none), health, energy, action code,
+  short- and long-term reward, then per element of `elements` present, indicator,
+  hazard, percentKnownInSensorRange, immediatesKnown, percentKnown ×4,
+  averageValueDifferential ×4, immediateValueDifferential ×4 (7 + 17 × len(elements)
+  columns, little-endian); `labels` the int64 cluster of each SAR of the selection,
+  in load order. Files without the table get it on opening (still version 1).
 
 Every append is one transaction: a killed process leaves either the whole batch or
 none of it.
@@ -28,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from scoutsim.controllers.scout.kernel import Normalization
 from scoutsim.controllers.scout.memory import ELEMENT_COLUMNS, SAR_COLUMNS, SCAN_BASE, Memory
 from scoutsim.errors import Invalid, ScoutError
 from scoutsim.rules import THESIS_RULES, Rules
@@ -49,7 +63,73 @@ CREATE TABLE IF NOT EXISTS batches (
     source TEXT NOT NULL
 );
 CREATE TABLE IF NOT EXISTS progress (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS clusters (
+    key TEXT PRIMARY KEY,
+    created REAL NOT NULL,
+    params TEXT NOT NULL,
+    sars INTEGER NOT NULL,
+    last_batch INTEGER NOT NULL,
+    elements TEXT NOT NULL,
+    goals TEXT NOT NULL,
+    normalization TEXT NOT NULL,
+    data BLOB NOT NULL,
+    labels BLOB NOT NULL
+);
 """
+CENTROID_COLUMNS = 7
+"""Per centroid row: weight, goal, health, energy, action code, short-term, long-term reward."""
+CENTROID_ELEMENT_COLUMNS = 1 + ELEMENT_COLUMNS
+"""Per element of a centroid row: present, then the 16 element columns of a batch."""
+
+
+def canonical_params(params: dict[str, Any]) -> str:
+    return json.dumps(params, sort_keys=True, separators=(",", ":"))
+
+
+def centroid_matrix(memory: Memory) -> np.ndarray:
+    """A (possibly weighted, mixed-presence) memory as the clusters table's matrix."""
+    m, v = memory.size, len(memory.elements)
+    block = np.empty((m, v, CENTROID_ELEMENT_COLUMNS))
+    block[:, :, 0] = memory.present
+    block[:, :, 1] = memory.indicator
+    block[:, :, 2] = memory.hazard
+    block[:, :, 3] = memory.in_range
+    block[:, :, 4] = memory.immediates
+    block[:, :, 5:9] = memory.known
+    block[:, :, 9:13] = memory.average
+    block[:, :, 13:17] = memory.immediate
+    head = np.column_stack(
+        [memory.weight, memory.goal, memory.health, memory.energy, memory.action, memory.short, memory.long]
+    ).astype(float)
+    return np.concatenate([head, block.reshape(m, -1)], axis=1)
+
+
+def centroid_memory(
+    elements: list[str], goals: list[str], matrix: np.ndarray, normalization: Normalization | None = None
+) -> Memory:
+    """The inverse of `centroid_matrix`."""
+    m, v = matrix.shape[0], len(elements)
+    block = matrix[:, CENTROID_COLUMNS:].reshape(m, v, CENTROID_ELEMENT_COLUMNS)
+    return Memory(
+        elements=list(elements),
+        goals=list(goals),
+        normalization=normalization,
+        weight=matrix[:, 0].copy(),
+        goal=matrix[:, 1].astype(np.int64),
+        health=matrix[:, 2].copy(),
+        energy=matrix[:, 3].copy(),
+        action=matrix[:, 4].astype(np.int64),
+        short=matrix[:, 5].copy(),
+        long=matrix[:, 6].copy(),
+        present=block[:, :, 0] != 0.0,
+        indicator=block[:, :, 1] != 0.0,
+        hazard=block[:, :, 2] != 0.0,
+        in_range=block[:, :, 3].copy(),
+        immediates=block[:, :, 4].copy(),
+        known=block[:, :, 5:9].copy(),
+        average=block[:, :, 9:13].copy(),
+        immediate=block[:, :, 13:17].copy(),
+    )
 
 
 class MemoryFile:
@@ -139,6 +219,81 @@ class MemoryFile:
             row = db.execute("SELECT COUNT(*), COALESCE(MAX(id), 0), COALESCE(SUM(count), 0) FROM batches").fetchone()
         return int(row[0]), int(row[1]), int(row[2])
 
+    def save_clustering(
+        self, key: str, clustering: Any, params: dict[str, Any], source: tuple[int, int] | None = None
+    ) -> None:
+        """Store `clustering` (a `cluster.Clustering`) under `key`, replacing the key's
+        earlier one. `source`: (last batch id, SAR count) of the batches it was built
+        from (default: the file's now; pass the summary read before loading them)."""
+        centroids: Memory = clustering.centroids
+        normalization = centroids.normalization
+        data = np.ascontiguousarray(centroid_matrix(centroids), dtype="<f8").tobytes()
+        labels = np.ascontiguousarray(clustering.labels, dtype="<i8").tobytes()
+        with closing(self._connect()) as db, db:
+            if source is None:
+                source = tuple(
+                    db.execute("SELECT COALESCE(MAX(id), 0), COALESCE(SUM(count), 0) FROM batches").fetchone()
+                )
+            db.execute(
+                "INSERT OR REPLACE INTO clusters "
+                "(key, created, params, sars, last_batch, elements, goals, normalization, data, labels) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (
+                    key,
+                    time.time(),
+                    canonical_params(params),
+                    int(source[1]),
+                    int(source[0]),
+                    json.dumps(centroids.elements),
+                    json.dumps(centroids.goals),
+                    json.dumps(None if normalization is None else normalization.to_dict()),
+                    data,
+                    labels,
+                ),
+            )
+
+    def load_clustering(self, key: str, params: dict[str, Any]) -> Memory | None:
+        """The centroids stored under `key`; None if there are none, or they were built
+        with other `params` or from other batches than the file holds now."""
+        with closing(self._connect()) as db:
+            row = db.execute(
+                "SELECT params, sars, last_batch, elements, goals, data, normalization FROM clusters WHERE key = ?",
+                (key,),
+            ).fetchone()
+            current = db.execute("SELECT COALESCE(MAX(id), 0), COALESCE(SUM(count), 0) FROM batches").fetchone()
+        if row is None or row[0] != canonical_params(params) or (row[2], row[1]) != tuple(current):
+            return None
+        elements, goals = json.loads(row[3]), json.loads(row[4])
+        matrix = np.frombuffer(row[5], dtype="<f8").reshape(
+            -1, CENTROID_COLUMNS + CENTROID_ELEMENT_COLUMNS * len(elements)
+        )
+        stats = json.loads(row[6])
+        return centroid_memory(elements, goals, matrix, None if stats is None else Normalization.from_dict(stats))
+
+    def clusterings(self) -> list[dict[str, Any]]:
+        """The stored clusterings: key, centroids, members (SARs clustered), the file's
+        SARs and last batch when built, whether still current, params."""
+        with closing(self._connect()) as db:
+            rows = db.execute(
+                "SELECT key, created, params, sars, last_batch, elements, length(data), length(labels) "
+                "FROM clusters ORDER BY key"
+            ).fetchall()
+            current = db.execute("SELECT COALESCE(MAX(id), 0), COALESCE(SUM(count), 0) FROM batches").fetchone()
+        return [
+            {
+                "key": key,
+                "created": created,
+                "centroids": data_bytes
+                // (8 * (CENTROID_COLUMNS + CENTROID_ELEMENT_COLUMNS * len(json.loads(elements)))),
+                "members": label_bytes // 8,
+                "sars": sars,
+                "last_batch": last_batch,
+                "current": (last_batch, sars) == tuple(current),
+                "params": json.loads(params),
+            }
+            for key, created, params, sars, last_batch, elements, data_bytes, label_bytes in rows
+        ]
+
     def clear_progress(self) -> None:
         with closing(self._connect()) as db, db:
             db.execute("DELETE FROM progress")
@@ -186,6 +341,7 @@ class MemoryFile:
             "actions": dict(actions),
             "progress": self.progress(),
             "rules": self.rules().to_dict(),
+            "clusterings": self.clusterings(),
         }
 
     def rules(self) -> Rules:

@@ -2,8 +2,10 @@
 comparison (`compare`, in `scout.compare`) and the prediction.
 
 `PreparedMemory` normalizes a memory once (equation 4.1; statistics per attribute
-and element type over the loaded memory) and keeps it as a structure of arrays
-(SAR axis first, then the element vocabulary, then quadrants). `compare` runs one
+and element type over the loaded memory, weighted by each SAR's weight when a
+weight is not 1, so a clustered memory normalizes as the SARs it stands for) and
+keeps it as a structure of arrays (SAR axis first, then the element vocabulary,
+then quadrants). `compare` runs one
 numba-compiled loop over every SAR: the health, energy and element-state
 differences (equations 4.2-4.5), then, for a movement SAR, the quadrant-to-quadrant
 differences in the four orientations of figures 4.3/4.4 and the best of them.
@@ -37,37 +39,104 @@ from scoutsim.controllers.scout.weights import ScoutWeights
 ATTRIBUTES = ("in_range", "immediates", "known", "average", "immediate")
 
 
-def _gaussian(values: np.ndarray) -> tuple[float, float]:
+def _gaussian(values: np.ndarray, weights: np.ndarray | None = None) -> tuple[float, float]:
     """Mean and standard deviation of the known values (appendix D-1); a
-    deviation of 0 (or no data) is read as 1 so that differences stay finite."""
-    values = values[~np.isnan(values)]
+    deviation of 0 (or no data) is read as 1 so that differences stay finite.
+    With `weights` (a clustered memory: the SARs each row stands for) both are
+    weighted, so a clustered memory normalizes as the SARs it stands for do."""
+    known = ~np.isnan(values)
+    values = values[known]
     if values.size == 0:
         return 0.0, 1.0
+    if weights is not None:
+        w = weights[known]
+        mean = float(np.sum(w * values) / np.sum(w))
+        sd = float(np.sqrt(np.sum(w * (values - mean) ** 2) / np.sum(w)))
+        return mean, (sd if sd > 0.0 else 1.0)
     mean = float(values.mean())
     sd = float(values.std())
     return mean, (sd if sd > 0.0 else 1.0)
 
 
+@dataclass
+class Normalization:
+    """Equation 4.1's statistics of a memory: (mean, sd) of health and energy, and
+    per attribute of `ATTRIBUTES` and element, with a dummy last column (0, 1) for
+    elements the memory has never seen."""
+
+    health: tuple[float, float]
+    energy: tuple[float, float]
+    means: np.ndarray  # (len(ATTRIBUTES), V + 1)
+    sds: np.ndarray  # (len(ATTRIBUTES), V + 1)
+
+    @classmethod
+    def of(cls, memory: Memory) -> Normalization:
+        """Over the SARs `memory` stands for: plain statistics when every weight is 1
+        (the thesis's memory), weighted ones otherwise."""
+        weight = None if bool(np.all(memory.weight == 1.0)) else memory.weight
+        v = len(memory.elements)
+        means = np.zeros((len(ATTRIBUTES), v + 1))
+        sds = np.ones((len(ATTRIBUTES), v + 1))
+        for e in range(v):
+            rows = memory.present[:, e]
+            for a, name in enumerate(ATTRIBUTES):
+                array = getattr(memory, name)[rows, e]
+                w = None if weight is None else np.repeat(weight[rows], array.shape[1] if array.ndim > 1 else 1)
+                means[a, e], sds[a, e] = _gaussian(array.ravel(), w)
+        return cls(_gaussian(memory.health, weight), _gaussian(memory.energy, weight), means, sds)
+
+    def to_dict(self) -> dict[str, list]:
+        return {
+            "health": list(self.health),
+            "energy": list(self.energy),
+            "means": self.means.tolist(),
+            "sds": self.sds.tolist(),
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, list]) -> Normalization:
+        health, energy = data["health"], data["energy"]
+        return cls(
+            (float(health[0]), float(health[1])),
+            (float(energy[0]), float(energy[1])),
+            np.array(data["means"], dtype=float),
+            np.array(data["sds"], dtype=float),
+        )
+
+    def equals(self, other: Normalization) -> bool:
+        return (
+            self.health == other.health
+            and self.energy == other.energy
+            and np.array_equal(self.means, other.means)
+            and np.array_equal(self.sds, other.sds)
+        )
+
+
 class PreparedMemory:
     """A memory normalized over itself, laid out for `compare`."""
 
-    def __init__(self, memory: Memory) -> None:
+    def __init__(self, memory: Memory, normalization: Normalization | None = None) -> None:
+        """`normalization`: statistics to normalize with; default: those a clustered
+        memory carries (its SARs'), else the memory's own (equation 4.1). Another
+        memory's puts two memories in the same units."""
         self.memory = memory
         self.elements = list(memory.elements)
         self.vocabulary = {e: v for v, e in enumerate(self.elements)}
         self.size = memory.size
         v = len(self.elements)
         present = memory.present
-        self.health_stats = _gaussian(memory.health)
-        self.energy_stats = _gaussian(memory.energy)
+        stats = normalization if normalization is not None else memory.normalization
+        if stats is None:
+            stats = Normalization.of(memory)
+        if stats.means.shape[1] != v + 1:
+            raise ValueError("a normalization must come from a memory with the same element vocabulary")
+        self.normalization = stats
+        self.health_stats = stats.health
+        self.energy_stats = stats.energy
         # mean and sd per attribute and element, with a dummy last column for
         # elements the memory has never seen
-        self.means = np.zeros((len(ATTRIBUTES), v + 1))
-        self.sds = np.ones((len(ATTRIBUTES), v + 1))
-        for e in range(v):
-            rows = present[:, e]
-            for a, name in enumerate(ATTRIBUTES):
-                self.means[a, e], self.sds[a, e] = _gaussian(getattr(memory, name)[rows, e].ravel())
+        self.means = stats.means
+        self.sds = stats.sds
         self.health = (memory.health - self.health_stats[0]) / self.health_stats[1]
         self.energy = (memory.energy - self.energy_stats[0]) / self.energy_stats[1]
         self.present = np.ascontiguousarray(present)
@@ -204,6 +273,7 @@ __all__ = [
     "PRUNE_MARGIN",
     "ROTATE_MOVE",
     "Comparison",
+    "Normalization",
     "NormalizedState",
     "Prediction",
     "PreparedMemory",

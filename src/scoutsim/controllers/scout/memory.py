@@ -11,18 +11,25 @@ element v (scans are matched by element type, not by sensor name).
 Two per-SAR arrays serve SCOUt-2 (thesis 6.1.3, 6.1.4) and leave the thesis's
 controller unchanged: `weight`, how many recorded SARs a row stands for (1 for a
 recorded SAR, the member count for a cluster's centroid), and `goal`, the index of
-the SAR's goal in the memory's goal vocabulary `goals` (-1: not known).
+the SAR's goal in the memory's goal vocabulary `goals` (-1: not known). A clustered
+memory also carries `normalization`, equation 4.1's statistics of the SARs it stands
+for (`kernel.Normalization`), which `PreparedMemory` then normalizes with: centroids
+average away their members' spread, so their own statistics would be narrower.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from scoutsim.agent.geometry import MOVES
 from scoutsim.agent.state import AgentState
+
+if TYPE_CHECKING:
+    from scoutsim.controllers.scout.kernel import Normalization
 
 MOVE_CODES = {name: code for code, name in enumerate(MOVES)}
 SCAN_BASE = 4
@@ -72,6 +79,7 @@ class Memory:
     weight: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (M,) SARs a row stands for
     goal: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # (M,) index in goals, -1
     goals: list[str] = field(default_factory=list)
+    normalization: Normalization | None = None  # a clustered memory's: its SARs' statistics (equation 4.1)
 
     def __post_init__(self) -> None:
         m = self.health.shape[0]
@@ -123,6 +131,7 @@ class Memory:
             **{f: getattr(self, f) for f in ARRAY_FIELDS if f != "goal"},
             goal=np.zeros(self.size, dtype=np.int64),
             goals=[goal],
+            normalization=self.normalization,
         )
 
     def rows_for(self, elements: list[str]) -> np.ndarray:
@@ -151,19 +160,20 @@ class Memory:
             vocabulary += [e for e in part.elements if e not in vocabulary]
             goals += [g for g in part.goals if g not in goals]
         widened = [_remap_goals(_remap(part, vocabulary), goals) for part in parts]
-        return Memory(
-            elements=vocabulary,
-            goals=goals,
-            **{f: np.concatenate([getattr(p, f) for p in widened]) for f in ARRAY_FIELDS},
-        )
+        arrays = {f: np.concatenate([getattr(p, f) for p in widened]) for f in ARRAY_FIELDS}
+        return Memory(elements=vocabulary, goals=goals, normalization=None, **arrays)
 
     def subset(self, index: np.ndarray) -> Memory:
         return Memory(
-            elements=list(self.elements), goals=list(self.goals), **{f: getattr(self, f)[index] for f in ARRAY_FIELDS}
+            elements=list(self.elements),
+            goals=list(self.goals),
+            normalization=self.normalization,
+            **{f: getattr(self, f)[index] for f in ARRAY_FIELDS},
         )
 
     def equals(self, other: Memory) -> bool:
-        """Exact equality (NaN equal to NaN; each SAR's goal by name)."""
+        """Exact equality of the SARs (NaN equal to NaN; each SAR's goal by name);
+        `normalization` is not compared."""
         if self.elements != other.elements or self.size != other.size:
             return False
         if self.goal_names() != other.goal_names():
