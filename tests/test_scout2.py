@@ -191,17 +191,22 @@ def test_training_scout2_stores_its_network_and_scout_file_runs_it(tmp_path):
     from scoutsim.experiments.training import train
 
     path = tmp_path / "s2.scoutmem"
-    variant = ScoutVariant(features=("rules", "goal-state", "ann"))
-    settings = TrainingSettings(iterations=1, templates=("EASY",), test_operations=1, variant=variant)
+    settings = TrainingSettings(iterations=2, templates=("EASY",), test_operations=1, variant=SCOUT2)
     train(settings, path)
     memory_file = MemoryFile(path, create=False)
-    assert memory_file.variant() == variant
+    assert memory_file.variant() == SCOUT2
+    sars = memory_file.info()["sars"]
     stored = memory_file.network()
-    assert stored is not None and stored[1] == memory_file.info()["sars"] > 0
-    assert set(memory_file.load().goal_names()) == {"find-human"}
+    assert stored is not None and stored[1] == sars > 0
+    raw = memory_file.load()
+    assert set(raw.goal_names()) == {"find-human"}
+    assert memory_file.progress()["training"]["settings"]["variant"]["features"] == list(SCOUT2.features)
     operation = build_operation(OperationConfig.of(controller=f"scout:{path}", template="EASY", seed=3))
     inner = operation.controller.inner  # behind the variant's behaviour rules
-    assert inner.variant == variant and inner.network is not None and inner.goal == "find-human"
+    assert inner.variant == SCOUT2 and inner.network is not None and inner.goal == "find-human"
+    clustered = inner.memory
+    assert clustered.size < raw.size and clustered.weight.sum() == raw.size  # every SAR kept, then clustered
+    assert [c["key"] for c in memory_file.clusterings()]  # the clustering is stored in the file
     result = operation.run()
     assert result.end is not None and inner.last_prediction is not None
 

@@ -29,6 +29,7 @@ from scoutsim.controllers.scout.controller import ScoutController
 from scoutsim.controllers.scout.kernel import PreparedMemory
 from scoutsim.controllers.scout.memory import Memory
 from scoutsim.controllers.scout.variant import THESIS_VARIANT, ScoutVariant
+from scoutsim.controllers.scout.views import clustered_view, element_types_of
 from scoutsim.controllers.scout.weights import ScoutWeights
 from scoutsim.experiments.batch import OperationSpec, WorldCache, run_batch, with_sensors
 from scoutsim.experiments.records import ResultRow
@@ -149,16 +150,26 @@ ControllerFactory = Callable[[ControllerContext], Controller]
 
 def controller_factory(spec: ControllerSpec) -> ControllerFactory:
     if spec.spec == "scout":
-        if spec.memory is None:
+        memory = spec.memory
+        if memory is None:
             raise ValueError(f"controller {spec.label!r}: scout needs a memory")
-        prepared = prepared_memory(spec.memory)
         weights = ScoutWeights.model_validate(spec.weights) if spec.weights else ScoutWeights()
-
         variant = spec.variant or THESIS_VARIANT
+        raw = None if variant.on("cluster") else prepared_memory(memory)
         behaviour = (*spec.behaviour, *variant.rules_applied)
         network = reward_network(spec) if variant.on("ann") else None
 
         def scout(context: ControllerContext) -> Controller:
+            prepared = raw or clustered_view(
+                memory.key,
+                memory.path,
+                lambda: load_memory(memory),
+                context.goal,
+                element_types_of(context.sensors),
+                weights,
+                variant,
+                context.rules,
+            )
             controller = ScoutController(
                 weights=weights,
                 sensors=context.sensors,

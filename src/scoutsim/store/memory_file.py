@@ -1,9 +1,10 @@
 """SCOUt memory files: an SQLite database of SAR batches.
 
 Layout (version 1):
-- `meta(key, value)`: format "scoutsim.memory", version, created, and `rules`: the
-  rule set the memory was trained under (JSON of `Rules.to_dict()`; a file without
-  it is a thesis memory).
+- `meta(key, value)`: format "scoutsim.memory", version, created; `rules` (the rule
+  set it was trained under, `Rules.to_dict()`; none: the thesis's), `variant` (SCOUt-2's
+  features, `ScoutVariant.to_dict()`; none: the thesis's SCOUt) and `network` (SCOUt-2's
+  reward network and the SAR count it was fitted on).
 - `batches(id, created, goal, template, sensors, elements, count, data, source)`:
   one row per appended operation; `data` is the float64 matrix of its SARs in the
   layout of `scoutsim.controllers.scout.memory` (5 + 16 × len(elements) columns,
@@ -11,8 +12,7 @@ Layout (version 1):
 - `progress(key, value)`: JSON values a trainer records in the same transaction as
   the SARs it appends, so a run killed at any moment resumes from a consistent state.
 - `clusters(key, created, params, sars, last_batch, elements, goals, normalization,
-  data, labels)`:
-  stored clusterings (`scoutsim.controllers.scout.cluster`), one per key (a
+  data, labels)`: stored clusterings (`scoutsim.controllers.scout.cluster`), one per key (a
   selection: goal and element types); `params` the canonical JSON of what it was
   built with, `sars` and `last_batch` the file's SAR count and last batch id when it
   was built (another value now: stale); `normalization` the JSON of the clustered
@@ -181,17 +181,11 @@ class MemoryFile:
             if not memory.present.all():
                 raise ValueError("a batch must come from one agent (every SAR with every element)")
             data = np.ascontiguousarray(memory.rows_for(memory.elements), dtype="<f8").tobytes()
+            sensors, elements, source = (
+                json.dumps(v) for v in (list(info["sensors"]), memory.elements, info.get("source", {}))
+            )
             rows.append(
-                (
-                    time.time(),
-                    info["goal"],
-                    info.get("template", ""),
-                    json.dumps(list(info["sensors"])),
-                    json.dumps(memory.elements),
-                    memory.size,
-                    data,
-                    json.dumps(info.get("source", {})),
-                )
+                (time.time(), info["goal"], info.get("template", ""), sensors, elements, memory.size, data, source)
             )
         with closing(self._connect()) as db, db:
             db.executemany(
@@ -348,62 +342,55 @@ class MemoryFile:
             "clusterings": self.clusterings(),
         }
 
+    def _meta(self, key: str) -> Any:
+        """A JSON value of the meta table (None when absent)."""
+        with closing(self._connect()) as db:
+            row = db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
+        return None if row is None else json.loads(row[0])
+
+    def _claim(self, key: str, value: dict[str, Any] | None, mixed: str) -> None:
+        """Record meta `key` (None: remove it), refusing when the memory holds SARs
+        and `mixed` (the message) is not empty."""
+        with closing(self._connect()) as db, db:
+            if mixed and db.execute("SELECT COUNT(*) FROM batches").fetchone()[0]:
+                raise Invalid(f"memory {str(self.path)!r} {mixed} (use a new memory file)")
+            if value is None:
+                db.execute("DELETE FROM meta WHERE key = ?", (key,))
+            else:
+                db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, json.dumps(value)))
+
     def rules(self) -> Rules:
         """The rule set this memory was trained under (thesis if none is recorded)."""
-        with closing(self._connect()) as db:
-            row = db.execute("SELECT value FROM meta WHERE key = 'rules'").fetchone()
-        return Rules.coerce(json.loads(row[0])) if row else THESIS_RULES
+        data = self._meta("rules")
+        return Rules.coerce(data) if data else THESIS_RULES
+
+    def claim_rules(self, rules: Rules) -> None:
+        """Record `rules` as the memory's; a memory that already holds SARs trained
+        under other rules refuses, so one memory never mixes two rule sets."""
+        current = self.rules()
+        mixed = f"was trained under the rules {current.label()!r}; training it under {rules.label()!r} would mix them"
+        self._claim("rules", rules.to_dict(), mixed if current != rules else "")
 
     def variant(self) -> ScoutVariant:
         """The SCOUt variant this memory was trained as (the thesis's if none is recorded)."""
         from scoutsim.controllers.scout.variant import THESIS_VARIANT, ScoutVariant
 
-        with closing(self._connect()) as db:
-            row = db.execute("SELECT value FROM meta WHERE key = 'variant'").fetchone()
-        return ScoutVariant.from_dict(json.loads(row[0])) if row else THESIS_VARIANT
+        data = self._meta("variant")
+        return ScoutVariant.from_dict(data) if data else THESIS_VARIANT
 
     def claim_variant(self, variant: ScoutVariant) -> None:
         """Record `variant` as the memory's; a memory holding SARs of another variant
         refuses, so one memory is one variant's (a thesis memory records nothing)."""
-        with closing(self._connect()) as db, db:
-            count = db.execute("SELECT COUNT(*) FROM batches").fetchone()[0]
-            current = self.variant()
-            if count and current != variant:
-                raise Invalid(
-                    f"memory {str(self.path)!r} was trained as {current.label()!r}; training it as "
-                    f"{variant.label()!r} would mix them (use a new memory file)"
-                )
-            if variant.is_thesis:
-                db.execute("DELETE FROM meta WHERE key = 'variant'")
-            else:
-                db.execute("INSERT OR REPLACE INTO meta VALUES ('variant', ?)", (json.dumps(variant.to_dict()),))
+        current = self.variant()
+        mixed = f"was trained as {current.label()!r}; training it as {variant.label()!r} would mix them"
+        self._claim("variant", None if variant.is_thesis else variant.to_dict(), mixed if current != variant else "")
 
     def network(self) -> tuple[dict[str, Any], int] | None:
         """SCOUt-2's reward network stored with the memory (its `to_dict`) and the
         number of SARs it was fitted on, or None."""
-        with closing(self._connect()) as db:
-            row = db.execute("SELECT value FROM meta WHERE key = 'network'").fetchone()
-        if row is None:
-            return None
-        stored = json.loads(row[0])
-        return stored["network"], int(stored["sars"])
+        stored = self._meta("network")
+        return None if stored is None else (stored["network"], int(stored["sars"]))
 
     def save_network(self, network: dict[str, Any], sars: int) -> None:
         """Store a reward network (`RewardNetwork.to_dict`) fitted on `sars` SARs."""
-        with closing(self._connect()) as db, db:
-            db.execute(
-                "INSERT OR REPLACE INTO meta VALUES ('network', ?)", (json.dumps({"network": network, "sars": sars}),)
-            )
-
-    def claim_rules(self, rules: Rules) -> None:
-        """Record `rules` as the memory's; a memory that already holds SARs trained
-        under other rules refuses, so one memory never mixes two rule sets."""
-        with closing(self._connect()) as db, db:
-            count = db.execute("SELECT COUNT(*) FROM batches").fetchone()[0]
-            current = self.rules()
-            if count and current != rules:
-                raise Invalid(
-                    f"memory {str(self.path)!r} was trained under the rules {current.label()!r}; "
-                    f"training it under {rules.label()!r} would mix them (use a new memory file)"
-                )
-            db.execute("INSERT OR REPLACE INTO meta VALUES ('rules', ?)", (json.dumps(rules.to_dict()),))
+        self._claim("network", {"network": network, "sars": sars}, "")

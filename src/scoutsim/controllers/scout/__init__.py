@@ -75,13 +75,31 @@ def _make_scout(argument: str | None, context: ControllerContext) -> Controller:
     from scoutsim.store.memory_file import MemoryFile
 
     memory_path, _, weights_path = argument.partition("@")
-    prepared = load_prepared_memory(memory_path)
+    if not Path(memory_path).is_file():
+        raise ScoutError(f"memory file {memory_path!r} does not exist")
     check_memory_rules(memory_path, context)
     memory_file = MemoryFile(memory_path, create=False)
     variant = memory_file.variant()
+    weights = _weights_from(weights_path or None)
+    if variant.on("cluster"):
+        from scoutsim.controllers.scout.views import clustered_view, element_types_of
+
+        key = f"file:{Path(memory_path).resolve()}:{memory_file.summary()}"
+        prepared = clustered_view(
+            key,
+            memory_path,
+            memory_file.load,
+            context.goal,
+            element_types_of(context.sensors),
+            weights,
+            variant,
+            context.rules,
+        )
+    else:
+        prepared = load_prepared_memory(memory_path)
     stored = memory_file.network() if variant.on("ann") else None
     controller = ScoutController(
-        weights=_weights_from(weights_path or None),
+        weights=weights,
         sensors=context.sensors,
         prepared=prepared,
         rules=context.rules,
