@@ -9,7 +9,9 @@ templates and both goals (each SAR tagged with its goal). Decisions are timed on
 states from other operations. Prints a table; the last line is a JSON object whose
 `select_action_ms` maps each memory size to its mean select_action time in
 milliseconds, `clustered_select_action_ms` and `clustered_centroids` the clustered
-memory's (keyed by its raw size), `cluster_s` its clustering time.
+memory's (keyed by its raw size), `cluster_s` its clustering time, and
+`scout2_select_action_ms` SCOUt-2's whole decision (behaviour rules, goal state,
+reward network blended in) at 10^4 raw SARs and on the clustered memory.
 Usage: python3 benchmarks/decision.py [--states 300] [--operations 60]
     [--sizes 1000,10000,100000] [--clustered-sars 1000000 (0: skip)]
 """
@@ -28,10 +30,13 @@ import numpy as np
 
 from scoutsim.agent import default_agent
 from scoutsim.controllers import ControllerContext, make_controller
+from scoutsim.controllers.behaviour import BehaviourLayer, Body
 from scoutsim.controllers.scout import ScoutController
+from scoutsim.controllers.scout.ann import RewardNetwork, RewardNetworkConfig
 from scoutsim.controllers.scout.cluster import cluster_memory
 from scoutsim.controllers.scout.kernel import PreparedMemory
 from scoutsim.controllers.scout.memory import Memory, encode_sars
+from scoutsim.controllers.scout.variant import SCOUT2
 from scoutsim.sim import Simulation, get_goal, run_operation
 from scoutsim.store.memory_file import MemoryFile
 from scoutsim.world import build_world, load_builtin_template
@@ -79,7 +84,15 @@ def time_decisions(controller: ScoutController, actions: tuple[str, ...], decisi
     return best
 
 
-def clustered_figures(size: int, actions: tuple[str, ...], decisions: list) -> dict[str, dict[str, float]]:
+def scout2(memory: Memory, network: RewardNetwork) -> BehaviourLayer:
+    """A SCOUt-2 controller (every feature) on `memory`, behind its behaviour rules."""
+    controller = ScoutController(memory=memory, sensors=SENSORS, goal="find-human", variant=SCOUT2, network=network)
+    return BehaviourLayer(controller, SCOUT2.behaviour, Body(default_agent(), 10.0))
+
+
+def clustered_figures(
+    size: int, actions: tuple[str, ...], decisions: list, network: RewardNetwork
+) -> dict[str, dict[str, float]]:
     """Build a `size`-SAR memory, cluster it with the default config, time decisions."""
     print(f"building a {size}-SAR memory", file=sys.stderr, flush=True)
     start = time.perf_counter()
@@ -93,8 +106,10 @@ def clustered_figures(size: int, actions: tuple[str, ...], decisions: list) -> d
     print(f"  {centroids.size} centroids in {cluster_s:.0f} s; timing decisions", file=sys.stderr, flush=True)
     ms = time_decisions(ScoutController(memory=centroids, sensors=SENSORS), actions, decisions) * 1e3
     key = str(memory.size)
+    scout2_ms = time_decisions(scout2(centroids, network), actions, decisions) * 1e3  # type: ignore[arg-type]
     return {
         "clustered_select_action_ms": {key: ms},
+        "scout2_clustered_select_action_ms": {key: scout2_ms},
         "clustered_centroids": {key: centroids.size},
         "cluster_s": {key: cluster_s},
         "clustered_build_s": {key: build_s},
@@ -124,6 +139,12 @@ def main() -> None:
     for size in sizes:
         controller = ScoutController(memory=everything.subset(np.arange(size)), sensors=SENSORS)
         select_ms[str(size)] = time_decisions(controller, actions, decisions) * 1e3
+
+    network = RewardNetwork(RewardNetworkConfig(epochs=20))
+    network.fit(everything.subset(np.arange(10_000)))
+    scout2_ms = {
+        "10000": time_decisions(scout2(everything.subset(np.arange(10_000)), network), actions, decisions) * 1e3
+    }  # type: ignore[arg-type]
 
     heuristic = make_controller("heuristic", ControllerContext("find-human", SENSORS))
     heuristic.setup(12, 12, np.random.default_rng(0))
@@ -163,7 +184,8 @@ def main() -> None:
                 run_operation(Simulation(world, agent, get_goal("find-human"), seed=i), source(context))
             ops_per_s[label][name] = args.operations / (time.perf_counter() - start)
 
-    clustered = clustered_figures(args.clustered_sars, actions, decisions) if args.clustered_sars else {}
+    clustered = clustered_figures(args.clustered_sars, actions, decisions, network) if args.clustered_sars else {}
+    scout2_ms.update(clustered.pop("scout2_clustered_select_action_ms", {}))
 
     print("SCOUt select_action (four sensors, mean over", len(decisions), "states, best of 3)")
     for size, ms in select_ms.items():
@@ -172,6 +194,10 @@ def main() -> None:
         print(
             f"  memory {int(size):>7} SARs clustered to {clustered['clustered_centroids'][size]} centroids "
             f"in {clustered['cluster_s'][size]:.1f} s: {ms:8.3f} ms"
+        )
+    for size, ms in scout2_ms.items():
+        print(
+            f"  SCOUt-2 (rules, goal state, network; {'clustered ' if size != '10000' else ''}{size} SARs): {ms:8.3f} ms"
         )
     print(f"heuristic select_action: {heuristic_ms * 1e3:8.1f} us")
     print(f"memory file of {loaded.size} SARs ({file_mb:.1f} MiB): load {load_s:.3f} s, normalize {prepare_s:.3f} s")
@@ -184,6 +210,7 @@ def main() -> None:
             {
                 "benchmark": "decision",
                 "select_action_ms": select_ms,
+                "scout2_select_action_ms": scout2_ms,
                 "heuristic_select_action_ms": heuristic_ms,
                 "memory_load_s": {str(loaded.size): load_s},
                 "memory_normalize_s": prepare_s,
