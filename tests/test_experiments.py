@@ -260,11 +260,13 @@ def test_rows_reused_across_evaluations_equal_the_rows_run_afresh(tmp_path):
             {"label": "R", "spec": "random"},
             {"label": "S-All", "spec": "scout", "memory": "rm"},
             {"label": "S-NoDecibel", "spec": "scout", "memory": "rm", "sensors": "elevation,water,temperature"},
+            {"label": "S-Rules", "spec": "scout", "memory": "rm", "behaviour": ["no-known-scan"]},
+            {"label": "S-Ann", "spec": "scout", "memory": "rm", "features": "ann"},
         ],
     }
     run_spec(parse_spec(first), ctx)
     reused = run_spec(parse_spec(second), ctx)
-    assert ctx.rows.reused == 4 + 4  # Random and S on the 4 operations, S-NoDecibel run
+    assert ctx.rows.reused == 4 + 4  # Random and S on the 4 operations; the others run (other sensors, rules, variant)
     fresh_ctx = RunContext(Workspace(tmp_path / "other.sqlite"), SerialBackend(), tmp_path / "memories")
     fresh = run_spec(parse_spec(second), fresh_ctx)
     assert fresh_ctx.rows.reused == 0

@@ -66,19 +66,27 @@ class Body:
     scale: float
     a3_water: bool = False
 
-    def damage(self, element: str, value: float, health: float) -> float:
-        """Health the agent would lose standing in a cell of `value` of `element`."""
+    def damages(self, element: str, values: np.ndarray, health: float) -> np.ndarray:
+        """Health the agent would lose standing in cells of `values` of `element`
+        (NaN, an unknown value, costs nothing)."""
         if element == WATER and self.a3_water:
             from scoutsim.sim import rules2018
 
-            rate, lethal = rules2018.shallow_water_rates(np.asarray([value]))
-            if bool(lethal[0]):
-                return health
-            return float(rate[0]) * rules2018.action_seconds(True)
+            rate, lethal = rules2018.shallow_water_rates(values)
+            return np.where(lethal, health, rate * rules2018.action_seconds(True))
+        total = np.zeros(values.shape)
         for durability in self.agent.durabilities:
             if durability.element_type == element:
-                return durability.damage(value)
-        return 0.0
+                total += durability.damages(values)
+        return total
+
+    def damage(self, element: str, value: float, health: float) -> float:
+        """`damages` of one value."""
+        return float(self.damages(element, np.asarray([value], dtype=float), health)[0])
+
+    def hurts(self, element: str) -> bool:
+        """Whether any of the agent's durabilities (or A3's water) reads `element`."""
+        return (element == WATER and self.a3_water) or any(d.element_type == element for d in self.agent.durabilities)
 
     def sensor_rows(self, element_types: Sequence[str]) -> dict[str, int]:
         """`scan:<name>` -> the state's row of that sensor."""
@@ -100,32 +108,27 @@ def _row(state: AgentState, element: str) -> int | None:
     return state.element_types.index(element) if element in state.element_types else None
 
 
-def _neighbour_value(state: AgentState, e: int, q: int) -> float:
+def _neighbour_damage(state: AgentState, body: Body, elements: Sequence[str]) -> np.ndarray:
+    """Per side neighbour (N, S, W, E), the damage its known values of `elements`
+    would deal (unknown values: none)."""
+    total = np.zeros(4)
     values = state.immediate_values
-    return float("nan") if values is None else float(values[e, q])
+    if values is None:
+        return total
+    for e, element in enumerate(state.element_types):
+        if element in elements and body.hurts(element):
+            total += body.damages(element, values[e], state.health)
+    return total
 
 
 def no_lethal_water(actions: Sequence[str], state: AgentState, body: Body) -> set[str]:
-    e = _row(state, WATER)
-    if e is None:
-        return set()
-    out = set()
-    for action, q in _moves(actions):
-        depth = _neighbour_value(state, e, q)
-        if depth == depth and body.damage(WATER, depth, state.health) >= state.health:
-            out.add(action)
-    return out
+    damage = _neighbour_damage(state, body, (WATER,))
+    return {a for a, q in _moves(actions) if damage[q] >= state.health}
 
 
 def no_harmful_cell(actions: Sequence[str], state: AgentState, body: Body) -> set[str]:
-    out = set()
-    for action, q in _moves(actions):
-        for e, element in enumerate(state.element_types):
-            value = _neighbour_value(state, e, q)
-            if value == value and body.damage(element, value, state.health) > 0.0:
-                out.add(action)
-                break
-    return out
+    damage = _neighbour_damage(state, body, state.element_types)
+    return {a for a, q in _moves(actions) if damage[q] > 0.0}
 
 
 def _slopes(actions: Sequence[str], state: AgentState, body: Body) -> list[tuple[str, float]]:
