@@ -31,7 +31,7 @@ def _setting_key(unit: WorkUnit) -> str:
 
 def controller_key(setting: str, spec: ControllerSpec) -> str:
     memory = spec.memory.key if spec.memory is not None else None
-    identity = [setting, spec.spec, memory, spec.weights, spec.sensors, spec.replicate, spec.replicates]
+    identity: list[object] = [setting, spec.spec, memory, spec.weights, spec.sensors, spec.replicate, spec.replicates]
     if spec.behaviour or spec.variant is not None or spec.network is not None:  # SCOUt-2's, only when set
         variant = spec.variant.to_json() if spec.variant is not None else None
         identity += [list(spec.behaviour), variant, spec.network is not None]
