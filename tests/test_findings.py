@@ -193,3 +193,64 @@ def test_a_bad_claim_table_is_refused_with_its_id():
     with pytest.raises(ValueError, match="unknown keys colour"):
         parse_claim({**good, "colour": "red"})
     assert len({c.id for c in CLAIMS}) == len(CLAIMS) > 70
+
+
+def test_the_scout2_report_has_a_section_per_feature_and_the_replicates_one_by_one(tmp_path):
+    from scoutsim.experiments.claims import load_claims
+    from scoutsim.reports.replicates import sensor_rows, spread_rows
+
+    workspace = Workspace(tmp_path / "ws.sqlite")
+    rows = []
+    for template in ("EASY", "MEDIUM", "HARD"):
+        for world in range(20):
+            base = 20.0 + 3 * ((world // 2) % 5)  # the same spread of worlds for both replicates
+            rep = world % 2 + 1
+            rows.append(_row("Random", template, world, 0, base))
+            rows.append(_row("HeuristicFH", template, world, 0, base + 10))
+            rows.append(_row("SCOUt-FH", template, world, 0, base + (0 if rep == 1 else 30), rep=rep))
+            rows.append(_row("SCOUt2-FH", template, world, 0, base + 25 + rep, health=90, rep=rep))
+            for feature, cost in (("rules", 12.0), ("cluster", 0.0), ("goal-state", 1.0), ("ann", 4.0)):
+                rows.append(_row(f"SCOUt2-FH-no-{feature}", template, world, 0, base + 25 + rep - cost, rep=rep))
+    _store(workspace, "scout2-experiment-1-find-human", rows)
+    sensors = []
+    for world in range(20):
+        rep = world % 2 + 1
+        sensors.append(_row("Random", "EASY", world, 0, 20.0))
+        for name, value in (("Elevation", 70.0), ("Water", 60.0), ("Temp", 75.0), ("Decibel", 40.0 + 20 * (rep == 2))):
+            sensors.append(_row(f"SCOUt2-FH-No{name}", "EASY", world, 0, value, rep=rep))
+    _store(workspace, "scout2-experiment-2-sensors-find-human", sensors)
+    page = build_study_report(
+        workspace,
+        ["scout2-experiment-1-find-human", "scout2-experiment-2-sensors-find-human"],
+        {"thesis": ""},
+        tmp_path / "report",
+        "SCOUt-2",
+        {"scale": "full"},
+        study="scout2",
+    )
+    document = json.loads((tmp_path / "report" / "findings.json").read_text())
+    assert len(document["findings"]) == len(load_claims("scout2-claims.toml"))
+    decided = {f["id"]: f for f in document["findings"]}
+    assert decided["target-fh-easy"]["verdict"] == "reproduced"  # 25-26 points above the heuristic
+    assert decided["feature-rules-fh"]["verdict"] == "reproduced"
+    assert decided["feature-cluster-fh"]["verdict"] == "not reproduced"  # no difference: equivalent
+    html = page.read_text()
+    for heading in (
+        "6.1.1 Behaviour rules",
+        "6.1.3 Memory management",
+        "6.1.4 The goal in the state",
+        "6.1.2 A learned",
+    ):
+        assert heading in html
+    assert html.index("Findings: SCOUt-2") < html.index("id='features'") < html.index("id='replicates'")
+    spread = {
+        (r["template"], r["controller"]): r
+        for r in spread_rows(workspace, "scout2-experiment-1-find-human", ["SCOUt-FH", "SCOUt2-FH"])
+    }
+    assert spread[("EASY", "SCOUt-FH")]["range"] == pytest.approx(30.0)
+    assert spread[("EASY", "SCOUt2-FH")]["range"] == pytest.approx(1.0)
+    checks = sensor_rows(
+        workspace, "scout2-experiment-2-sensors-find-human", "SCOUt2-FH", ("Elevation", "Water", "Temp", "Decibel")
+    )
+    assert [c["costliest"] for c in checks] == ["Decibel", "Water"]  # replicate 2 loses less without decibel
+    assert all(c["no_decibel_above_random"] for c in checks) and checks[0]["random"] == pytest.approx(20.0)

@@ -138,8 +138,10 @@ def build_study_report(
     preamble = [findings_section(findings, list(suffixes), how_text, heading)]
     if study == "scout2":
         from scoutsim.reports.features import features_section
+        from scoutsim.reports.replicates import replicates_section
 
         preamble.append(features_section(findings))
+        preamble += [replicates_section(workspace, suffix) for suffix in suffixes.values()]
     if ablation:
         preamble.append(ablation_section(ablation, out))
     return build_report(workspace, names, out, title, list(suffixes.values()), preamble)
