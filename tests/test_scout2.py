@@ -198,6 +198,7 @@ def test_training_scout2_stores_its_network_and_scout_file_runs_it(tmp_path):
     sars = memory_file.info()["sars"]
     stored = memory_file.network()
     assert stored is not None and stored[1] == sars > 0
+    assert memory_file.info()["network_sars"] == sars
     raw = memory_file.load()
     assert set(raw.goal_names()) == {"find-human"}
     assert memory_file.progress()["training"]["settings"]["variant"]["features"] == list(SCOUT2.features)

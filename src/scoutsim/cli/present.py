@@ -180,6 +180,12 @@ def memory_table(info: Mapping[str, Any], title: str) -> Table:
     table.add_row("SARs", f"{info['sars']} in {info['batches']} operation(s)")
     table.add_row("elements", ", ".join(info["elements"]) or "-")
     table.add_row("rules", info.get("rules", {}).get("label", "thesis"))
+    variant = info.get("variant") or {}
+    if variant.get("features"):
+        rules = f"; behaviour rules {', '.join(variant['behaviour'])}" if "rules" in variant["features"] else ""
+        table.add_row("variant", f"{variant['label']}: {', '.join(variant['features'])}{rules}")
+    if info.get("network_sars"):
+        table.add_row("reward network", f"fitted on {info['network_sars']} SARs")
     for label, key in (
         ("goals", "goals"),
         ("templates", "templates"),

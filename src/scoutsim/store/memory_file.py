@@ -339,6 +339,7 @@ class MemoryFile:
             "progress": self.progress(),
             "rules": self.rules().to_dict(),
             "variant": self.variant().to_dict(),
+            "network_sars": (self.network() or (None, 0))[1],
             "clusterings": self.clusterings(),
         }
 
