@@ -24,12 +24,11 @@ from pathlib import Path
 from typing import Any
 
 from scoutsim.compose import AgentConfig
-from scoutsim.controllers.base import Controller, ControllerContext, behind_rules, make_controller
-from scoutsim.controllers.scout.controller import ScoutController
+from scoutsim.controllers.base import Controller, ControllerContext, make_controller
 from scoutsim.controllers.scout.kernel import PreparedMemory
 from scoutsim.controllers.scout.memory import Memory
 from scoutsim.controllers.scout.variant import THESIS_VARIANT, ScoutVariant
-from scoutsim.controllers.scout.views import clustered_view, element_types_of
+from scoutsim.controllers.scout.views import clustered_view, element_types_of, scout_for
 from scoutsim.controllers.scout.weights import ScoutWeights
 from scoutsim.experiments.batch import OperationSpec, WorldCache, run_batch, with_sensors
 from scoutsim.experiments.records import ResultRow
@@ -170,16 +169,7 @@ def controller_factory(spec: ControllerSpec) -> ControllerFactory:
                 variant,
                 context.rules,
             )
-            controller = ScoutController(
-                weights=weights,
-                sensors=context.sensors,
-                prepared=prepared,
-                rules=context.rules,
-                goal=context.goal,
-                variant=variant,
-                network=network,
-            )
-            return behind_rules(controller, _merged(context.behaviour, behaviour), context)
+            return scout_for(context, prepared, weights, variant, network, _merged(context.behaviour, behaviour))
 
         return scout
     if spec.behaviour:

@@ -71,7 +71,7 @@ def _weights_from(path: str | None) -> ScoutWeights:
 def _make_scout(argument: str | None, context: ControllerContext) -> Controller:
     if not argument:
         raise ScoutError("the scout controller needs a memory file: scout:MEMORY or scout:MEMORY@WEIGHTS")
-    from scoutsim.controllers.base import behind_rules
+    from scoutsim.controllers.scout.views import scout_for
     from scoutsim.store.memory_file import MemoryFile
 
     memory_path, _, weights_path = argument.partition("@")
@@ -98,14 +98,6 @@ def _make_scout(argument: str | None, context: ControllerContext) -> Controller:
     else:
         prepared = load_prepared_memory(memory_path)
     stored = memory_file.network() if variant.on("ann") else None
-    controller = ScoutController(
-        weights=weights,
-        sensors=context.sensors,
-        prepared=prepared,
-        rules=context.rules,
-        goal=context.goal,
-        variant=variant,
-        network=_network(stored[0]) if stored is not None else None,
-    )
+    network = _network(stored[0]) if stored is not None else None
     own = tuple(name for name in variant.rules_applied if name not in context.behaviour)
-    return behind_rules(controller, own, context)  # the context's rules wrap every controller already
+    return scout_for(context, prepared, weights, variant, network, own)  # make_controller adds the context's rules

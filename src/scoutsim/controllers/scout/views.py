@@ -13,12 +13,17 @@ from __future__ import annotations
 import json
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 from scoutsim.controllers.scout.kernel import PreparedMemory
 from scoutsim.controllers.scout.memory import Memory
 from scoutsim.controllers.scout.variant import ScoutVariant
 from scoutsim.controllers.scout.weights import ScoutWeights
 from scoutsim.rules import Rules
+
+if TYPE_CHECKING:
+    from scoutsim.controllers.base import Controller, ControllerContext
+    from scoutsim.controllers.scout.controller import RewardModel
 
 _VIEWS: OrderedDict[str, PreparedMemory] = OrderedDict()
 _LIMIT = 12
@@ -68,3 +73,28 @@ def clustered_view(
     while len(_VIEWS) > _LIMIT:
         _VIEWS.popitem(last=False)
     return view
+
+
+def scout_for(
+    context: ControllerContext,
+    prepared: PreparedMemory,
+    weights: ScoutWeights,
+    variant: ScoutVariant,
+    network: RewardModel | None,
+    behaviour: Sequence[str],
+) -> Controller:
+    """A SCOUt controller for an operation of `context` comparing against `prepared`,
+    behind the behaviour rules `behaviour` (itself when there are none)."""
+    from scoutsim.controllers.base import behind_rules
+    from scoutsim.controllers.scout.controller import ScoutController
+
+    controller = ScoutController(
+        weights=weights,
+        sensors=context.sensors,
+        prepared=prepared,
+        rules=context.rules,
+        goal=context.goal,
+        variant=variant,
+        network=network,
+    )
+    return behind_rules(controller, behaviour, context)
