@@ -69,7 +69,14 @@ def test_goal_descriptors_classify_type_and_instance():
 
 def test_goal_aware_difference_is_zero_for_identical_states_and_grows_with_goal_mismatch(find_fire):
     sars = operation_sars()
-    memory = encode_sars(sars, SENSORS).with_goal("find-human")
+    others = operation_sars(7)[:3]
+    memory = Memory.concatenate(
+        [
+            encode_sars(sars, SENSORS).with_goal("find-human"),
+            encode_sars(others, SENSORS).with_goal("find-fire"),
+            encode_sars(others, SENSORS).with_goal("map-water"),
+        ]
+    )
     for index in (0, len(sars) // 2, len(sars) - 1):
         same = differences_to_itself(memory, "find-human", sars[index], index)
         instance = differences_to_itself(memory, "find-fire", sars[index], index)
@@ -93,6 +100,21 @@ def test_goal_term_weighs_what_differs():
     assert term.tolist() == pytest.approx([0.5] * 5 + [0.0] * 4)
     thesis = ScoutController(memory, weights, SENSORS, goal="map-water")
     assert thesis._goal_term(thesis.prepared()) is None  # the thesis's controller never reads goals
+
+
+def test_a_memory_of_other_goals_only_is_compared_goal_blind():
+    """With no SAR of the operation's goal the goal cannot tell SARs apart: the
+    comparison is the thesis's, so a memory of another goal still transfers."""
+    memory = encode_sars(operation_sars()[:30], SENSORS).with_goal("find-human")
+    variant = ScoutVariant(features=("goal-state",))
+    other = ScoutController(memory, ScoutWeights(), SENSORS, goal="map-water", variant=variant)
+    assert other._goal_term(other.prepared()) is None
+    actions = ("north", "south", "west", "east", *(f"scan:{s}" for s in SENSORS))
+    state = operation_sars(5)[3].state
+    plain = ScoutController(memory, ScoutWeights(), SENSORS, goal="map-water")
+    assert np.array_equal(other.evaluate(actions, state)[1].score, plain.evaluate(actions, state)[1].score)
+    same = ScoutController(memory, ScoutWeights(), SENSORS, goal="find-human", variant=variant)
+    assert same._goal_term(same.prepared()) is not None
 
 
 def test_without_goal_state_the_controller_is_the_thesis_one():

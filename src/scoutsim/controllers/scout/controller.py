@@ -70,7 +70,7 @@ class ScoutController:
         self.variant = variant or THESIS_VARIANT
         self.network = network
         """SCOUt-2's reward network (the `ann` feature), if it has one."""
-        self._goal_terms: tuple[int, str, np.ndarray] | None = None
+        self._goal_terms: tuple[int, str, np.ndarray | None] | None = None
 
     @property
     def memory(self) -> Memory:
@@ -136,7 +136,9 @@ class ScoutController:
     def _goal_term(self, prepared: PreparedMemory) -> np.ndarray | None:
         """Per SAR, the weighted goal-type and goal-instance mismatch with this
         operation's goal (thesis 6.1.4); a SAR of no known goal differs in both. None
-        without the goal-state feature or a goal."""
+        without the goal-state feature or a goal, and when the memory holds no SAR of
+        this goal: then the goal cannot tell its SARs apart and the comparison is
+        goal-blind, as the thesis's (a memory of another goal still transfers)."""
         if not self.variant.on("goal-state") or self.goal is None:
             return None
         cached = self._goal_terms
@@ -144,10 +146,12 @@ class ScoutController:
             return cached[2]
         kind, instance = _descriptor(self.goal)
         w_type, w_instance = self.weights.goal_type, self.weights.goal_instance
-        per_goal = [
-            w_type * (k != kind) + w_instance * (i != instance) for k, i in map(_descriptor, prepared.memory.goals)
-        ]
+        descriptors = [_descriptor(g) for g in prepared.memory.goals]
+        own = [d == (kind, instance) for d in descriptors]
+        per_goal = [w_type * (k != kind) + w_instance * (i != instance) for k, i in descriptors]
         terms = np.array([*per_goal, w_type + w_instance])[prepared.memory.goal]
+        if not np.isin(prepared.memory.goal, np.flatnonzero(own)).any():
+            terms = None
         self._goal_terms = (id(prepared), self.goal, terms)
         return terms
 
