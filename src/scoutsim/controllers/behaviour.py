@@ -32,7 +32,8 @@ skipped for that decision ("when another action exists"). Rules apply in the
 order given, each to what the earlier ones left.
 
 `BehaviourLayer` wraps any controller (SCOUt, the heuristics, Random, a policy)
-with a list of rules; `with_behaviour` builds it for a simulation.
+with a list of rules; `controllers.base.behind_rules` builds it for an operation's
+controller context.
 """
 
 from __future__ import annotations
@@ -50,7 +51,6 @@ from scoutsim.errors import Invalid
 if TYPE_CHECKING:
     from scoutsim.agent.body import AgentSpec
     from scoutsim.controllers.base import Controller
-    from scoutsim.sim.simulation import Simulation
 
 WATER = "Water Depth"
 ELEVATION = "Elevation"
@@ -79,10 +79,6 @@ class Body:
             if durability.element_type == element:
                 total += durability.damages(values)
         return total
-
-    def damage(self, element: str, value: float, health: float) -> float:
-        """`damages` of one value."""
-        return float(self.damages(element, np.asarray([value], dtype=float), health)[0])
 
     def hurts(self, element: str) -> bool:
         """Whether any of the agent's durabilities (or A3's water) reads `element`."""
@@ -233,12 +229,3 @@ class BehaviourLayer:
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self.__dict__["inner"], name)
-
-
-def with_behaviour(controller: Controller, names: Sequence[str], sim: Simulation) -> Controller:
-    """`controller` behind the rules `names` for operations like `sim`'s (itself
-    when there are none)."""
-    if not names:
-        return controller
-    body = Body(sim.agent, float(sim.world.scale), sim.rules.on("A3"))
-    return BehaviourLayer(controller, names, body)

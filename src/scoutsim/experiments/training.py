@@ -23,8 +23,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from scoutsim.compose import AgentConfig, Resolver, defaults, simulation
-from scoutsim.controllers.behaviour import with_behaviour
+from scoutsim.compose import AgentConfig, Resolver, controller_context, defaults, simulation
+from scoutsim.controllers.base import behind_rules
 from scoutsim.controllers.scout.controller import ScoutController
 from scoutsim.controllers.scout.variant import THESIS_VARIANT, ScoutVariant
 from scoutsim.controllers.scout.weights import ScoutWeights
@@ -200,7 +200,8 @@ def train(
             world = build_world(templates[operation.template], operation.world_seed, settings.rules)
             sim = simulation(configs[operation.goal], world, operation.seed)
             controller.goal = operation.goal
-            run_operation(sim, with_behaviour(controller, settings.variant.rules_applied, sim))
+            context = controller_context(configs[operation.goal], world)
+            run_operation(sim, behind_rules(controller, settings.variant.rules_applied, context))
             record = TrainingProgress(state.settings, iteration, number + 1, tuple(curves))
             memory_file.append(_new_batches(controller, operation, sensors, iteration, number), _progress(record))
             progress.operation(f"iteration {iteration + 1}: trained on {operation.template} ({operation.goal})")

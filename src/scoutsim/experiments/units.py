@@ -159,15 +159,19 @@ def controller_factory(spec: ControllerSpec) -> ControllerFactory:
         network = reward_network(spec) if variant.on("ann") else None
 
         def scout(context: ControllerContext) -> Controller:
-            prepared = raw or clustered_view(
-                memory.key,
-                memory.path,
-                lambda: load_memory(memory),
-                context.goal,
-                element_types_of(context.sensors),
-                weights,
-                variant,
-                context.rules,
+            prepared = (
+                raw
+                if raw is not None
+                else clustered_view(
+                    memory.key,
+                    memory.path,
+                    lambda: load_memory(memory),
+                    context.goal,
+                    element_types_of(context.sensors),
+                    weights,
+                    variant,
+                    context.rules,
+                )
             )
             return scout_for(context, prepared, weights, variant, network, _merged(context.behaviour, behaviour))
 

@@ -42,7 +42,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from scoutsim.controllers.scout.kernel import Normalization
-from scoutsim.controllers.scout.memory import ELEMENT_COLUMNS, SAR_COLUMNS, SCAN_BASE, Memory
+from scoutsim.controllers.scout.memory import (
+    ELEMENT_COLUMNS,
+    SAR_COLUMNS,
+    SCAN_BASE,
+    Memory,
+    element_block,
+    element_fields,
+)
 from scoutsim.errors import Invalid, ScoutError
 from scoutsim.rules import THESIS_RULES, Rules
 
@@ -94,13 +101,7 @@ def centroid_matrix(memory: Memory) -> np.ndarray:
     m, v = memory.size, len(memory.elements)
     block = np.empty((m, v, CENTROID_ELEMENT_COLUMNS))
     block[:, :, 0] = memory.present
-    block[:, :, 1] = memory.indicator
-    block[:, :, 2] = memory.hazard
-    block[:, :, 3] = memory.in_range
-    block[:, :, 4] = memory.immediates
-    block[:, :, 5:9] = memory.known
-    block[:, :, 9:13] = memory.average
-    block[:, :, 13:17] = memory.immediate
+    block[:, :, 1:] = element_block(memory)
     head = np.column_stack(
         [memory.weight, memory.goal, memory.health, memory.energy, memory.action, memory.short, memory.long]
     ).astype(float)
@@ -125,13 +126,7 @@ def centroid_memory(
         short=matrix[:, 5].copy(),
         long=matrix[:, 6].copy(),
         present=block[:, :, 0] != 0.0,
-        indicator=block[:, :, 1] != 0.0,
-        hazard=block[:, :, 2] != 0.0,
-        in_range=block[:, :, 3].copy(),
-        immediates=block[:, :, 4].copy(),
-        known=block[:, :, 5:9].copy(),
-        average=block[:, :, 9:13].copy(),
-        immediate=block[:, :, 13:17].copy(),
+        **element_fields(block[:, :, 1:]),
     )
 
 

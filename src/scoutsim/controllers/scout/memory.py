@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -104,19 +104,12 @@ class Memory:
         """A memory from a (M, 5 + 16 × len(elements)) matrix (the file layout) whose
         SARs all have exactly `elements` (and, if given, the goal `goal`)."""
         m, v = rows.shape[0], len(elements)
-        block = rows[:, SAR_COLUMNS:].reshape(m, v, ELEMENT_COLUMNS)
         return cls(
             elements=list(elements),
             health=rows[:, 0].copy(),
             energy=rows[:, 1].copy(),
             present=np.ones((m, v), dtype=bool),
-            indicator=block[:, :, 0] != 0.0,
-            hazard=block[:, :, 1] != 0.0,
-            in_range=block[:, :, 2].copy(),
-            immediates=block[:, :, 3].copy(),
-            known=block[:, :, 4:8].copy(),
-            average=block[:, :, 8:12].copy(),
-            immediate=block[:, :, 12:16].copy(),
+            **element_fields(rows[:, SAR_COLUMNS:].reshape(m, v, ELEMENT_COLUMNS)),
             action=rows[:, 2].astype(np.int64),
             short=rows[:, 3].copy(),
             long=rows[:, 4].copy(),
@@ -136,18 +129,9 @@ class Memory:
 
     def rows_for(self, elements: list[str]) -> np.ndarray:
         """The file layout of this memory's SARs, all of which must have exactly `elements`."""
-        index = [self.elements.index(e) for e in elements]
-        m = self.size
-        block = np.empty((m, len(elements), ELEMENT_COLUMNS))
-        block[:, :, 0] = self.indicator[:, index]
-        block[:, :, 1] = self.hazard[:, index]
-        block[:, :, 2] = self.in_range[:, index]
-        block[:, :, 3] = self.immediates[:, index]
-        block[:, :, 4:8] = self.known[:, index]
-        block[:, :, 8:12] = self.average[:, index]
-        block[:, :, 12:16] = self.immediate[:, index]
+        block = element_block(self, [self.elements.index(e) for e in elements])
         head = np.column_stack([self.health, self.energy, self.action.astype(float), self.short, self.long])
-        return np.concatenate([head, block.reshape(m, -1)], axis=1)
+        return np.concatenate([head, block.reshape(self.size, -1)], axis=1)
 
     @staticmethod
     def concatenate(parts: Sequence[Memory]) -> Memory:
@@ -186,6 +170,36 @@ class Memory:
         """Each SAR's goal (None: not known)."""
         names: list[str | None] = [*self.goals, None]
         return [names[g] for g in self.goal.tolist()]
+
+
+def element_block(memory: Memory, index: Sequence[int] | None = None) -> np.ndarray:
+    """The (M, V, 16) element columns of the file layout (`ELEMENT_COLUMNS`): indicator,
+    hazard, percentKnownInSensorRange, immediatesKnown, percentKnown ×4,
+    averageValueDifferential ×4, immediateValueDifferential ×4, for the vocabulary
+    elements `index` (default: all)."""
+    columns = list(range(len(memory.elements))) if index is None else list(index)
+    block = np.empty((memory.size, len(columns), ELEMENT_COLUMNS))
+    block[:, :, 0] = memory.indicator[:, columns]
+    block[:, :, 1] = memory.hazard[:, columns]
+    block[:, :, 2] = memory.in_range[:, columns]
+    block[:, :, 3] = memory.immediates[:, columns]
+    block[:, :, 4:8] = memory.known[:, columns]
+    block[:, :, 8:12] = memory.average[:, columns]
+    block[:, :, 12:16] = memory.immediate[:, columns]
+    return block
+
+
+def element_fields(block: np.ndarray) -> dict[str, Any]:
+    """The inverse of `element_block`: the Memory fields its columns hold."""
+    return {
+        "indicator": block[:, :, 0] != 0.0,
+        "hazard": block[:, :, 1] != 0.0,
+        "in_range": block[:, :, 2].copy(),
+        "immediates": block[:, :, 3].copy(),
+        "known": block[:, :, 4:8].copy(),
+        "average": block[:, :, 8:12].copy(),
+        "immediate": block[:, :, 12:16].copy(),
+    }
 
 
 def _remap_goals(part: Memory, goals: list[str]) -> Memory:

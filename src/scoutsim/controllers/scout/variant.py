@@ -26,7 +26,7 @@ import json
 from collections.abc import Sequence
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 from scoutsim.errors import Invalid
 
@@ -72,21 +72,14 @@ class ScoutVariant(BaseModel):
         default_factory=dict, description="Reward network settings (RewardNetworkConfig fields)"
     )
 
-    @field_validator("features", mode="before")
+    @field_validator("features", "behaviour", mode="before")
     @classmethod
-    def _features(cls, value: Any) -> tuple[str, ...]:
-        try:
-            return parse_features(value)
-        except Invalid as exc:
-            raise ValueError(str(exc)) from None
-
-    @field_validator("behaviour", mode="before")
-    @classmethod
-    def _behaviour(cls, value: Any) -> tuple[str, ...]:
+    def _names(cls, value: Any, info: ValidationInfo) -> tuple[str, ...]:
         from scoutsim.controllers.behaviour import parse_behaviours
 
+        parse = parse_features if info.field_name == "features" else parse_behaviours
         try:
-            return parse_behaviours(value)
+            return parse(value)
         except Invalid as exc:
             raise ValueError(str(exc)) from None
 

@@ -23,6 +23,7 @@ from scoutsim.rules import Rules
 
 if TYPE_CHECKING:
     from scoutsim.controllers.base import Controller, ControllerContext
+    from scoutsim.controllers.scout.cluster import ClusterConfig
     from scoutsim.controllers.scout.controller import RewardModel
 
 _VIEWS: OrderedDict[str, PreparedMemory] = OrderedDict()
@@ -37,7 +38,7 @@ def element_types_of(sensors: Sequence[str]) -> tuple[str, ...]:
     return tuple(sensor.element_type for sensor in found if sensor is not None)
 
 
-def cluster_config(variant: ScoutVariant, rules: Rules) -> object:
+def cluster_config(variant: ScoutVariant, rules: Rules) -> ClusterConfig:
     """The variant's `ClusterConfig`, with C4's movement difference when the rules have it."""
     from scoutsim.controllers.scout.cluster import ClusterConfig
 
@@ -56,10 +57,9 @@ def clustered_view(
 ) -> PreparedMemory:
     """The prepared clustered selection of a memory for an operation of `goal` with
     `element_types`: from the memory file at `path` (stored there), or of `load()`."""
-    from scoutsim.controllers.scout.cluster import ClusterConfig, cluster_memory, clustered, select_for
+    from scoutsim.controllers.scout.cluster import cluster_memory, clustered, select_for
 
     config = cluster_config(variant, rules)
-    assert isinstance(config, ClusterConfig)
     view_key = json.dumps([key, goal, sorted(set(element_types)), config.model_dump(), weights.model_dump()])
     cached = _VIEWS.get(view_key)
     if cached is not None:
