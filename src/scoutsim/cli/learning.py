@@ -155,7 +155,10 @@ def evaluate_command(
     any_memory_rules: bool = options.any_memory_rules(),
     behaviour: str = options.behaviour(),
     features: str | None = typer.Option(
-        None, "--features", help="Run scout memories with these SCOUt-2 features instead of the memory's own."
+        None,
+        "--features",
+        help="Run scout memories with these SCOUt-2 features instead of their own (rules,ann), "
+        "or change theirs (-ann switches one off, +rules on).",
     ),
 ) -> None:
     """Run every controller on identical operations; print the four averages per
