@@ -13,7 +13,7 @@ from scoutsim.baselines import BaselineSettings, train_baseline
 from scoutsim.controllers import make_controller
 from scoutsim.errors import ScoutError
 from scoutsim.experiments.backends import SerialBackend
-from scoutsim.experiments.runner import RunContext, run_evaluate
+from scoutsim.experiments.runner import RunContext, run_evaluate, run_spec
 from scoutsim.experiments.specs import parse_spec
 from scoutsim.sim.observation import ACTIONS
 from scoutsim.store.workspace import Workspace
@@ -89,3 +89,83 @@ def test_baseline_cli_trains_and_evaluate_accepts_the_policy(tmp_path):
     assert len(json.loads(evaluated.stdout)) == 2
     bad = scout("baseline", "train", "--algo", "a2c", env=env)
     assert bad.returncode == 2 and "unknown algorithm" in bad.stderr
+
+
+def _baseline(**extra):
+    return parse_spec(
+        {
+            "kind": "baseline",
+            "name": "ppo",
+            "goal": "find-human",
+            "policy": "ppo-fh",
+            "templates": ["EASY", "MEDIUM"],
+            "timesteps": 128,
+            "envs": 2,
+            "max_steps": 30,
+            "replicates": 2,
+            **extra,
+        }
+    )
+
+
+def test_a_baseline_spec_trains_its_replicates_and_an_evaluation_runs_each_on_its_share(tmp_path):
+    workspace = Workspace(tmp_path / "ws.sqlite")
+    logs: list[str] = []
+    ctx = RunContext(workspace, SerialBackend(), tmp_path / "memories")
+    ctx.log = logs.append
+    record = run_spec(_baseline(), ctx)
+    first, second = tmp_path / "memories" / "ppo-fh.zip", tmp_path / "memories" / "ppo-fh-r2.zip"
+    assert sorted(record) == ["1", "2"] and first.is_file() and second.is_file()
+    assert first.read_bytes() != second.read_bytes()  # each replicate its own seed
+    stamps = (first.stat().st_mtime_ns, second.stat().st_mtime_ns)
+    assert workspace.experiment("ppo")["status"] == "done"
+    run_spec(_baseline(), ctx)  # served: nothing retrained
+    assert (first.stat().st_mtime_ns, second.stat().st_mtime_ns) == stamps and "served" in logs[-1]
+    second.unlink()  # a lost replicate is trained again, the other kept
+    run_spec(_baseline(), ctx)
+    assert second.is_file() and first.stat().st_mtime_ns == stamps[0]
+
+    def evaluation(name, controllers, replicates):
+        spec = parse_spec(
+            {
+                "kind": "evaluate",
+                "name": name,
+                "goal": "find-human",
+                "templates": ["EASY"],
+                "worlds": 4,
+                "per_world": 1,
+                "replicates": replicates,
+                "controllers": controllers,
+            }
+        )
+        return run_evaluate(spec, ctx)
+
+    rows = evaluation("both", [{"label": "PPO", "spec": "sb3", "policy": "ppo-fh"}], 2)
+    assert sorted((r["world_index"], r["replicate"]) for r in rows) == [(0, 1), (1, 2), (2, 1), (3, 2)]
+    alone = evaluation("first", [{"label": "PPO", "spec": f"sb3:{first}"}], 1)
+    kept = ("world_index", "goal_completion", "actions", "remaining_health")
+    ours = [{k: r[k] for k in kept} for r in rows if r["replicate"] == 1]
+    assert ours == [{k: r[k] for k in kept} for r in alone if r["world_index"] % 2 == 0]
+
+
+def test_an_evaluation_names_a_missing_policy_replicate(tmp_path):
+    ctx = RunContext(Workspace(tmp_path / "ws.sqlite"), SerialBackend(), tmp_path)
+    spec = parse_spec(
+        {
+            "kind": "evaluate",
+            "name": "e",
+            "goal": "find-human",
+            "templates": ["EASY"],
+            "worlds": 2,
+            "replicates": 2,
+            "controllers": [{"label": "PPO", "spec": "sb3", "policy": "nothing"}],
+        }
+    )
+    with pytest.raises(ScoutError, match=r"nothing\.zip' does not exist \(replicate 1 of 2; train it first"):
+        run_evaluate(spec, ctx)
+
+
+def test_a_baseline_on_an_unknown_template_is_refused(tmp_path):
+    ctx = RunContext(Workspace(tmp_path / "ws.sqlite"), SerialBackend(), tmp_path)
+    with pytest.raises(ScoutError, match="NOPE"):
+        run_spec(_baseline(templates=["EASY", "NOPE"], replicates=1), ctx)

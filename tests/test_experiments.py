@@ -272,3 +272,37 @@ def test_rows_reused_across_evaluations_equal_the_rows_run_afresh(tmp_path):
     assert fresh_ctx.rows.reused == 0
     assert reused == fresh
     assert [r["controller"] for r in reused[:3]] == ["R", "S-All", "S-NoDecibel"]
+
+
+def test_baseline_specs_validate_and_scale_with_their_policies():
+    from scoutsim.experiments.specs import BaselineSpec, replicate_name
+    from scoutsim.experiments.study import scaled
+
+    spec = resolve_spec("baseline-ppo-fh")
+    assert isinstance(spec, BaselineSpec) and spec.replicates == 5 and spec.step_reward_offset == 1.0
+    assert [name for _, name, _ in spec.replicate_policies()][:2] == ["ppo-fh", "ppo-fh-r2"]
+    assert replicate_name("runs/p.zip", 3) == "runs/p-r3.zip"
+    quick = scaled(spec, "quick")
+    assert isinstance(quick, BaselineSpec)
+    assert (quick.name, quick.policy, quick.replicates) == ("baseline-ppo-fh-quick", "ppo-fh-quick", 2)
+    assert quick.timesteps < spec.timesteps
+    evaluation = scaled(resolve_spec("scout2-experiment-1-find-human"), "quick")
+    ppo = next(c for c in evaluation.controllers if c.spec == "sb3")
+    assert ppo.policy == "ppo-fh-quick"
+    names = [s.name for s in study_specs("full", study="scout2")]
+    assert names.index("baseline-ppo-fh") < names.index("scout2-experiment-1-find-human")
+    with pytest.raises(ScoutError, match="a policy is run by spec"):
+        parse_spec({**_ppo_evaluation(), "controllers": [{"label": "P", "spec": "random", "policy": "p"}]})
+    with pytest.raises(ScoutError, match="sb3 needs a policy name"):
+        parse_spec({**_ppo_evaluation(), "controllers": [{"label": "P", "spec": "sb3"}]})
+    with pytest.raises(ScoutError, match="timesteps"):
+        parse_spec({"kind": "baseline", "name": "b", "goal": "find-human", "policy": "p", "timesteps": 0})
+
+
+def _ppo_evaluation():
+    return {"kind": "evaluate", "name": "e", "goal": "find-human", "templates": ["EASY"]}
+
+
+def test_an_evaluation_without_policies_keeps_its_identity():
+    spec = resolve_spec("experiment-1-find-human")
+    assert "policy" not in spec.identity()

@@ -4,13 +4,17 @@ it meets Random, the heuristics and SCOUt on identical operations.
 
 Training runs on the CPU with one torch thread; invalid actions are no-ops that
 earn nothing (the env's default), so the policy learns the mask from rewards.
+`template` may name several templates, comma-separated: parallel env i trains on
+template i modulo their number (so 6 envs over EASY, MEDIUM, HARD give two each).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from itertools import count
 from pathlib import Path
+from typing import Any
 
 from scoutsim.compose import defaults
 from scoutsim.errors import ScoutError
@@ -30,6 +34,8 @@ class BaselineSettings:
     envs: int = 4
     step_reward_offset: float = 0.0
     long_term_weight: float = 1.0
+    rules: Any = None
+    """The rule set the env runs (None: the thesis's)."""
 
 
 def train_baseline(
@@ -48,15 +54,20 @@ def train_baseline(
     from scoutsim.gym.env import ScoutEnv
 
     torch.set_num_threads(1)
+    templates = [t.strip() for t in settings.template.split(",") if t.strip()]
+    if not templates:
+        raise ScoutError("a baseline needs a template to train on")
+    made = count()
 
     def make_env():
         return ScoutEnv(
-            settings.template,
+            templates[next(made) % len(templates)],
             settings.goal,
             settings.sensors,
             max_steps=settings.max_steps,
             step_reward_offset=settings.step_reward_offset,
             long_term_weight=settings.long_term_weight,
+            rules=settings.rules,
         )
 
     env = make_vec_env(make_env, n_envs=settings.envs if settings.algo == "ppo" else 1, seed=settings.seed)

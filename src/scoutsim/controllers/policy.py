@@ -102,8 +102,10 @@ def load_sb3_policy(path: str | Path) -> Policy:
         return cached[1]
     try:
         import stable_baselines3
+        import torch
     except ImportError:
         raise ScoutError("sb3 policies need Stable-Baselines3: pip install 'scoutsim[rl]'") from None
+    torch.set_num_threads(1)  # one decision at a time: more threads only contend with the other workers
     model = None
     for algorithm in (stable_baselines3.PPO, stable_baselines3.DQN):
         try:

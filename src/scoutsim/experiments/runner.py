@@ -22,7 +22,7 @@ from scoutsim.experiments.backends import Backend
 from scoutsim.experiments.batch import OperationSpec, averages, configured, plan_operations
 from scoutsim.experiments.records import ResultRow
 from scoutsim.experiments.reuse import Known, RowCache
-from scoutsim.experiments.specs import EvaluateSpec, TrainSpec, TuneSpec, replicate_name
+from scoutsim.experiments.specs import AnySpec, BaselineSpec, EvaluateSpec, TrainSpec, TuneSpec, replicate_name
 from scoutsim.experiments.training import Tester
 from scoutsim.experiments.units import ControllerSpec, MemoryRef, WorkUnit, split
 from scoutsim.progress import ProgressReporter
@@ -50,6 +50,9 @@ class RunContext:
     def weights_path(self, name: str) -> Path:
         return _named_path(self.memories, name, ".weights.json")
 
+    def policy_path(self, name: str) -> Path:
+        return _named_path(self.memories, name, ".zip")
+
     def log(self, text: str) -> None:
         if self.progress is not None:
             self.progress.log(text)
@@ -63,7 +66,7 @@ class RunContext:
 
 
 def _named_path(folder: Path, name: str, suffix: str) -> Path:
-    if "/" in name or name.endswith(suffix) or name.endswith(".json"):
+    if "/" in name or name.endswith(suffix) or name.endswith(".json") or name.endswith(".zip"):
         return Path(name)
     return folder / f"{name}{suffix}"
 
@@ -93,9 +96,13 @@ def _templates_json(names: Iterable[str]) -> dict[str, dict[str, Any]]:
     return {name: data for name, data in found.items() if data is not None}
 
 
-def run_spec(spec: TrainSpec | EvaluateSpec | TuneSpec, ctx: RunContext) -> Any:
+def run_spec(spec: AnySpec, ctx: RunContext) -> Any:
     if isinstance(spec, TrainSpec):
         return run_train(spec, ctx)
+    if isinstance(spec, BaselineSpec):
+        from scoutsim.experiments.baseline_run import run_baseline
+
+        return run_baseline(spec, ctx)
     if isinstance(spec, EvaluateSpec):
         return run_evaluate(spec, ctx)
     if isinstance(spec, TuneSpec):
@@ -208,6 +215,10 @@ def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[Controll
                 inputs[f"memory:{name}"] = _memory_fingerprint(path)
         if entry.spec.startswith("sb3:"):
             inputs[f"policy:{entry.label}"] = _fingerprint(Path(entry.spec[4:]))
+        specs = {0: entry.spec}
+        if entry.policy is not None:
+            specs = policy_specs(entry.label, entry.policy, spec.replicates, ctx, inputs)
+            memories = [(k, None) for k in specs]
         if entry.weights:
             path = ctx.weights_path(entry.weights)
             weights = ScoutWeights.load(path).model_dump()
@@ -216,7 +227,7 @@ def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[Controll
             controllers.append(
                 ControllerSpec(
                     entry.label,
-                    entry.spec,
+                    specs.get(replicate, entry.spec),
                     memory=memory,
                     weights=weights,
                     sensors=entry.sensors,
@@ -227,6 +238,24 @@ def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[Controll
                 )
             )
     return controllers, inputs
+
+
+def policy_specs(label: str, policy: str, replicates: int, ctx: RunContext, inputs: dict[str, str]) -> dict[int, str]:
+    """The `sb3:PATH` spec of each replicate of the trained policy `policy` (by
+    replicate; 0 alone when there is one), with each file's fingerprint in `inputs`."""
+    found = {}
+    for k in range(1, replicates + 1):
+        name = replicate_name(policy, k)
+        path = ctx.policy_path(name)
+        if not path.is_file():
+            raise ScoutError(
+                f"controller {label!r}: policy {str(path)!r} does not exist "
+                + (f"(replicate {k} of {replicates}; " if replicates > 1 else "(")
+                + "train it first, e.g. with its baseline spec)"
+            )
+        inputs[f"policy:{name}"] = _fingerprint(path)
+        found[k if replicates > 1 else 0] = f"sb3:{path.resolve()}"
+    return found
 
 
 def memory_variant(path: Path, features: str | None = None) -> ScoutVariant:

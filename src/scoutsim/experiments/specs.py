@@ -1,6 +1,6 @@
 """Experiment specs: declarative TOML (or JSON) files validated by pydantic.
 
-Three kinds, told apart by `kind`:
+Four kinds, told apart by `kind`:
 
 - `train`: train a SCOUt memory (thesis 5.3) — goal, iterations, variation, the
   memory to write, optionally a memory to start from (additional training, 5.5.3).
@@ -8,9 +8,13 @@ Three kinds, told apart by `kind`:
   templates, worlds per template, operations per world, controllers (each with a
   label, a registry spec, and for SCOUt a memory and optional weights and sensors).
 - `tune`: GA weight tuning (thesis 4.2; SPEC) of a SCOUt memory's weights.
+- `baseline`: train a deep-RL policy (PPO or DQN, `scoutsim.baselines`) in
+  replicates, each its own seed, for evaluations to run as `spec = "sb3"` with
+  `policy = NAME` beside the other controllers.
 
-Memories and weights are named; a name resolves to `<memories>/<name>.scoutmem` or
-`<memories>/<name>.weights.json` in the run's memory folder, a path with a `/` or a
+Memories and weights are named; a name resolves to `<memories>/<name>.scoutmem`,
+`<memories>/<name>.weights.json` or (a policy) `<memories>/<name>.zip` in the run's
+memory folder, a path with a `/` or a
 suffix is used as it is.
 """
 
@@ -54,8 +58,9 @@ def replicate_name(memory: str, replicate: int) -> str:
     `memory` itself, replicate k is `<memory>-r<k>` (before a file suffix)."""
     if replicate <= 1:
         return memory
-    if memory.endswith(".scoutmem"):
-        return f"{memory.removesuffix('.scoutmem')}-r{replicate}.scoutmem"
+    for ending in (".scoutmem", ".zip"):
+        if memory.endswith(ending):
+            return f"{memory.removesuffix(ending)}-r{replicate}{ending}"
     return f"{memory}-r{replicate}"
 
 
@@ -156,8 +161,8 @@ class _Spec(BaseModel):
         if getattr(self, "features", "") is None:
             exclude.add("features")
         data = self.model_dump(exclude=exclude)
-        for entry in data.get("controllers", ()):  # SCOUt-2's fields, left out while unused
-            for key, unused in (("behaviour", ()), ("features", None)):
+        for entry in data.get("controllers", ()):  # SCOUt-2's and policies' fields, left out while unused
+            for key, unused in (("behaviour", ()), ("features", None), ("policy", None)):
                 if entry.get(key) == unused:
                     entry.pop(key)
         return json.dumps(data, sort_keys=True)
@@ -232,6 +237,17 @@ class ControllerEntry(BaseModel):
     sensors: SensorList | None = Field(None, description="Sensors for this controller only (sensor-set change)")
     behaviour: Behaviours = Field((), description="Behaviour rules for this controller (thesis 6.1.1)")
     features: Features = Field(None, description="For scout: run with these SCOUt-2 features, not the memory's")
+    policy: str | None = Field(
+        None, description="For sb3: the name of a policy a baseline spec trained (replicated like a memory)"
+    )
+
+    @model_validator(mode="after")
+    def _policy(self) -> ControllerEntry:
+        if self.policy is not None and self.spec != "sb3":
+            raise ValueError(f'controller {self.label!r}: a policy is run by spec = "sb3", not {self.spec!r}')
+        if self.spec == "sb3" and self.policy is None:
+            raise ValueError(f"controller {self.label!r}: sb3 needs a policy name, or a file as sb3:PATH")
+        return self
 
 
 class EvaluateSpec(_Spec):
@@ -289,11 +305,32 @@ class TuneSpec(_Spec):
     max_actions: int = Field(defaults.TUNE_MAX_ACTIONS, ge=1, description="Action cap of fitness operations")
 
 
-Spec = Annotated[TrainSpec | EvaluateSpec | TuneSpec, Field(discriminator="kind")]
-_ADAPTER: TypeAdapter[TrainSpec | EvaluateSpec | TuneSpec] = TypeAdapter(Spec)
+class BaselineSpec(_Spec):
+    kind: Literal["baseline"] = "baseline"
+    goal: GoalName
+    algo: Literal["ppo", "dqn"] = "ppo"
+    policy: str = Field(pattern=NAME, description="Name of the policy this training writes (<policy>.zip)")
+    timesteps: int = Field(200_000, ge=64, le=100_000_000, description="Environment steps of each replicate")
+    replicates: int = Field(REPLICATES, ge=1, le=MAX_REPLICATES, description="Training replicates, each its own seed")
+    envs: int = Field(6, ge=1, le=64, description="Parallel envs (PPO); env i trains on template i mod templates")
+    max_steps: int = Field(300, ge=1, description="Steps before an episode is truncated")
+    step_reward_offset: float = Field(0.0, description="Subtracted from every step's short-term reward")
+    long_term_weight: float = Field(1.0, ge=0, description="Weight of the long-term reward at the end")
+
+    def replicate_policies(self) -> list[tuple[int, str, int]]:
+        """(replicate, policy name, seed) of each replicate, named and seeded as a
+        training spec's memories are."""
+        return [
+            (k, replicate_name(self.policy, k), replicate_seed(self.seed, k)) for k in range(1, self.replicates + 1)
+        ]
 
 
-def parse_spec(data: dict[str, Any]) -> TrainSpec | EvaluateSpec | TuneSpec:
+AnySpec = TrainSpec | EvaluateSpec | TuneSpec | BaselineSpec
+Spec = Annotated[AnySpec, Field(discriminator="kind")]
+_ADAPTER: TypeAdapter[AnySpec] = TypeAdapter(Spec)
+
+
+def parse_spec(data: dict[str, Any]) -> AnySpec:
     try:
         return _ADAPTER.validate_python(data)
     except ValidationError as exc:
@@ -303,7 +340,7 @@ def parse_spec(data: dict[str, Any]) -> TrainSpec | EvaluateSpec | TuneSpec:
         raise ScoutError(f"invalid experiment spec:\n{details}") from None
 
 
-def load_spec(path: str | Path) -> TrainSpec | EvaluateSpec | TuneSpec:
+def load_spec(path: str | Path) -> AnySpec:
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -323,7 +360,7 @@ def builtin_specs() -> list[str]:
     return sorted(p.name[:-5] for p in resources.files("scoutsim.data.specs").iterdir() if p.name.endswith(".toml"))
 
 
-def resolve_spec(name_or_path: str) -> TrainSpec | EvaluateSpec | TuneSpec:
+def resolve_spec(name_or_path: str) -> AnySpec:
     """A shipped spec by name (`scout experiment list`) or a spec file."""
     if Path(name_or_path).is_file():
         return load_spec(name_or_path)

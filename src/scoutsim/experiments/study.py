@@ -23,10 +23,8 @@ from pathlib import Path
 from typing import Any
 
 from scoutsim.compose import defaults
-from scoutsim.experiments.specs import EvaluateSpec, TrainSpec, TuneSpec, resolve_spec
+from scoutsim.experiments.specs import AnySpec, BaselineSpec, EvaluateSpec, TrainSpec, resolve_spec
 from scoutsim.rules import THESIS_RULES, Rules
-
-AnySpec = TrainSpec | EvaluateSpec | TuneSpec
 
 
 @dataclass(frozen=True)
@@ -48,6 +46,8 @@ class Budget:
     explain_worlds: int = 20
     explain_per_world: int = 2
     """The budget of `scout explain`'s walk (per template, step and goal)."""
+    timesteps: int = 4096
+    """Environment steps of each deep-RL baseline replicate."""
 
 
 SCALES: dict[str, Budget | None] = {
@@ -150,6 +150,7 @@ def scaled(spec: AnySpec, scale: str, rules: Rules | None = None) -> AnySpec:
                 update={
                     "memory": c.memory + end if c.memory else None,
                     "weights": c.weights + end if c.weights else None,
+                    "policy": c.policy + end if c.policy else None,
                 }
             )
             for c in spec.controllers
@@ -159,6 +160,12 @@ def scaled(spec: AnySpec, scale: str, rules: Rules | None = None) -> AnySpec:
                 worlds=min(spec.worlds, budget.worlds),
                 per_world=min(spec.per_world, budget.per_world),
                 replicates=min(spec.replicates, budget.replicates),
+            )
+    elif isinstance(spec, BaselineSpec):
+        update["policy"] = spec.policy + end
+        if budget is not None:
+            update.update(
+                timesteps=min(spec.timesteps, budget.timesteps), replicates=min(spec.replicates, budget.replicates)
             )
     else:
         update.update(memory=spec.memory + end, output=spec.output + end)

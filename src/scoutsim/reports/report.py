@@ -171,6 +171,15 @@ def build_report(
         elif entry["kind"] == "tune":
             state = workspace.data(name).get("ga")
             _tuning(report, name, heading, how, GAState.from_dict(state).history if state else ())
+        elif entry["kind"] == "baseline":
+            policies = workspace.data(name).get("policies", {})
+            table = [
+                {"replicate": int(k), "policy": Path(v["policy"]).name, "seconds": v["seconds"]}
+                for k, v in policies.items()
+            ]
+            table.sort(key=lambda r: r["replicate"])
+            columns = ("replicate", "policy", "seconds")
+            report.add(heading + _html_table(table, columns), _markdown(table, columns))
     for end in suffixes:
         _variations(report, end)
     atomic_write_text(out / "tables.md", "\n".join(report.markdown))
@@ -197,6 +206,12 @@ def how_made(kind: str, spec: Mapping[str, Any]) -> str:
         text = (
             f"{spec.get('iterations')} training iterations, {replicates} replicate(s); iteration tests of "
             f"{spec.get('test_operations')} operations per template, shared among the replicates; seed {spec.get('seed')}"
+        )
+    elif kind == "baseline":
+        text = (
+            f"{str(spec.get('algo', 'ppo')).upper()}: {replicates} replicate(s) of {spec.get('timesteps')} steps on "
+            f"{', '.join(spec.get('templates', ()))}, step reward offset {spec.get('step_reward_offset')}, "
+            f"long-term weight {spec.get('long_term_weight')}; seed {spec.get('seed')}"
         )
     else:
         text = (

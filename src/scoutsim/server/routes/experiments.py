@@ -59,6 +59,8 @@ def get_experiment(name: str, workspace: WorkspaceDep) -> Response:
         reply["curves"] = data.get("curves", [])
     elif entry["kind"] == "tune":
         reply["ga"] = data.get("ga", {})
+    elif entry["kind"] == "baseline":
+        reply["policies"] = data.get("policies", {})
     return json_response(reply)
 
 
