@@ -1,8 +1,14 @@
 """Kernel speed: worlds built per second per template, and random-controller actions
 per second (state computation included), single process.
 
-Prints a table and, as its last line, one JSON object with the same figures.
-Usage: python3 benchmarks/kernel.py [--worlds N] [--operations N] [--repeats R]
+With --sizes, also square random-template worlds of those sides (`scout template
+random`): ms per world build, and µs per random action over whole operations (the
+first operation on each world, which builds its tables, included) — the figure the
+incremental state statistics keep flat as the world grows.
+
+Prints a table and, as its last line, one JSON object with the same figures
+(`us_per_action` and `ms_per_build` keyed by size when --sizes is given).
+Usage: python3 benchmarks/kernel.py [--worlds N] [--operations N] [--repeats R] [--sizes 12,64,256]
 """
 
 from __future__ import annotations
@@ -38,7 +44,14 @@ def main() -> None:
     parser.add_argument("--worlds", type=int, default=500, help="worlds built per template and repeat")
     parser.add_argument("--operations", type=int, default=300, help="random operations per template and repeat")
     parser.add_argument("--repeats", type=int, default=5, help="repeats; the fastest is reported")
+    parser.add_argument("--sizes", default="", help="comma-separated world sides to measure (random templates)")
     args = parser.parse_args()
+    sizes = [int(x) for x in args.sizes.split(",") if x.strip()] if args.sizes else []
+    from scoutsim.world.template import MAX_SIDE
+
+    too_big = [side for side in sizes if not 1 <= side <= MAX_SIDE]
+    if too_big:
+        parser.error(f"--sizes: sides must be 1-{MAX_SIDE} (got {too_big})")
 
     agent = default_agent()
     figures: dict[str, dict[str, float]] = {}
@@ -79,7 +92,40 @@ def main() -> None:
             f"{f['actions_per_s']:>12.0f}{f['us_per_action']:>11.2f}"
         )
     print("(us/action covers a whole random operation: simulation set-up, valid actions, state, step, rewards)")
-    print(json.dumps({"benchmark": "kernel", "templates": figures}))
+    result: dict[str, object] = {"benchmark": "kernel", "templates": figures}
+    if sizes:
+        by_size = {side: size_figures(side, agent, args.operations, args.repeats) for side in sizes}
+        print(f"{'side':>6}{'cells':>10}{'ms/build':>10}{'us/action':>11}{'actions':>9}")
+        for side, f in by_size.items():
+            print(f"{side:>6}{side * side:>10}{f['ms_per_build']:>10.1f}{f['us_per_action']:>11.2f}{f['actions']:>9}")
+        print("(random template of each side, seed 1; whole random operations on one world, its table build included)")
+        result["us_per_action"] = {str(side): f["us_per_action"] for side, f in by_size.items()}
+        result["ms_per_build"] = {str(side): f["ms_per_build"] for side, f in by_size.items()}
+    print(json.dumps(result))
+
+
+def size_figures(side: int, agent, operations: int, repeats: int) -> dict[str, float]:
+    """ms per world build and µs per action of whole random operations on a square
+    random-template world of `side` cells a side."""
+    from scoutsim.world.random_template import random_template
+
+    template = random_template(f"random-{side}", side, side, seed=1)
+    build_seconds, _ = best_of(repeats, lambda: (build_world(template, 1), 1)[1])
+
+    def operate() -> int:
+        world = build_world(template, 1)  # a fresh world: its tables are built in the timing
+        actions = 0
+        for index in range(operations):
+            goal = get_goal("find-human" if index % 2 == 0 else "map-water")
+            actions += run_operation(Simulation(world, agent, goal, seed=index), make_controller("random")).end.actions
+        return actions
+
+    operate()
+    start = time.perf_counter()
+    actions = operate()
+    seconds = time.perf_counter() - start
+    build = build_seconds  # the fresh world built inside operate() is not charged to the actions
+    return {"ms_per_build": build * 1e3, "us_per_action": (seconds - build) / actions * 1e6, "actions": actions}
 
 
 if __name__ == "__main__":

@@ -13,14 +13,16 @@ from scoutsim.world import build_world, load_builtin_template
 from scoutsim.world.template import MAX_SIDE
 
 
-def scout(*args: str, cwd=None, env=None) -> subprocess.CompletedProcess:
+def scout(*args: str, cwd=None, env=None, timeout: float = 120) -> subprocess.CompletedProcess:
+    """Run the CLI; `timeout` only guards against a hang (a long command on a busy
+    machine gets more)."""
     return subprocess.run(
         [sys.executable, "-m", "scoutsim.cli", *args],
         capture_output=True,
         text=True,
         cwd=cwd,
         env={**os.environ, **(env or {})},
-        timeout=120,
+        timeout=timeout,
     )
 
 

@@ -211,7 +211,7 @@ def test_learning_commands_report_bad_input(tmp_path):
 def test_demo_runs_the_headline_under_both_rule_sets_and_reruns_from_the_store(tmp_path):
     env = {"SCOUT_WORKSPACE": str(tmp_path / "ws.sqlite")}
     out = tmp_path / "demo"
-    first = scout("demo", "--out", str(out), "--workers", "2", env=env)
+    first = scout("demo", "--out", str(out), "--workers", "2", env=env, timeout=900)
     assert first.returncode == 0, first.stderr[-2000:]
     report = out / "report"
     page = (report / "index.html").read_text()

@@ -15,8 +15,8 @@ QUADRANTS = ("north", "south", "west", "east")
 MOVES = QUADRANTS
 """A move and the quadrant of the same name always refer to the same side (SPEC)."""
 STEP = {"north": (-1, 0), "south": (1, 0), "west": (0, -1), "east": (0, 1)}
-PROJECTION_CACHE_BYTES = 32 * 2**20
-"""Per-geometry budget for cached projection matrices; past it the cache restarts."""
+DISC_CACHE_POSITIONS = 65_536
+"""Positions whose clipped sensor discs a geometry keeps; past it the cache restarts."""
 
 
 def disc_radius_cells(range_ft: float, scale: float) -> float:
@@ -38,8 +38,9 @@ class GridGeometry:
         self._rows = rows
         self._cols = cols
         self.neighbours = self._neighbour_table()
-        self._projections: dict[int, np.ndarray] = {}
         self._discs: dict[int, list[np.ndarray]] = {}
+        self._offsets = [_disc_offsets(radius) for radius in radii]
+        self._packed: tuple[np.ndarray, np.ndarray] | None = None
         self._lookups: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         reciprocal = np.full(self.cells + 1, np.nan)
         reciprocal[1:] = 1.0 / np.arange(1, self.cells + 1)
@@ -74,31 +75,15 @@ class GridGeometry:
         d2 = (self._rows - r) ** 2 + (self._cols - c) ** 2
         return d2 <= radius * radius + 1e-9
 
-    def projection(self, index: int) -> np.ndarray:
-        """(cells + 1, 8 + elements) matrix for the agent at `index`.
-
-        Columns 0-3: the quadrant masks (a product with the known-cell indicator gives
-        known counts, with the known values gives sums); columns 4-7: the masks
-        divided by the quadrant's size (giving percentKnown directly; an empty cone
-        reads the constant 1 kept in the sentinel row); then, per element, its
-        sensor's disc divided by the disc's size (giving percentKnownInSensorRange).
-        """
-        cached = self._projections.get(index)
-        if cached is None:
-            columns = 8 + self.elements
-            if (len(self._projections) + 1) * (self.cells + 1) * columns * 8 > PROJECTION_CACHE_BYTES:
-                self._projections.clear()
-            cached = np.zeros((self.cells + 1, columns))
-            masks = self.quadrant_masks(index).T.astype(float)
-            sizes = masks.sum(axis=0)
-            cached[:-1, :4] = masks
-            cached[:-1, 4:8] = masks / np.maximum(sizes, 1.0)
-            cached[-1, 4:8] = sizes == 0
-            for e, radius in enumerate(self.radii):
-                disc = self.disc_mask(index, radius)
-                cached[:-1, 8 + e] = disc / disc.sum()
-            self._projections[index] = cached
-        return cached
+    def disc_offsets(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every element's disc as (2, total) int64 (row, col) offsets and the
+        (elements + 1,) start of each element's run in them."""
+        if self._packed is None:
+            rows = np.concatenate([dr for dr, _ in self._offsets]).astype(np.int64)
+            cols = np.concatenate([dc for _, dc in self._offsets]).astype(np.int64)
+            starts = np.concatenate(([0], np.cumsum([dr.size for dr, _ in self._offsets]))).astype(np.int64)
+            self._packed = (np.ascontiguousarray(np.stack([rows, cols])), starts)
+        return self._packed
 
     def lookups(self, index: int) -> tuple[np.ndarray, np.ndarray]:
         """Flat indices, in an (elements, cells + 1) array, of each element's value at
@@ -111,12 +96,28 @@ class GridGeometry:
         return cached
 
     def disc_indices(self, index: int, element: int) -> np.ndarray:
-        """Cells (flat) in element `element`'s sensor disc around `index`."""
+        """Cells (flat, ascending) in element `element`'s sensor disc around `index`:
+        the disc's offsets clipped to the grid, in time proportional to the disc."""
         cached = self._discs.get(index)
         if cached is None:
-            cached = [np.flatnonzero(self.disc_mask(index, radius)) for radius in self.radii]
+            if len(self._discs) >= DISC_CACHE_POSITIONS:
+                self._discs.clear()
+            r, c = divmod(index, self.width)
+            cached = []
+            for dr, dc in self._offsets:
+                rows, cols = dr + r, dc + c
+                inside = (rows >= 0) & (rows < self.height) & (cols >= 0) & (cols < self.width)
+                cached.append(rows[inside] * self.width + cols[inside])
             self._discs[index] = cached
         return cached[element]
+
+
+def _disc_offsets(radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """(row, col) offsets of the disc of `radius` cells, in row-major order."""
+    reach = int(np.floor(radius + 1e-9))
+    dr, dc = np.mgrid[-reach : reach + 1, -reach : reach + 1]
+    inside = dr * dr + dc * dc <= radius * radius + 1e-9
+    return dr[inside], dc[inside]
 
 
 @lru_cache(maxsize=8)

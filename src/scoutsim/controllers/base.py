@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Protocol, runtime_checkable
 import numpy as np
 
 from scoutsim.agent.state import AgentState
+from scoutsim.errors import ScoutError
 from scoutsim.registry import Registry
 from scoutsim.rules import THESIS_RULES, Rules
 
@@ -119,6 +120,9 @@ def behind_rules(controller: Controller, names: Sequence[str], context: Controll
     from scoutsim.controllers.behaviour import BehaviourLayer, Body
 
     if context.scale is None:
-        raise ValueError("behaviour rules need the map's scale in the controller context")
+        raise ScoutError(
+            f"behaviour rules ({', '.join(names)}) need the map's scale: give ControllerContext(scale=...) "
+            "(the world's feet per cell), or run the controller through scout run / scout evaluate"
+        )
     agent = context.agent if context.agent is not None else default_agent()
     return BehaviourLayer(controller, names, Body(agent, float(context.scale), context.rules.on("A3")))

@@ -49,12 +49,13 @@ class FindHuman(Goal):
     anomaly = "Human"
 
     def attach(self, sim: Simulation) -> None:
-        mask = sim.world.anomaly_mask(self.anomaly)
+        world = sim.world
+        mask = world.cached(("anomaly", self.anomaly), lambda: world.anomaly_mask(self.anomaly))
         if not mask.any():
             raise ScoutError(
                 f"goal {self.name!r} needs a {self.anomaly} anomaly, and world {sim.world.name!r} has none"
             )
-        self._near = (mask | neighbours8(mask)).ravel().tolist()
+        self._near = world.cached(("near", self.anomaly), lambda: (mask | neighbours8(mask)).ravel().tolist())
 
     def completion(self, sim: Simulation) -> float:
         return 1.0 if self._near[sim.position] else 0.0

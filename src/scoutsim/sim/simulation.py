@@ -6,8 +6,9 @@ same controller decisions, the same events.
 
 Fast path: the world is static, so every move's destination, energy cost, failure
 and fall damage, and every cell's durability damage, are computed once per
-simulation with numpy; a step is then table look-ups plus one small matrix product
-for the state (see GridGeometry.projection).
+simulation with numpy; a step is then table look-ups, and the state's quadrant
+statistics come from running totals a scan and a move update in time independent
+of the world's size (`scoutsim.agent.tally`).
 """
 
 from __future__ import annotations
@@ -19,13 +20,14 @@ import numpy as np
 from scoutsim.agent.body import AgentSpec
 from scoutsim.agent.geometry import MOVES, disc_radius_cells, grid_geometry
 from scoutsim.agent.state import AgentState
+from scoutsim.agent.tally import ConeTally, read_state
 from scoutsim.errors import ScoutError
 from scoutsim.rules import THESIS_RULES, Rules
 from scoutsim.sim import rules2018
 from scoutsim.sim.events import Event, LongTermEvent
 from scoutsim.sim.goals import Goal
 from scoutsim.sim.rewards import RewardConfig, long_term_reward, propagate
-from scoutsim.sim.start import SeedLike, draw_start, operation_streams
+from scoutsim.sim.start import SeedLike, draw_start, operation_streams, start_candidates
 from scoutsim.world.world import World
 
 
@@ -98,9 +100,22 @@ class Simulation:
         )
         self._n = len(sensors)
         self._width = width
-        self._prepare_moves()
-        self._prepare_damage()
-        self._options: dict[int, tuple] = {}
+        key = ("simulation", agent.model_dump_json(), tuple(sorted(self._switches)))
+        tables = world.cached(key, self._static_tables)
+        (self._truth, self._move_dest, self._move_cost, self._move_fails, self._fall_damage, self._move_cells) = tables[
+            :6
+        ]
+        self._cell_damage, self.hazard_cells, self._shallow_rate, self._lethal, self._options = tables[6:]
+
+    def _static_tables(self) -> tuple:
+        """What depends only on the world, the agent and the rule switches: the true
+        layers, every move's destination, cost, failure and fall damage, every cell's
+        durability damage; kept with the world (`World.cached`), so a new operation on
+        the same world builds none of it."""
+        truth = np.full((self._n, self.cells + 1), np.nan)
+        for e, element in enumerate(self.element_types):
+            truth[e, : self.cells] = self.world.layers[element].ravel()
+        return (truth, *self._prepare_moves(), *self._prepare_damage(), {})
 
     def _options_at(self, index: int) -> tuple:
         """Actions possible at a cell ignoring energy, their costs, and the largest
@@ -115,7 +130,7 @@ class Simulation:
         self._options[index] = entry
         return entry
 
-    def _prepare_moves(self) -> None:
+    def _prepare_moves(self) -> tuple:
         world, mobility = self.world, self.agent.mobility
         height, width, scale = world.height, world.width, world.scale
         elevation = world.layers.get("Elevation", np.zeros((height, width)))
@@ -135,30 +150,31 @@ class Simulation:
             np.abs(slope) * distance_ft * mobility.fall_damage_factor * (1.0 - mobility.movement_damage_resistance),
             0.0,
         )
-        self._move_dest = dest.tolist()
-        self._move_cost = cost.tolist()
-        self._move_fails = fails.tolist()
-        self._fall_damage = fall.tolist()
-        self._move_cells = (distance_ft / scale).tolist()
+        return dest.tolist(), cost.tolist(), fails.tolist(), fall.tolist(), (distance_ft / scale).tolist()
 
-    def _prepare_damage(self) -> None:
+    def _prepare_damage(self) -> tuple:
         damage = np.zeros(self.cells)
         for durability in self.agent.durabilities:
             layer = self.world.layers.get(durability.element_type)
             if layer is None or (self._a3 and durability.element_type == "Water Depth"):
                 continue
             damage += durability.damages(layer.ravel())
-        self._cell_damage = damage.tolist()
+        shallow_rate, lethal = None, None
         if self._a3:  # water damage by the time spent in it instead
             depth = self.world.layers.get("Water Depth", np.zeros((self.world.height, self.world.width))).ravel()
-            rate, lethal = rules2018.shallow_water_rates(depth)
-            self._shallow_rate, self._lethal = rate.tolist(), lethal.tolist()
-        self.hazard_cells = damage > 0
+            rate, is_lethal = rules2018.shallow_water_rates(depth)
+            shallow_rate, lethal = rate.tolist(), is_lethal.tolist()
+        hazard_cells = damage > 0
         if "Water Depth" in self.world.layers:
-            self.hazard_cells |= self.world.layers["Water Depth"].ravel() > 0
+            hazard_cells |= self.world.layers["Water Depth"].ravel() > 0
+        return damage.tolist(), hazard_cells, shallow_rate, lethal
 
     def _draw_start(self) -> tuple[int, int]:
-        return draw_start(self.world, self.hazard_cells, self._cell_damage, self._start_rng, self._switches)
+        key = ("start", self.agent.model_dump_json(), "W7" in self._switches)
+        candidates = self.world.cached(
+            key, lambda: start_candidates(self.world, self.hazard_cells, self._cell_damage, "W7" in self._switches)
+        )
+        return draw_start(self.world, candidates, self._start_rng)
 
     # ---------- operation ----------
 
@@ -173,9 +189,10 @@ class Simulation:
         self.health = float(self.agent.health)
         self.energy = float(self.agent.energy)
         n = len(self.element_types)
-        # rows 0..n-1: 1.0 where known; rows n..2n-1: known values, 0.0 where unknown
-        self._known_values = np.zeros((2 * n, self.cells + 1))
-        self._known_values[:n, self.cells] = 1.0  # read by the projection's empty-cone entries
+        tally = getattr(self, "_tally", None)
+        if tally is None:
+            self._tally = tally = ConeTally(self.world.height, self.world.width, n)
+        tally.reset(self.position)
         self._internal = np.full((n, self.cells + 1), np.nan)
         self._known_count = [0] * n
         self._visited = bytearray(self.cells)
@@ -235,20 +252,16 @@ class Simulation:
     def _compute_state(self) -> AgentState:
         position = self.position
         geometry = self.geometry
-        n = self._n
-        here_index, neighbour_index = geometry.lookups(position)
-        totals = self._known_values @ geometry.projection(position)
-        counts = totals[:n, :4]
         internal = self._internal
-        here = internal.take(here_index)
-        average = totals[n:, :4] * geometry.reciprocal.take(counts.astype(np.intp)) - here
-        neighbours = internal.take(neighbour_index)
-        in_range, known, immediate = totals[:n, 8:].diagonal(), totals[:n, 4:8], neighbours - here
+        self._tally.move(position)
+        r, c = divmod(position, self._width)
+        in_range, known, average, immediate, neighbours = read_state(
+            self._tally, internal, r, c, geometry.neighbours[position], geometry.disc_offsets()
+        )
         if self._state_switches:
             in_range, known, average, immediate, neighbours = rules2018.transform_state(
-                ~np.isnan(here[:, 0]), in_range, known, average, immediate, neighbours, self._state_switches
+                ~np.isnan(internal[:, position]), in_range, known, average, immediate, neighbours, self._state_switches
             )
-        r, c = divmod(position, self._width)
         return AgentState(
             r,
             c,
@@ -340,14 +353,13 @@ class Simulation:
         """Copy the true values of the sensor's disc into the internal map; return the
         share of scanned cells that were unknown before."""
         indices = self.geometry.disc_indices(position, slot)
-        known_row = self._known_values[slot]
         scanned = indices.size
-        newly = scanned - int(known_row[indices].sum())
+        fresh = indices[np.isnan(self._internal[slot, indices])]
+        newly = fresh.size
         if newly:
-            values = self._truth[slot, indices]
-            known_row[indices] = 1.0
-            self._known_values[self._n + slot, indices] = values
-            self._internal[slot, indices] = values
+            values = self._truth[slot, fresh]
+            self._internal[slot, fresh] = values
+            self._tally.add(slot, fresh, values)
             self._known_count[slot] += newly
         return newly / scanned
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Collection, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -32,31 +32,38 @@ def operation_streams(seed: SeedLike) -> tuple[np.random.Generator, np.random.Ge
 
 
 def draw_start(
-    world: World,
-    hazard_cells: np.ndarray,
-    cell_damage: Sequence[float],
-    rng: np.random.Generator,
-    switches: Collection[str] = (),
+    world: World, candidates: tuple[np.ndarray | None, list[np.ndarray]], rng: np.random.Generator
 ) -> tuple[int, int]:
     """SPEC: a random cell with no hazard and no anomaly within 3 cells; if the
     world has none, the clearance and then the hazard rule are dropped. Under W7
-    (scout-2018) the row and column are drawn by A1 and water up to 0.25 ft is allowed."""
-    anomaly = world.anomaly_mask()
-    near = np.zeros_like(anomaly)
-    rows = np.arange(world.height)[:, None]
-    cols = np.arange(world.width)[None, :]
-    for r, c in zip(*np.nonzero(anomaly)):
-        near |= np.maximum(np.abs(rows - r), np.abs(cols - c)) <= START_CLEARANCE_CELLS
-    safe = ~hazard_cells.reshape(world.height, world.width)
-    if "W7" in switches:
-        shallow = world.layers.get("Water Depth", np.zeros((world.height, world.width))) <= 0.25
-        harmless = (np.asarray(cell_damage) == 0).reshape(world.height, world.width)
-        drawn = rules2018.draw_start_2018(world.height, world.width, harmless & shallow & ~near, rng)
+    (scout-2018) the row and column are drawn by A1 and water up to 0.25 ft is allowed.
+    `candidates`: the world's `start_candidates`."""
+    harmless, preferred = candidates
+    if harmless is not None:
+        drawn = rules2018.draw_start_2018(world.height, world.width, harmless, rng)
         if drawn is not None:
             return drawn
-    for candidates in (safe & ~near, safe & ~anomaly, ~anomaly):
-        flat = np.flatnonzero(candidates)
+    for flat in preferred:
         if flat.size:
             index = int(flat[int(rng.random() * flat.size)])
             return divmod(index, world.width)
     raise ScoutError(f"world {world.name!r} has no cell an agent can start on")
+
+
+def start_candidates(
+    world: World, hazard_cells: np.ndarray, cell_damage: Sequence[float], w7: bool
+) -> tuple[np.ndarray | None, list[np.ndarray]]:
+    """The start cells of a world, in order of preference: no
+    hazard and no anomaly within the clearance, then no hazard and no anomaly, then
+    no anomaly; and under W7 the 2018 software's harmless cells."""
+    anomaly = world.anomaly_mask()
+    near = np.zeros_like(anomaly)
+    reach = START_CLEARANCE_CELLS
+    for r, c in zip(*np.nonzero(anomaly)):
+        near[max(0, r - reach) : r + reach + 1, max(0, c - reach) : c + reach + 1] = True
+    safe = ~hazard_cells.reshape(world.height, world.width)
+    harmless = None
+    if w7:
+        shallow = world.layers.get("Water Depth", np.zeros((world.height, world.width))) <= 0.25
+        harmless = (np.asarray(cell_damage) == 0).reshape(world.height, world.width) & shallow & ~near
+    return harmless, [np.flatnonzero(mask) for mask in (safe & ~near, safe & ~anomaly, ~anomaly)]

@@ -105,7 +105,7 @@ def centroid_matrix(memory: Memory) -> np.ndarray:
     head = np.column_stack(
         [memory.weight, memory.goal, memory.health, memory.energy, memory.action, memory.short, memory.long]
     ).astype(float)
-    return np.concatenate([head, block.reshape(m, -1)], axis=1)
+    return np.concatenate([head, block.reshape(m, v * CENTROID_ELEMENT_COLUMNS)], axis=1)
 
 
 def centroid_memory(

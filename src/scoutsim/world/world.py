@@ -8,6 +8,7 @@ shortest round-trip form, so a world file is byte-identical for the same world.
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -43,6 +44,20 @@ class World:
     seed: int | None = None
     rules: Rules = field(default_factory=lambda: THESIS_RULES)
     """The rule set the world was built under (its world switches, W1–W7, shaped it)."""
+
+    def cached(self, key: Any, build: Callable[[], Any]) -> Any:
+        """A value derived from this world (a simulation's static tables), built on
+        first use and kept with the world; a world is not changed once operations
+        run on it. The cache is not pickled or compared."""
+        cache = self.__dict__.setdefault("_derived", {})
+        if key not in cache:
+            cache[key] = build()
+        return cache[key]
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state.pop("_derived", None)
+        return state
 
     def layer(self, element: str) -> np.ndarray:
         try:

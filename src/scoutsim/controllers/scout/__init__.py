@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from scoutsim.compose import defaults
 from scoutsim.controllers.base import Controller, ControllerContext, register_controller
 from scoutsim.controllers.scout.controller import ScoutController
 from scoutsim.controllers.scout.kernel import PreparedMemory
@@ -90,7 +91,7 @@ def _make_scout(argument: str | None, context: ControllerContext) -> Controller:
             memory_path,
             memory_file.load,
             context.goal,
-            element_types_of(context.sensors),
+            element_types_of(context.sensors or defaults.SENSORS),  # no sensors named: the default agent's
             weights,
             variant,
             context.rules,
