@@ -70,7 +70,7 @@ class LegacySimulation(Simulation):
         here_index, neighbour_index = geometry.lookups(position)
         totals = self._known_values @ projection(geometry, position)
         counts = totals[:n, :4]
-        internal = self._internal
+        internal = np.where(self._known, self._truth, np.nan)
         here = internal.take(here_index)
         average = totals[n:, :4] * geometry.reciprocal.take(counts.astype(np.intp)) - here
         neighbours = internal.take(neighbour_index)

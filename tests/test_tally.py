@@ -158,3 +158,29 @@ def test_scout_2018_state_switches_equal_the_pre_tally_kernel():
     rules = Rules.parse("scout-2018")
     assert _compare("random", operations=100, rules=rules) == 300
     assert _lockstep("heuristic", rules, operations=100) == 300
+
+
+def test_pooled_buffers_come_back_clean():
+    """A simulation's tally buffers return to a pool when it is dropped; the next
+    operation on the same grid gets them cleared and plays as on fresh ones."""
+    import gc
+
+    from scoutsim.agent import tally
+
+    world = build_world(load_builtin_template("MEDIUM"), 4)
+    agent = default_agent()
+
+    def play(seed):
+        sim = Simulation(world, agent, get_goal("map-water"), seed=seed)
+        return _events(run_operation(sim, make_controller("random"))), sim.known_mask().sum()
+
+    tally._POOL.clear()
+    fresh = play(2)
+    gc.collect()
+    key = (world.height, world.width, len(agent.sensors))
+    assert len(tally._POOL[key]) == 1  # the dropped simulation's buffers, back in the pool
+    trees, known = tally._POOL[key][0]
+    assert not trees.any() and not known.any()
+    play(5)  # reuses them, knows other cells, and returns them
+    gc.collect()
+    assert play(2) == fresh and fresh[1] > 0

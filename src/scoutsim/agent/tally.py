@@ -25,6 +25,8 @@ taking away the same rays leaves no drift over long operations. Counts are exact
 
 from __future__ import annotations
 
+import weakref
+
 import numba
 import numpy as np
 
@@ -199,24 +201,52 @@ def _lines(height: int, width: int) -> tuple[np.ndarray, ...]:
     return tuple(np.ascontiguousarray(x, dtype=np.int64) for x in (offsets[0], u_low, u_len, offsets[1], v_low, v_len))
 
 
+POOLED_BUFFERS = 4
+"""Cleared buffers (trees and known-cell flags) kept per grid shape for the next
+tally, so a new operation on a big world zeroes nothing proportional to its area."""
+_POOL: dict[tuple[int, int, int], list[tuple[np.ndarray, np.ndarray]]] = {}
+
+
+def _release(key: tuple[int, int, int], buffers: tuple[np.ndarray, np.ndarray], added: list, layout) -> None:
+    """Clear what a tally touched and keep its buffers for the next one."""
+    trees, known = buffers
+    _clear(trees, known, added, key[1], key[0], layout)
+    free = _POOL.setdefault(key, [])
+    if len(free) < POOLED_BUFFERS:
+        free.append(buffers)
+
+
+def _clear(trees: np.ndarray, known: np.ndarray, added: list, width: int, height: int, layout) -> None:
+    for element, cells in added:
+        _clear_cells(trees, element, cells, width, height, layout)
+        known[element, cells] = False
+    added.clear()
+
+
 class ConeTally:
     """The quadrant totals (known count and known-value sum per element and
-    quadrant, the agent's own cell included) at the agent's position."""
+    quadrant, the agent's own cell included) at the agent's position, and which
+    cells are known (`known`, (elements, cells + 1), the last column off the grid)."""
 
     def __init__(self, height: int, width: int, elements: int) -> None:
         self.height, self.width, self.elements = height, width, elements
         self.layout = _lines(height, width)
-        self.trees = np.zeros((elements, 4, height * width))
+        key = (height, width, elements)
+        free = _POOL.get(key)
+        if free:
+            self.trees, self.known = free.pop()
+        else:
+            self.trees = np.zeros((elements, 4, height * width))
+            self.known = np.zeros((elements, height * width + 1), dtype=bool)
         self.totals = np.zeros((elements, 4, 2))
         self.compensation = np.zeros((elements, 4))
         self._added: list[tuple[int, np.ndarray]] = []
         self.u = self.v = 0
+        weakref.finalize(self, _release, key, (self.trees, self.known), self._added, self.layout)
 
     def reset(self, position: int) -> None:
         """Forget every known cell; put the agent at `position`."""
-        for element, cells in self._added:
-            _clear_cells(self.trees, element, cells, self.width, self.height, self.layout)
-        self._added.clear()
+        _clear(self.trees, self.known, self._added, self.width, self.height, self.layout)
         self.totals[:] = 0.0
         self.compensation[:] = 0.0
         self.u, self.v = self._rotated(position)
@@ -230,6 +260,7 @@ class ConeTally:
         if cells.size:
             cells = np.ascontiguousarray(cells, dtype=np.int64)
             self._added.append((element, cells))
+            self.known[element, cells] = True
             _add_cells(
                 self.trees,
                 self.totals,
@@ -271,7 +302,7 @@ def _wedge(depth: int, left: int, right: int) -> int:
 
 
 @numba.njit(cache=True)
-def _read_state(internal, totals, compensation, row, col, height, width, neighbours, offsets, starts, out):
+def _read_state(known_cells, truth, totals, compensation, row, col, height, width, neighbours, offsets, starts, out):
     """The state's arrays at (row, col) into `out` = (in_range, known, average,
     immediate, neighbour values): every statistic from the running totals, the
     agent's own cell taken out of the cones, each disc read cell by cell. Known
@@ -284,9 +315,9 @@ def _read_state(internal, totals, compensation, row, col, height, width, neighbo
         _wedge(col, row, height - 1 - row),
         _wedge(width - 1 - col, row, height - 1 - row),
     )
-    for e in range(internal.shape[0]):
-        here = internal[e, position]
-        here_known = not np.isnan(here)
+    for e in range(truth.shape[0]):
+        here_known = known_cells[e, position]
+        here = truth[e, position] if here_known else np.nan
         for q in range(4):
             count = totals[e, q, 0]
             total = totals[e, q, 1] + compensation[e, q]
@@ -296,7 +327,8 @@ def _read_state(internal, totals, compensation, row, col, height, width, neighbo
             n = int(count)
             known[e, q] = n / sizes[q] if sizes[q] > 0 else 1.0  # an empty cone reads as known
             average[e, q] = total * (1.0 / n) - here if n > 0 else np.nan
-            values[e, q] = internal[e, neighbours[q]]
+            cell = neighbours[q]
+            values[e, q] = truth[e, cell] if known_cells[e, cell] else np.nan
             immediate[e, q] = values[e, q] - here
         seen = 0
         inside = 0
@@ -305,19 +337,23 @@ def _read_state(internal, totals, compensation, row, col, height, width, neighbo
             c = col + offsets[1, k]
             if 0 <= r < height and 0 <= c < width:
                 inside += 1
-                if not np.isnan(internal[e, r * width + c]):
+                if known_cells[e, r * width + c]:
                     seen += 1
         in_range[e] = seen / inside
 
 
-def read_state(tally: ConeTally, internal: np.ndarray, row: int, col: int, neighbours: np.ndarray, discs) -> tuple:
-    """(in_range, percent_known, average, immediate, neighbour values) at (row, col);
-    `discs`: the geometry's `disc_offsets()`."""
-    n = internal.shape[0]
+def read_state(
+    tally: ConeTally, known: np.ndarray, truth: np.ndarray, row: int, col: int, neighbours: np.ndarray, discs
+) -> tuple:
+    """(in_range, percent_known, average, immediate, neighbour values) at (row, col)
+    from the known cells (elements, cells + 1) and the true values; `discs`: the
+    geometry's `disc_offsets()`."""
+    n = truth.shape[0]
     out = (np.empty(n), np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)))
     offsets, starts = discs
     _read_state(
-        internal,
+        known,
+        truth,
         tally.totals,
         tally.compensation,
         row,

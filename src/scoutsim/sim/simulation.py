@@ -81,10 +81,6 @@ class Simulation:
         self.geometry = grid_geometry(height, width, tuple(disc_radius_cells(s.range, scale) for s in sensors))
         self._indicator = np.array([s.element_type in self.goal.indicators for s in sensors], dtype=bool)
         self._hazard = np.array([s.hazard for s in sensors], dtype=bool)
-        truth = np.full((len(sensors), cells + 1), np.nan)
-        for e, element in enumerate(self.element_types):
-            truth[e, :cells] = world.layers[element].ravel()
-        self._truth = truth
         self._scan_cost = [s.energy_expense * agent.scan_energy_factor for s in sensors]
         self._scan_actions = tuple(f"scan:{name}" for name in self.sensor_names)
         self._action_kind = {name: (True, q) for q, name in enumerate(MOVES)}
@@ -193,7 +189,7 @@ class Simulation:
         if tally is None:
             self._tally = tally = ConeTally(self.world.height, self.world.width, n)
         tally.reset(self.position)
-        self._internal = np.full((n, self.cells + 1), np.nan)
+        self._known = tally.known  # the internal map: the true value where known
         self._known_count = [0] * n
         self._visited = bytearray(self.cells)
         self._visited[self.position] = 1
@@ -219,13 +215,14 @@ class Simulation:
     def internal_map(self) -> dict[str, np.ndarray]:
         """What the agent knows, per element type: (height, width) arrays, NaN unknown."""
         shape = (self.world.height, self.world.width)
-        return {element: self._internal[e, :-1].reshape(shape).copy() for e, element in enumerate(self.element_types)}
+        internal = np.where(self._known[:, :-1], self._truth[:, :-1], np.nan)
+        return {element: internal[e].reshape(shape) for e, element in enumerate(self.element_types)}
 
     def known_mask(self) -> np.ndarray:
         """Cells the agent has scanned, one (height, width) bool plane per element type
         in `element_types` order."""
         shape = (len(self.element_types), self.world.height, self.world.width)
-        return ~np.isnan(self._internal[:, :-1]).reshape(shape)
+        return self._known[:, :-1].reshape(shape).copy()
 
     def known_fraction(self, element: str) -> float:
         e = self._element_row.get(element)
@@ -252,15 +249,14 @@ class Simulation:
     def _compute_state(self) -> AgentState:
         position = self.position
         geometry = self.geometry
-        internal = self._internal
         self._tally.move(position)
         r, c = divmod(position, self._width)
         in_range, known, average, immediate, neighbours = read_state(
-            self._tally, internal, r, c, geometry.neighbours[position], geometry.disc_offsets()
+            self._tally, self._known, self._truth, r, c, geometry.neighbours[position], geometry.disc_offsets()
         )
         if self._state_switches:
             in_range, known, average, immediate, neighbours = rules2018.transform_state(
-                ~np.isnan(internal[:, position]), in_range, known, average, immediate, neighbours, self._state_switches
+                self._known[:, position], in_range, known, average, immediate, neighbours, self._state_switches
             )
         return AgentState(
             r,
@@ -354,11 +350,10 @@ class Simulation:
         share of scanned cells that were unknown before."""
         indices = self.geometry.disc_indices(position, slot)
         scanned = indices.size
-        fresh = indices[np.isnan(self._internal[slot, indices])]
+        fresh = indices[~self._known[slot, indices]]
         newly = fresh.size
         if newly:
             values = self._truth[slot, fresh]
-            self._internal[slot, fresh] = values
             self._tally.add(slot, fresh, values)
             self._known_count[slot] += newly
         return newly / scanned
