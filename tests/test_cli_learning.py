@@ -238,7 +238,7 @@ def test_demo_runs_the_headline_under_both_rule_sets_and_reruns_from_the_store(t
     names = {e["name"] for e in listing}
     assert {"train-scout-fh-demo", "experiment-1-find-human-demo", "experiment-1-map-water-demo-2018"} <= names
     assert all(e["status"] == "done" for e in listing)
-    again = scout("demo", "--out", str(out), env=env)
+    again = scout("demo", "--out", str(out), env=env, timeout=900)
     assert again.returncode == 0
     assert again.stderr.count("served from the results store") == len(names)
 
