@@ -67,12 +67,15 @@ class LegacySimulation(Simulation):
 
     def _compute_state(self) -> AgentState:
         position, geometry, n = self.position, self.geometry, self._n
-        here_index, neighbour_index = geometry.lookups(position)
+        base = np.arange(n)[:, None] * (geometry.cells + 1)
+        here_index, neighbour_index = base + position, base + geometry.neighbours[position][None, :]
         totals = self._known_values @ projection(geometry, position)
         counts = totals[:n, :4]
         internal = np.where(self._known, self._truth, np.nan)
         here = internal.take(here_index)
-        average = totals[n:, :4] * geometry.reciprocal.take(counts.astype(np.intp)) - here
+        with np.errstate(divide="ignore"):
+            reciprocal = np.where(counts > 0, 1.0 / counts, np.nan)  # 1/k, NaN for no known cell
+        average = totals[n:, :4] * reciprocal - here
         neighbours = internal.take(neighbour_index)
         sizes, discs = _sizes_and_discs(geometry, position)
         known = np.where(sizes > 0, counts / np.maximum(sizes, 1), 1.0)

@@ -41,11 +41,6 @@ class GridGeometry:
         self._discs: dict[int, list[np.ndarray]] = {}
         self._offsets = [_disc_offsets(radius) for radius in radii]
         self._packed: tuple[np.ndarray, np.ndarray] | None = None
-        self._lookups: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        reciprocal = np.full(self.cells + 1, np.nan)
-        reciprocal[1:] = 1.0 / np.arange(1, self.cells + 1)
-        self.reciprocal = reciprocal
-        """reciprocal[k] = 1/k, and NaN for k = 0: a mean over no known cell is unknown."""
 
     def _neighbour_table(self) -> np.ndarray:
         table = np.full((self.cells, 4), self.cells, dtype=np.intp)
@@ -84,16 +79,6 @@ class GridGeometry:
             starts = np.concatenate(([0], np.cumsum([dr.size for dr, _ in self._offsets]))).astype(np.int64)
             self._packed = (np.ascontiguousarray(np.stack([rows, cols])), starts)
         return self._packed
-
-    def lookups(self, index: int) -> tuple[np.ndarray, np.ndarray]:
-        """Flat indices, in an (elements, cells + 1) array, of each element's value at
-        `index` (shape (elements, 1)) and at its four neighbours (elements, 4)."""
-        cached = self._lookups.get(index)
-        if cached is None:
-            base = np.arange(self.elements)[:, None] * (self.cells + 1)
-            cached = (base + index, base + self.neighbours[index][None, :])
-            self._lookups[index] = cached
-        return cached
 
     def disc_indices(self, index: int, element: int) -> np.ndarray:
         """Cells (flat, ascending) in element `element`'s sensor disc around `index`:

@@ -96,7 +96,8 @@ class Simulation:
         )
         self._n = len(sensors)
         self._width = width
-        key = ("simulation", agent.model_dump_json(), tuple(sorted(self._switches)))
+        self._agent_key = agent.model_dump_json()
+        key = ("simulation", self._agent_key, tuple(sorted(self._switches)))
         tables = world.cached(key, self._static_tables)
         (self._truth, self._move_dest, self._move_cost, self._move_fails, self._fall_damage, self._move_cells) = tables[
             :6
@@ -166,7 +167,7 @@ class Simulation:
         return damage.tolist(), hazard_cells, shallow_rate, lethal
 
     def _draw_start(self) -> tuple[int, int]:
-        key = ("start", self.agent.model_dump_json(), "W7" in self._switches)
+        key = ("start", self._agent_key, "W7" in self._switches)
         candidates = self.world.cached(
             key, lambda: start_candidates(self.world, self.hazard_cells, self._cell_damage, "W7" in self._switches)
         )
