@@ -172,6 +172,7 @@ def test_components_list_every_registered_component_with_its_schema(client):
     assert body["limits"] == {
         "max_side": MAX_SIDE,
         "max_cells": MAX_CELLS,
+        "max_world_cells": MAX_CELLS,
         "max_operation_actions": DEFAULT_MAX_OPERATION_ACTIONS,
     }
     assert body["builtin_templates"] == list(BUILTIN_TEMPLATES)
@@ -943,14 +944,14 @@ def assert_unchanged(client, tmp_path, before: dict) -> None:
 
 
 def test_oversized_grids_are_refused(client, tmp_path, saved):
-    body = refused(client.post("/api/worlds/random", json={"height": 300, "width": 10}), 422)
-    assert "256" in body["detail"] and body["errors"][0]["field"] == "body.height"
+    body = refused(client.post("/api/worlds/random", json={"height": MAX_SIDE + 1, "width": 10}), 422)
+    assert str(MAX_SIDE) in body["detail"] and body["errors"][0]["field"] == "body.height"
     body = refused(client.post("/api/worlds/random", json={"height": 10, "width": MAX_SIDE + 1}), 422)
-    assert "256" in body["detail"] and body["errors"][0]["field"] == "body.width"
+    assert str(MAX_SIDE) in body["detail"] and body["errors"][0]["field"] == "body.width"
     refused(client.post("/api/worlds/random", json={"height": 0}), 422)
     assert MAX_SIDE * MAX_SIDE <= MAX_CELLS  # so the per-side cap is the one a request meets
 
-    big = {**easy(), "height": 300}
+    big = {**easy(), "height": MAX_SIDE + 1}
     for path, body in (
         ("/api/worlds/build", {"template": big}),
         ("/api/templates/validate", {"template": big}),
@@ -958,15 +959,16 @@ def test_oversized_grids_are_refused(client, tmp_path, saved):
         ("/api/operations/run", {"template": big, "save": "big"}),
     ):
         reply = refused(client.post(path, json=body), 422)
-        assert "256" in reply["detail"], path
+        assert str(MAX_SIDE) in reply["detail"], path
         assert any(e["field"].endswith("height") for e in reply["errors"]), (path, reply["errors"])
     world = json.loads(saved["served"]["/api/worlds/keep-world"])
     tall = {
         **world,
-        "height": 300,
-        "layers": {k: [row for _ in range(38) for row in v][:300] for k, v in world["layers"].items()},
+        "height": MAX_SIDE + 1,
+        "layers": {k: [v[r % len(v)] for r in range(MAX_SIDE + 1)] for k, v in world["layers"].items()},
     }
-    assert "300x8" in refused(client.post("/api/worlds", json={"name": "tall", "world": tall}), 422)["detail"]
+    reply = refused(client.post("/api/worlds", json={"name": "tall", "world": tall}), 422)
+    assert f"{MAX_SIDE + 1}x8" in reply["detail"]
     assert_unchanged(client, tmp_path, saved)
 
 
@@ -1051,8 +1053,8 @@ def test_names_that_look_like_paths_are_refused(client, tmp_path, saved):
 
 
 def test_a_body_over_the_limit_is_413(tmp_path):
-    limit = 16 * 1024
-    with make_client(tmp_path, max_body_bytes=limit) as client:
+    limit, world_limit = 16 * 1024, 48 * 1024  # saving a world has a limit of its own
+    with make_client(tmp_path, max_body_bytes=limit, max_world_body_bytes=world_limit) as client:
         template = {**easy(), "name": "keep-template"}
         ok(client.post("/api/templates", json={"template": template}), 201)
         world = ok(client.post("/api/worlds/build", json={"template": "EASY", "seed": 1}))["world"]
@@ -1064,8 +1066,8 @@ def test_a_body_over_the_limit_is_413(tmp_path):
         padded = {**template, "padding": "x" * (2 * limit)}
         body = refused(client.post("/api/templates", json={"template": padded, "force": True}), 413)
         assert str(limit) in body["detail"]
-        big_world = {"name": "keep-world", "world": {**world, "name": "y" * (2 * limit)}, "force": True}
-        refused(client.post("/api/worlds", json=big_world), 413)
+        big_world = {"name": "keep-world", "world": {**world, "name": "y" * (2 * world_limit)}, "force": True}
+        assert str(world_limit) in refused(client.post("/api/worlds", json=big_world), 413)["detail"]
 
         def chunks():  # no Content-Length: the limit is counted as the body arrives
             text = json.dumps(big_world).encode()
@@ -1075,5 +1077,11 @@ def test_a_body_over_the_limit_is_413(tmp_path):
         response = client.post("/api/worlds", content=chunks(), headers={"content-type": "application/json"})
         assert "content-length" not in {k.lower() for k in response.request.headers}
         assert response.status_code == 413, response.text[:300]
-        assert str(limit) in response.json()["detail"]
+        assert str(world_limit) in response.json()["detail"]
         assert_unchanged(client, tmp_path, before)
+
+        # a world over the general limit but within its own is saved
+        roomy = {"name": "roomy", "world": {**world, "name": "y" * (2 * limit)}}
+        assert limit < len(json.dumps(roomy)) < world_limit
+        ok(client.post("/api/worlds", json=roomy), 201)
+        assert ok(client.get("/api/worlds/roomy"))["name"] == "y" * (2 * limit)

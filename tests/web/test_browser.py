@@ -11,6 +11,8 @@ import pytest
 pytest.importorskip("playwright")
 
 from scoutsim.world import build_world, load_builtin_template, parse_template
+from scoutsim.world.template import MAX_SIDE
+from tests.web.canvas import AGENT, all_cells, assert_display, cell_pixels, click_cell, close, is_path, wait_drawn
 from tests.web.conftest import shot
 
 pytestmark = [pytest.mark.browser, pytest.mark.filterwarnings("ignore::DeprecationWarning")]
@@ -21,23 +23,6 @@ def fmt(value: float, digits: int = 2) -> str:
     return str(int(value)) if float(value).is_integer() else f"{value:.{digits}f}"
 
 
-def traces(page, plot: str = "display") -> list[dict]:
-    return page.evaluate(f"""() => document.getElementById('{plot}').data.map(t => ({{
-        name: t.name, type: t.type, x: t.x ? Array.from(t.x) : null, y: t.y ? Array.from(t.y) : null,
-        z: t.z ? t.z.map(row => Array.from(row)) : null }}))""")
-
-
-def click_cell(page, row: int, col: int, plot: str = "display") -> None:
-    """A real mouse click on the centre of grid cell (row, col)."""
-    x, y = page.evaluate(f"""() => {{
-        const gd = document.getElementById('{plot}');
-        const xa = gd._fullLayout.xaxis, ya = gd._fullLayout.yaxis;
-        return [xa._offset + xa.l2p({col}), ya._offset + ya.l2p({row})];
-    }}""")
-    box = page.locator(f"#{plot}").bounding_box()
-    page.mouse.click(box["x"] + x, box["y"] + y)
-
-
 def test_build_easy_switch_layers_and_read_a_cell(server, page):
     expected = build_world(load_builtin_template("EASY"), 0)
     page.goto(server.url + "/")
@@ -45,30 +30,34 @@ def test_build_easy_switch_layers_and_read_a_cell(server, page):
     shot(page, "home")
     page.click("#open-load")
     page.click("[data-build=EASY]")
-    page.wait_for_selector("#display .nsewdrag")
+    wait_drawn(page)
     assert page.inner_text("#legend-name") == "EASY"
     assert page.inner_text("#legend-size").startswith("8 × 8 cells")
     elevation = expected.layers["Elevation"]
     assert page.inner_text("#legend-elevation") == f"min {fmt(elevation.min())} ft, max {fmt(elevation.max())} ft"
-    assert [t["name"] for t in traces(page)] == ["Elevation"]
+    assert page.get_attribute("#display", "data-layers") == "Elevation"
+    assert page.inner_text("#display-readout").startswith("rows 0–7, columns 0–7")
+    assert_display(page, expected)
 
     page.check("#layer-Temperature")
     temperature = expected.layers["Temperature"]
     assert page.inner_text("#legend-layer h3") == "Layer: Temperature"
     assert page.inner_text("#legend-layer-min") == f"{fmt(temperature.min())} degrees F"
     assert page.inner_text("#legend-layer-max") == f"{fmt(temperature.max())} degrees F"
-    overlay = traces(page)
-    assert [t["name"] for t in overlay] == ["Elevation", "Temperature"]
-    assert np.allclose(np.array(overlay[1]["z"]), temperature)
+    assert page.get_attribute("#display", "data-layers") == "Elevation,Temperature"
+    assert_display(page, expected, layer="Temperature")
 
     page.uncheck("#toggle-elevation")
-    assert [t["name"] for t in traces(page)] == ["Temperature"]
+    assert page.get_attribute("#display", "data-layers") == "Temperature"
+    assert_display(page, expected, elevation=False, layer="Temperature")
     page.check("#toggle-elevation")
 
     page.check("#anomaly-Human")
-    human = next(t for t in traces(page) if t["name"] == "Human")
-    red = {(r, c) for r, row in enumerate(human["z"]) for c, v in enumerate(row) if v is not None}
-    assert red == set(expected.anomalies[0].cells)
+    assert_display(page, expected, layer="Temperature", anomaly="Human")
+    reds = {
+        cell for cell, rgb in zip(all_cells(expected), cell_pixels(page, all_cells(expected))) if rgb[0] > 190 > rgb[1]
+    }
+    assert reds == set(expected.anomalies[0].cells)
 
     row, col = 5, 2
     click_cell(page, row, col)
@@ -94,8 +83,8 @@ def test_template_forms_field_error_then_world(server, page):
     page.goto(server.url + "/#/custom/basics")
     page.wait_for_selector("#form-page[data-step='basics']")
     page.fill("#basics-name", "FormWorld")
-    page.fill("#basics-height", "300")
-    assert "at most 256" in page.inner_text("#basics-height-error")
+    page.fill("#basics-height", str(MAX_SIDE + 1))
+    assert f"at most {MAX_SIDE}" in page.inner_text("#basics-height-error")
     page.click("#form-next")
     assert page.get_attribute("#form-page", "data-step") == "basics"
     page.fill("#basics-height", "12")
@@ -136,7 +125,7 @@ def test_template_forms_field_error_then_world(server, page):
 
     page.fill("#review-seed", "4")
     page.click("#build-world")
-    page.wait_for_selector("#display .nsewdrag")
+    wait_drawn(page)
     expected = build_world(
         parse_template(
             {
@@ -160,8 +149,12 @@ def test_template_forms_field_error_then_world(server, page):
     assert (water > 0).any()
     assert page.inner_text("#legend-layer-max") == f"{fmt(water.max())} ft"
     shot(page, "forms-world")
+    the_forms_keep_their_state(page)
 
-    # back home and into the forms again: every value is still there
+
+def the_forms_keep_their_state(page) -> None:
+    """Back home and into the forms again: every value is still there; a pool without
+    the Water Depth element cannot be submitted."""
     page.click("#menu-home")
     page.click("#open-custom")
     page.wait_for_selector("#review-table")
@@ -169,8 +162,6 @@ def test_template_forms_field_error_then_world(server, page):
     page.click("button.step[data-step='modification:0']")
     page.wait_for_selector("#form-page[data-step='modification:0']")
     assert page.input_value("#modification-0-Coverage") == "12"
-
-    # a pool without the Water Depth element cannot be submitted
     page.click("button.step[data-step='elements']")
     page.uncheck("#element-water_depth")
     page.click("button.step[data-step='review']")
@@ -192,10 +183,12 @@ def test_replay_an_operation_by_one_and_ten(server, page):
     assert len(events) > 25
     knowledge = httpx.get(server.url + "/api/operations/replay-op/knowledge", timeout=60).json()
     first = np.array(knowledge["first_known"]["Elevation"])
+    world = build_world(load_builtin_template("EASY"), 0)
 
     page.goto(server.url + "/#/operations")
     page.click("[data-open='replay-op']")
     page.wait_for_selector("#event-panel")
+    wait_drawn(page, "internal-map")
 
     def check(index: int) -> None:
         event = events[index]
@@ -206,9 +199,14 @@ def test_replay_an_operation_by_one_and_ten(server, page):
         assert page.inner_text("#event-short") == fmt(event["shortTermReward"], 4)
         assert page.inner_text("#event-long") == fmt(event["longTermReward"], 4)
         assert page.inner_text("#legend-cell-position") == f"(row {event['row']}, col {event['col']})"
-        path = next(t for t in traces(page) if t["name"] == "path")
-        expected_path = [log["start"]] + [[e["row"], e["col"]] for e in events[: index + 1]]
-        assert list(zip(path["y"], path["x"])) == [tuple(p) for p in expected_path]
+        # the path so far in orange through each cell's centre, the agent in blue on its cell
+        here = (event["row"], event["col"])
+        path = {tuple(p) for p in [log["start"]] + [[e["row"], e["col"]] for e in events[: index + 1]]} - {here}
+        for view in ("display", "internal-map"):
+            drawn = dict(zip(all_cells(world), cell_pixels(page, all_cells(world), view)))
+            assert close(drawn[here], AGENT, 8), (view, index, drawn[here])
+            assert all(is_path(drawn[cell]) for cell in path), (view, index)
+            assert not any(is_path(drawn[cell]) for cell in set(drawn) - path - {here}), (view, index)
         known = int(((first >= 0) & (first <= index)).sum())
         assert page.get_attribute("#internal-map", "data-known-cells") == str(known)
 
@@ -347,7 +345,7 @@ def test_a_newly_registered_modification_appears_in_the_forms(server, page):
         page.click("button.step[data-step='review']")
         page.fill("#review-seed", "1")
         page.click("#build-world")
-        page.wait_for_selector("#display .nsewdrag")
+        wait_drawn(page)
         click_cell(page, 0, 0)
         expected = build_world(
             parse_template(
@@ -377,7 +375,7 @@ def test_save_a_world_and_load_it_back(server, page):
     page.goto(server.url + "/#/load")
     page.fill("#load-seed", "2")
     page.click("[data-build=HARD]")
-    page.wait_for_selector("#display .nsewdrag")
+    wait_drawn(page)
     page.fill("#save-name", "hard-2")
     page.click("#menu-save-world")
     page.wait_for_function("document.getElementById('status').textContent.includes('saved world hard-2')")
@@ -390,7 +388,7 @@ def test_save_a_world_and_load_it_back(server, page):
     page.click("#menu-home")
     page.click("#open-load")
     page.click("[data-open='hard-2']")
-    page.wait_for_selector("#display .nsewdrag")
+    wait_drawn(page)
     assert page.inner_text("#legend-name") == "HARD"
     assert page.inner_text("#legend-size").startswith(f"{expected['height']} × {expected['width']} cells")
     shot(page, "loaded-world")

@@ -6,7 +6,8 @@ builder, the composition layer, controllers, workspace, reports); the server add
 only input checks, limits and JSON. This module only wires the app: the routers
 (`routes/`, one per resource), the error handlers (`errors`), the body limit
 (`middleware`) and the static files. Limits: grids are capped by the template rules
-(`MAX_SIDE`, `MAX_CELLS`), request bodies by `ServerSettings.max_body_bytes`, and an
+(`MAX_SIDE`, `MAX_CELLS`) and by `ServerSettings.max_world_cells`, request bodies by
+`ServerSettings.max_body_bytes` (a saved world's by `max_world_body_bytes`), and an
 operation's actions by `ServerSettings.max_operation_actions`. A user-supplied name
 is only ever a key in the workspace database or, checked by `check_name`, the stem of
 a file in the memories folder (the resolver is made with `files=False`).
@@ -24,10 +25,22 @@ from scoutsim.compose import Resolver
 from scoutsim.server.errors import install_handlers
 from scoutsim.server.middleware import BodyLimit
 from scoutsim.server.routes import API_ROUTERS, ui
-from scoutsim.server.settings import DEFAULT_MAX_BODY_BYTES, DEFAULT_MAX_OPERATION_ACTIONS, ServerSettings
+from scoutsim.server.settings import (
+    DEFAULT_MAX_BODY_BYTES,
+    DEFAULT_MAX_OPERATION_ACTIONS,
+    DEFAULT_MAX_WORLD_BODY_BYTES,
+    WORLD_BODY_ROUTES,
+    ServerSettings,
+)
 from scoutsim.store.workspace import Workspace
 
-__all__ = ["DEFAULT_MAX_BODY_BYTES", "DEFAULT_MAX_OPERATION_ACTIONS", "ServerSettings", "create_app"]
+__all__ = [
+    "DEFAULT_MAX_BODY_BYTES",
+    "DEFAULT_MAX_OPERATION_ACTIONS",
+    "DEFAULT_MAX_WORLD_BODY_BYTES",
+    "ServerSettings",
+    "create_app",
+]
 
 
 def create_app(settings: ServerSettings | None = None) -> FastAPI:
@@ -49,7 +62,11 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
     app.state.resolver = Resolver(workspace, memories, files=False)
 
     install_handlers(app)
-    app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
+    app.add_middleware(
+        BodyLimit,
+        limit=settings.max_body_bytes,
+        routes=dict.fromkeys(WORLD_BODY_ROUTES, settings.max_world_body_bytes),
+    )
 
     app.include_router(ui.router)
     app.mount("/static", StaticFiles(directory=str(ui.STATIC)), name="static")

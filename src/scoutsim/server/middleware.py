@@ -3,28 +3,32 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 
 class BodyLimit:
-    """ASGI middleware: answer 413 to a request body over `limit` bytes, whether or
-    not it declares its Content-Length, before a handler reads it."""
+    """ASGI middleware: answer 413 to a request body over `limit` bytes (over
+    `routes[path]` bytes for a path listed there), whether or not it declares its
+    Content-Length, before a handler reads it."""
 
-    def __init__(self, app: ASGIApp, limit: int) -> None:
+    def __init__(self, app: ASGIApp, limit: int, routes: Mapping[str, int] | None = None) -> None:
         self.app = app
-        self.limit = limit
+        self.default = limit
+        self.routes = dict(routes or {})
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
+        limit = self.routes.get(scope.get("path", ""), self.default)
         declared = dict(scope.get("headers") or []).get(b"content-length")
-        if declared is not None and (not declared.isdigit() or int(declared) > self.limit):
+        if declared is not None and (not declared.isdigit() or int(declared) > limit):
             status = 400 if not declared.isdigit() else 413
             await self._refuse(
-                send, status, "invalid Content-Length" if status == 400 else f"request body over {self.limit} bytes"
+                send, status, "invalid Content-Length" if status == 400 else f"request body over {limit} bytes"
             )
             return
         seen = 0
@@ -34,8 +38,8 @@ class BodyLimit:
             message = await receive()
             if message["type"] == "http.request":
                 seen += len(message.get("body", b""))
-                if seen > self.limit:
-                    raise _BodyTooLarge(self.limit)
+                if seen > limit:
+                    raise _BodyTooLarge(limit)
             return message
 
         started = False
@@ -50,7 +54,7 @@ class BodyLimit:
             await self.app(scope, counted, tracked_send)
         except _BodyTooLarge:
             if not started:
-                await self._refuse(send, 413, f"request body over {self.limit} bytes")
+                await self._refuse(send, 413, f"request body over {limit} bytes")
 
     @staticmethod
     async def _refuse(send: Send, status: int, message: str) -> None:

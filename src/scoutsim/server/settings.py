@@ -5,10 +5,19 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from scoutsim.world.template import MAX_CELLS
+
 DEFAULT_MAX_OPERATION_ACTIONS = 5000
 """Most actions one API operation may take; the thesis's operations end long before."""
 DEFAULT_MAX_BODY_BYTES = 32 * 1024 * 1024
-"""Largest request body; a 256 × 256 world with six layers is about 9 MB of JSON."""
+"""Largest request body, but for saving a world; a 256 × 256 world with six layers is
+about 9 MB of JSON, and a template or an operation request far less."""
+DEFAULT_MAX_WORLD_BODY_BYTES = 320 * 1024 * 1024
+"""Largest body of `POST /api/worlds` (saving a world). A world over 65,536 cells holds
+its layers as compressed binary: a built 2048 × 2048 world with four layers is about
+85 MB, and six layers that do not compress at all about 270 MB."""
+WORLD_BODY_ROUTES = ("/api/worlds",)
+"""The routes whose bodies are held to `max_world_body_bytes` instead of `max_body_bytes`."""
 
 
 @dataclass(frozen=True)
@@ -19,3 +28,9 @@ class ServerSettings:
     `memories/` beside the workspace, where `scout train` and the experiments put them."""
     max_operation_actions: int = DEFAULT_MAX_OPERATION_ACTIONS
     max_body_bytes: int = DEFAULT_MAX_BODY_BYTES
+    max_world_body_bytes: int = DEFAULT_MAX_WORLD_BODY_BYTES
+    max_world_cells: int = MAX_CELLS
+    """Largest world (height × width) the server builds, runs in or saves for one
+    request; the default is every world a template may ask for. A 2048 × 2048 world
+    takes seconds to build and hundreds of MB while it is answered, so a server shared
+    by many users may lower it."""

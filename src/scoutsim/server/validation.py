@@ -1,6 +1,7 @@
 """Templates as the API takes them: validated in one pass with every bad field named
 (`template.terrain-modifications.0.Coverage`), looked up by reference (a built-in
-name, a saved name, or an inline object), and built into worlds."""
+name, a saved name, or an inline object), held to the server's world-size limit, and
+built into worlds."""
 
 from __future__ import annotations
 
@@ -69,6 +70,20 @@ def resolve_template(workspace: Workspace, ref: Any, field: str = "template") ->
             f"{field}: {ref!r} is not a built-in template ({', '.join(BUILTIN_TEMPLATES)}) or a saved one: {exc}"
         ) from None
     return parse_template(saved, field)
+
+
+def check_world_size(height: int, width: int, limit: int, field: str) -> None:
+    """Refuse (422, naming `field`) a world of more cells than the server's
+    `max_world_cells`, before it is built or stored."""
+    if height * width > limit:
+        message = f"a {height} × {width} world has {height * width} cells, over this server's limit of {limit} cells"
+        raise ApiError(422, f"{field}: {message}", [{"field": field, "message": message}])
+
+
+def template_field(ref: Any) -> str:
+    """The field a template's size is reported under: an inline template's height, or
+    the body's template name."""
+    return "template.height" if isinstance(ref, dict) else "body.template"
 
 
 def built_world(template: TemplateBase, seed: int, rules: object = None) -> World:

@@ -88,6 +88,7 @@ def list_components(settings: SettingsDep) -> Response:
             "limits": {
                 "max_side": MAX_SIDE,
                 "max_cells": MAX_CELLS,
+                "max_world_cells": settings.max_world_cells,
                 "max_operation_actions": settings.max_operation_actions,
             },
             "builtin_templates": list(BUILTIN_TEMPLATES),

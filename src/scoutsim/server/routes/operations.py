@@ -12,9 +12,10 @@ from scoutsim.compose import MEMORY_SUFFIX, WEIGHTS_SUFFIX, OperationConfig, Res
 from scoutsim.errors import EntryExists, InvalidName, ScoutError
 from scoutsim.server.deps import ResolverDep, SettingsDep, WorkspaceDep
 from scoutsim.server.errors import ApiError
+from scoutsim.server.knowledge import compact, keep, kept
 from scoutsim.server.models import RunOperationRequest
 from scoutsim.server.responses import json_response
-from scoutsim.server.validation import built_world, resolve_template
+from scoutsim.server.validation import built_world, check_world_size, resolve_template, template_field
 from scoutsim.store.workspace import Workspace, check_name
 
 if TYPE_CHECKING:
@@ -100,12 +101,17 @@ def _controller(request: RunOperationRequest, resolver: Resolver) -> tuple[str, 
     return spec, label
 
 
-def _world(request: RunOperationRequest, workspace: Workspace) -> World:
+def _world(request: RunOperationRequest, workspace: Workspace, limit: int) -> World:
+    """The world to run in, no bigger than the server's `max_world_cells` (`limit`)."""
     from scoutsim.world import World
 
     if request.world is not None:
-        return World.from_dict(workspace.load("world", request.world))
-    return built_world(resolve_template(workspace, request.template), request.seed, request.rules)
+        world = World.from_dict(workspace.load("world", request.world))
+        check_world_size(world.height, world.width, limit, "body.world")
+        return world
+    template = resolve_template(workspace, request.template)
+    check_world_size(template.height, template.width, limit, template_field(request.template))
+    return built_world(template, request.seed, request.rules)
 
 
 def _config(request: RunOperationRequest, controller: str, label: str, cap: int) -> OperationConfig:
@@ -139,18 +145,18 @@ def run_operation_route(
     if request.save is not None:
         _check_free(workspace, request.save, request.force)
     controller, label = _controller(request, resolver)
-    world = _world(request, workspace)
+    world = _world(request, workspace, settings.max_world_cells)
     config = _config(request, controller, label, settings.max_operation_actions)
     try:
         result = build_operation(config, resolver, world=world).run()
     except ValueError as exc:
         raise ApiError(422, str(exc)) from None
     body = result.to_log(world)
+    known = compact(knowledge(body, world), world.height, world.width)
     if request.save is not None:
         workspace.save("operation", request.save, body, result.entry_summary, overwrite=request.force)
-    return json_response(
-        {"name": request.save, "summary": result.summary, "log": body, "knowledge": knowledge(body, world)}
-    )
+        keep(workspace.load_text("operation", request.save), known)
+    return json_response({"name": request.save, "summary": result.summary, "log": body, "knowledge": known})
 
 
 # ----- saved logs -----
@@ -171,10 +177,18 @@ def get_operation(name: str, workspace: WorkspaceDep) -> Response:
     summary="What the agent knew at each event: per element, the event that first revealed each cell",
 )
 def get_knowledge(name: str, workspace: WorkspaceDep) -> Response:
+    import json
+
     from scoutsim.sim.replay import knowledge
 
-    log = workspace.load("operation", name)
-    try:
-        return json_response(knowledge(log))
-    except ScoutError as exc:
-        raise ApiError.of(exc, f"operation {name!r}: ") from None
+    text = workspace.load_text("operation", name)
+    known = kept(text)
+    if known is None:
+        log = json.loads(text)
+        try:
+            replayed = knowledge(log)
+        except ScoutError as exc:
+            raise ApiError.of(exc, f"operation {name!r}: ") from None
+        known = compact(replayed, int(log["world"]["height"]), int(log["world"]["width"]))  # a world: it replayed
+        keep(text, known)
+    return json_response(known)

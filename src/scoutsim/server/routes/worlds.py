@@ -8,11 +8,11 @@ from fastapi import APIRouter
 from fastapi.responses import Response
 
 from scoutsim.errors import ScoutError, TemplateError
-from scoutsim.server.deps import WorkspaceDep
+from scoutsim.server.deps import SettingsDep, WorkspaceDep
 from scoutsim.server.errors import ApiError
 from scoutsim.server.models import BuildWorldRequest, RandomWorldRequest, SaveWorldRequest
 from scoutsim.server.responses import json_response
-from scoutsim.server.validation import built_world, resolve_template
+from scoutsim.server.validation import built_world, check_world_size, resolve_template, template_field
 from scoutsim.store.workspace import check_name
 
 if TYPE_CHECKING:
@@ -27,9 +27,10 @@ def _world_reply(template: TemplateBase, seed: int, rules: object = None) -> Res
 
 
 @router.post("/api/worlds/random", summary="A random world: name and size given, the rest chosen by the server")
-def random_world(request: RandomWorldRequest) -> Response:
+def random_world(request: RandomWorldRequest, settings: SettingsDep) -> Response:
     from scoutsim.world.random_template import random_template
 
+    check_world_size(request.height, request.width, settings.max_world_cells, "body.height")
     try:
         template = random_template(request.name, request.height, request.width, request.seed)
     except TemplateError as exc:
@@ -38,8 +39,10 @@ def random_world(request: RandomWorldRequest) -> Response:
 
 
 @router.post("/api/worlds/build", summary="Build a world from a template (name or object) and a seed")
-def build(request: BuildWorldRequest, workspace: WorkspaceDep) -> Response:
-    return _world_reply(resolve_template(workspace, request.template), request.seed, request.rules)
+def build(request: BuildWorldRequest, workspace: WorkspaceDep, settings: SettingsDep) -> Response:
+    template = resolve_template(workspace, request.template)
+    check_world_size(template.height, template.width, settings.max_world_cells, template_field(request.template))
+    return _world_reply(template, request.seed, request.rules)
 
 
 @router.get("/api/worlds", summary="Saved worlds")
@@ -53,7 +56,7 @@ def get_world(name: str, workspace: WorkspaceDep) -> Response:
 
 
 @router.post("/api/worlds", status_code=201, summary="Save a world in the workspace")
-def save_world(request: SaveWorldRequest, workspace: WorkspaceDep) -> Response:
+def save_world(request: SaveWorldRequest, workspace: WorkspaceDep, settings: SettingsDep) -> Response:
     from scoutsim.world import World
 
     name = check_name(request.name)
@@ -61,6 +64,7 @@ def save_world(request: SaveWorldRequest, workspace: WorkspaceDep) -> Response:
         world = World.from_dict(request.world)
     except ScoutError as exc:
         raise ApiError.of(exc, "world: ", field="world") from None
+    check_world_size(world.height, world.width, settings.max_world_cells, "world")
     summary = {"template": world.template, "seed": world.seed, "size": f"{world.height}x{world.width}"}
     workspace.save("world", name, world.to_dict(), summary, overwrite=request.force)
     return json_response({"saved": name, "kind": "world"}, 201)

@@ -75,6 +75,7 @@ async function loadPage() {
     location.hash = "#/custom/basics";
   });
   const openWorld = (name) => guarded(async () => {
+    showStatus(`loading world ${name}…`);
     const world = await api(`/api/worlds/${encodeURIComponent(name)}`);
     session.current = { world, template: null, seed: world.seed, source: "saved", name };
     location.hash = "#/view";
@@ -95,6 +96,7 @@ async function loadPage() {
 // ---------- operations ----------
 
 async function openOperation(name) {
+  showStatus(`loading operation ${name}…`);
   const [log, knowledge] = await Promise.all([api(`/api/operations/${encodeURIComponent(name)}`),
     api(`/api/operations/${encodeURIComponent(name)}/knowledge`)]);
   session.current = { world: log.world, template: null, seed: log.world.seed, source: "operation", name,

@@ -1,101 +1,96 @@
 // Visualization page (thesis 3.6.3) and operation log (3.6.3.5).
-// The display draws the grid with plotly heatmaps: elevation in grey (toggle), one
-// element layer as a transparent green overlay, one anomaly type in red, the
-// selected cell outlined; with an operation, the agent's path so far and, beside the
-// true world, the agent's internal map at the current event.
+// The display is a canvas heatmap (grid.js) that pans and zooms over worlds up to
+// 2048 × 2048 cells: elevation in grey (toggle), one element layer in green over it,
+// one anomaly type in red, the selected cell outlined; with an operation, the agent's
+// path so far and the agent, and beside the true world the agent's internal map at
+// the current event. Both views share one camera.
 
 import { api, components, fmt, h, session, showStatus, ApiError } from "./api.js";
 import { formFromTemplate } from "./forms.js";
-
-const GREEN = [[0, "rgba(0,110,40,0.10)"], [1, "rgba(0,150,40,0.85)"]];
-const GREY = [[0, "#3a3a3a"], [1, "#f2f2f2"]];
-const RED = [[0, "rgba(220,0,0,0.9)"], [1, "rgba(220,0,0,0.9)"]];
+import { Camera, GridView } from "./grid.js";
+import { knowledgeIndex, knownBy, knownColour, put, UNKNOWN, worldImage, worldLayers } from "./layers.js";
 
 // display options survive moving between worlds and pages
-const view = { elevation: true, layer: null, anomaly: null, cell: null, event: 0 };
-
-function layerRange(values) {
-  let lo = Infinity, hi = -Infinity;
-  for (const row of values) for (const v of row) { if (v < lo) lo = v; if (v > hi) hi = v; }
-  return [lo, hi];
-}
+const view = { elevation: true, layer: null, anomaly: null, cell: null, event: 0, follow: false };
+let camera = null; // kept while the same world is shown, so pan and zoom survive a re-render
+let shown = null; // the display's image: {world, key, canvas}
 
 function anomalyKinds(world) {
   return [...new Set(world.anomalies.map((a) => a.anomaly))];
-}
-
-function anomalyMask(world, kind) {
-  const z = Array.from({ length: world.height }, () => Array(world.width).fill(null));
-  for (const a of world.anomalies) if (a.anomaly === kind) for (const [r, c] of a.cells) z[r][c] = 1;
-  return z;
 }
 
 function units(reg) {
   return Object.fromEntries(reg.elements.map((e) => [e.name, e.unit]));
 }
 
-function cellShape(cell, color = "#1060ff") {
-  if (!cell) return [];
-  const [r, c] = cell;
-  return [{ type: "rect", x0: c - 0.5, x1: c + 0.5, y0: r - 0.5, y1: r + 0.5, line: { color, width: 3 } }];
+// the true world's image, rebuilt only when what it shows changes (never on a pan)
+function displayImage(world, layers, element) {
+  const key = `${view.elevation}|${view.layer}|${view.anomaly}`;
+  if (!shown || shown.world !== world || shown.key !== key) {
+    const started = performance.now();
+    const canvas = h("canvas", { width: world.width, height: world.height });
+    canvas.getContext("2d").putImageData(worldImage(world, layers, view), 0, 0);
+    shown = { world, key, canvas };
+    element.dataset.imageMs = (performance.now() - started).toFixed(1);
+    element.dataset.layers = [view.elevation && layers.Elevation ? "Elevation" : null, view.layer].filter(Boolean).join(",");
+    element.dataset.anomaly = view.anomaly || "";
+  }
+  return shown.canvas;
 }
 
-function layout(world, title) {
+// an opaque colour as one little-endian RGBA word (the byte order of every browser's hardware)
+function packed([r, g, b]) { return (255 << 24 | b << 16 | g << 8 | r) >>> 0; }
+
+// The internal map at any event: unknown cells grey, known ones coloured. Moving
+// from one event to another repaints only the cells revealed in between.
+function internalMap(world, layers, knowledge) {
+  const index = knowledgeIndex(knowledge, world.width);
+  const canvas = h("canvas", { width: world.width, height: world.height });
+  const ctx = canvas.getContext("2d");
+  const image = ctx.createImageData(world.width, world.height);
+  let key = null, at = -1, colour = null;
   return {
-    title: { text: title, font: { size: 13 } },
-    margin: { l: 40, r: 10, t: 30, b: 30 },
-    xaxis: { range: [-0.5, world.width - 0.5], constrain: "domain", showgrid: false, zeroline: false, title: { text: "column" } },
-    yaxis: { range: [world.height - 0.5, -0.5], scaleanchor: "x", showgrid: false, zeroline: false, title: { text: "row" } },
-    plot_bgcolor: "#ffffff", showlegend: false, hovermode: "closest", dragmode: false,
+    canvas,
+    show(element, asElevation, event) {
+      const known = index[element];
+      if (key !== `${element}|${asElevation}`) {
+        key = `${element}|${asElevation}`;
+        colour = knownColour(layers[element], asElevation);
+        new Uint32Array(image.data.buffer).fill(packed(UNKNOWN));
+        at = -1;
+        ctx.putImageData(image, 0, 0);
+      }
+      const from = knownBy(known.events, Math.min(at, event)), to = knownBy(known.events, Math.max(at, event));
+      let r0 = Infinity, r1 = -1, c0 = Infinity, c1 = -1;
+      for (let i = from; i < to; i++) {
+        const cell = known.cells[i], r = Math.floor(cell / world.width), c = cell % world.width;
+        put(image.data, cell, event > at ? colour(cell) : UNKNOWN);
+        r0 = Math.min(r0, r); r1 = Math.max(r1, r); c0 = Math.min(c0, c); c1 = Math.max(c1, c);
+      }
+      if (r1 >= 0) ctx.putImageData(image, 0, 0, c0, r0, c1 - c0 + 1, r1 - r0 + 1);
+      at = event;
+      return knownBy(known.events, event);
+    },
   };
 }
 
-function heatmap(z, colorscale, name, extra = {}) {
-  return { type: "heatmap", z, colorscale, showscale: false, name, hoverongaps: false,
-           hovertemplate: `row %{y}, col %{x}<br>${name}: %{z:.3f}<extra></extra>`, ...extra };
-}
-
-function displayTraces(world, path, position) {
-  const traces = [];
-  if (view.elevation && world.layers.Elevation) traces.push(heatmap(world.layers.Elevation, GREY, "Elevation"));
-  if (view.layer && world.layers[view.layer]) {
-    const [lo, hi] = layerRange(world.layers[view.layer]);
-    traces.push(heatmap(world.layers[view.layer], GREEN, view.layer, { zmin: lo, zmax: hi === lo ? lo + 1 : hi }));
-  }
-  if (!traces.length) {
-    // keep the grid clickable when every layer is hidden
-    traces.push(heatmap(world.layers[Object.keys(world.layers)[0]], [[0, "rgba(0,0,0,0)"], [1, "rgba(0,0,0,0)"]],
-      Object.keys(world.layers)[0]));
-  }
-  if (view.anomaly) traces.push(heatmap(anomalyMask(world, view.anomaly), RED, view.anomaly, { zmin: 0, zmax: 1,
-    hovertemplate: `row %{y}, col %{x}<br>${view.anomaly}<extra></extra>` }));
-  if (path && path.length) {
-    traces.push({ type: "scatter", mode: "lines+markers", x: path.map((p) => p[1]), y: path.map((p) => p[0]),
-                  line: { color: "#ff8c00", width: 2 }, marker: { size: 5, color: "#ff8c00" }, name: "path",
-                  hovertemplate: "path: row %{y}, col %{x}<extra></extra>" });
-    traces.push({ type: "scatter", mode: "markers", x: [position[1]], y: [position[0]], name: "agent",
-                  marker: { size: 13, color: "#1060ff", symbol: "circle", line: { color: "white", width: 2 } },
-                  hovertemplate: "agent: row %{y}, col %{x}<extra></extra>" });
-  }
-  return traces;
-}
-
-function legendPanel(world, reg) {
+function legendPanel(world, layers, reg) {
   const unit = units(reg);
-  const elevation = world.layers.Elevation ? layerRange(world.layers.Elevation) : null;
+  const elevation = layers.Elevation;
+  const value = (name, [r, c]) => layers[name].values[r * world.width + c];
   const worldPart = h("section", { id: "legend-world" }, h("h3", {}, "Environment"),
     h("dl", {}, h("dt", {}, "name"), h("dd", { id: "legend-name" }, world.name),
       h("dt", {}, "size"), h("dd", { id: "legend-size" }, `${world.height} × ${world.width} cells, ${fmt(world.scale)} ft per cell`),
       h("dt", {}, "elevation"), h("dd", { id: "legend-elevation" },
-        elevation ? `min ${fmt(elevation[0])} ft, max ${fmt(elevation[1])} ft` : "no elevation layer"),
+        elevation ? `min ${fmt(elevation.min)} ft, max ${fmt(elevation.max)} ft` : "no elevation layer"),
       world.template ? [h("dt", {}, "template"), h("dd", {}, `${world.template} (seed ${world.seed})`)] : null));
   let layerPart;
-  if (view.layer && world.layers[view.layer]) {
-    const [lo, hi] = layerRange(world.layers[view.layer]);
-    const here = view.cell ? world.layers[view.layer][view.cell[0]][view.cell[1]] : null;
+  if (view.layer && layers[view.layer]) {
+    const { min, max } = layers[view.layer];
+    const here = view.cell ? value(view.layer, view.cell) : null;
     layerPart = h("section", { id: "legend-layer" }, h("h3", {}, `Layer: ${view.layer}`),
-      h("dl", {}, h("dt", {}, "min"), h("dd", { id: "legend-layer-min" }, `${fmt(lo)} ${unit[view.layer] || ""}`),
-        h("dt", {}, "max"), h("dd", { id: "legend-layer-max" }, `${fmt(hi)} ${unit[view.layer] || ""}`),
+      h("dl", {}, h("dt", {}, "min"), h("dd", { id: "legend-layer-min" }, `${fmt(min)} ${unit[view.layer] || ""}`),
+        h("dt", {}, "max"), h("dd", { id: "legend-layer-max" }, `${fmt(max)} ${unit[view.layer] || ""}`),
         h("dt", {}, "selected cell"), h("dd", { id: "legend-layer-value" }, here === null ? "no cell selected" : `${fmt(here, 3)} ${unit[view.layer] || ""}`)));
   } else {
     layerPart = h("section", { id: "legend-layer" }, h("h3", {}, "Layer"), h("p", { class: "muted" }, "no layer selected"));
@@ -106,8 +101,8 @@ function legendPanel(world, reg) {
     const inAnomaly = world.anomalies.filter((a) => a.cells.some(([ar, ac]) => ar === r && ac === c)).map((a) => a.anomaly);
     cellPart = h("section", { id: "legend-cell" }, h("h3", {}, "Cell"),
       h("p", { id: "legend-cell-position" }, `(row ${r}, col ${c})`),
-      h("dl", { id: "legend-cell-values" }, Object.keys(world.layers).flatMap((name) => [
-        h("dt", {}, name), h("dd", { "data-element": name }, `${fmt(world.layers[name][r][c], 3)} ${unit[name] || ""}`)])),
+      h("dl", { id: "legend-cell-values" }, Object.keys(layers).flatMap((name) => [
+        h("dt", {}, name), h("dd", { "data-element": name }, `${fmt(value(name, view.cell), 3)} ${unit[name] || ""}`)])),
       inAnomaly.length ? h("p", { id: "legend-cell-anomaly" }, `anomaly: ${inAnomaly.join(", ")}`) : null);
   } else {
     cellPart = h("section", { id: "legend-cell" }, h("h3", {}, "Cell"), h("p", { class: "muted" }, "click a cell to select it"));
@@ -132,7 +127,9 @@ function toolbar(world, redraw) {
     h("section", { id: "layer-radios" }, h("h3", {}, "Current layer"), radio("layer", "", "none", !view.layer),
       layers.map((name) => radio("layer", name, name, view.layer === name))),
     h("section", { id: "anomaly-radios" }, h("h3", {}, "Current anomaly"), radio("anomaly", "", "none", !view.anomaly),
-      kinds.map((kind) => radio("anomaly", kind, kind, view.anomaly === kind))));
+      kinds.map((kind) => radio("anomaly", kind, kind, view.anomaly === kind))),
+    h("section", { class: "help" }, h("h3", {}, "Moving around"),
+      "Drag or use the arrow keys to pan; the wheel zooms about the cursor, + and − about the centre, fit (or 0) shows the whole world. Click a cell to select it."));
 }
 
 function mainMenu(current, rerender) {
@@ -167,16 +164,14 @@ function mainMenu(current, rerender) {
       h("button", { type: "button", id: "menu-save-world", onclick: () => save("world") }, "Save world")));
 }
 
-function knownAt(knowledge, element, eventIndex, world) {
-  const first = knowledge.first_known[element];
-  return world.layers[element].map((row, r) => row.map((v, c) => (first[r][c] >= 0 && first[r][c] <= eventIndex ? v : null)));
-}
-
 function operationPanel(current, update) {
   const events = current.operation.events;
   const last = events.length - 1;
   const step = (delta) => { view.event = Math.max(0, Math.min(last, view.event + delta)); update(); };
   const button = (id, label, delta, title) => h("button", { type: "button", id, title, onclick: () => step(delta) }, label);
+  const follow = h("input", { type: "checkbox", id: "follow-agent" });
+  follow.checked = view.follow;
+  follow.addEventListener("change", () => { view.follow = follow.checked; update(); });
   const e = events[view.event];
   const health = e ? e.state.health + e.healthChange : null;
   const energy = e ? e.state.energyLevel + e.energyChange : null;
@@ -187,7 +182,8 @@ function operationPanel(current, update) {
       + `sensors ${current.operation.sensors.join(", ")} · ended by ${summary.end_reason} after ${summary.actions} actions, `
       + `goal completion ${fmt(summary.goal_completion, 1)} %`),
     h("div", { class: "buttons" }, button("event-back-10", "<<<", -10, "back 10 events"), button("event-back-1", "<", -1, "back 1 event"),
-      button("event-forward-1", ">", 1, "forward 1 event"), button("event-forward-10", ">>>", 10, "forward 10 events")),
+      button("event-forward-1", ">", 1, "forward 1 event"), button("event-forward-10", ">>>", 10, "forward 10 events"),
+      h("label", { class: "choice" }, follow, " keep the agent in view")),
     e ? h("dl", { id: "event-panel" },
       h("dt", {}, "event"), h("dd", { id: "event-index" }, `${e.index} of ${last}`),
       h("dt", {}, "action"), h("dd", { id: "event-action" }, `${e.action}${e.success ? "" : " (failed)"}`),
@@ -199,6 +195,31 @@ function operationPanel(current, update) {
       : h("p", { id: "event-panel" }, "this operation has no events"));
 }
 
+// the path so far (start, then each event's cell) and the agent's cell at the current event
+function agentPath(operation) {
+  if (!operation || !operation.events.length) return { path: null, position: null };
+  const events = operation.events;
+  const path = [operation.start];
+  for (let i = 0; i <= view.event; i++) path.push([events[i].row, events[i].col]);
+  return { path, position: path[path.length - 1] };
+}
+
+function keepInView(grid, [row, col]) {
+  const { row0, row1, col0, col1 } = grid.visible();
+  const marginR = Math.floor((row1 - row0) / 10), marginC = Math.floor((col1 - col0) / 10);
+  if (row < row0 + marginR || row > row1 - marginR || col < col0 + marginC || col > col1 - marginC) camera.centreOn(row, col);
+}
+
+function describer(world, layers, reg, internal) {
+  const unit = units(reg);
+  return ([r, c]) => {
+    const name = view.layer || (layers.Elevation ? "Elevation" : Object.keys(layers)[0]);
+    const i = r * world.width + c;
+    if (internal && !internal.isKnown(name, i)) return `row ${r}, col ${c}: ${name} not known yet`;
+    return `row ${r}, col ${c}: ${name} ${fmt(layers[name].values[i], 3)} ${unit[name] || ""}`;
+  };
+}
+
 export async function viewPage(root) {
   const current = session.current;
   if (!current || !current.world) {
@@ -206,82 +227,90 @@ export async function viewPage(root) {
       h("p", {}, "Nothing loaded yet. ", h("a", { href: "#/" }, "Go home"), " to build or load a world.")));
     return;
   }
-  const reg = await components();
   const world = current.world;
-  if (view.layer && !world.layers[view.layer]) view.layer = null;
+  root.replaceChildren(h("section", { class: "page", id: "view-loading" },
+    h("p", { class: "muted" }, `Loading the ${world.height} × ${world.width} world…`)));
+  const started = performance.now();
+  const [reg, layers] = await Promise.all([components(), worldLayers(world)]);
+  const decodeMs = performance.now() - started;
+  if (session.current !== current) return; // the user moved on while it decoded
+  if (view.layer && !layers[view.layer]) view.layer = null;
   if (view.anomaly && !anomalyKinds(world).includes(view.anomaly)) view.anomaly = null;
   if (view.cell && (view.cell[0] >= world.height || view.cell[1] >= world.width)) view.cell = null;
   const operation = current.operation;
   if (operation) view.event = Math.min(view.event, Math.max(operation.events.length - 1, 0));
+  if (!camera || camera.world !== world) { camera = new Camera(world.height, world.width); camera.world = world; }
+  camera.views.clear();
 
-  const display = h("div", { id: "display", class: "plot" });
-  const internal = operation ? h("div", { id: "internal-map", class: "plot" }) : null;
+  const select = (cell) => { view.cell = cell; redraw(); };
+  const centreOnAgent = () => { const { position } = agentPath(operation); if (position) camera.centreOn(...position, Math.max(camera.scale, 8)); };
+  const replay = operation && current.knowledge ? replayMap(world, layers, current.knowledge) : null;
+  const display = new GridView({ id: "display", camera, title: operation ? "True world" : world.name,
+    describe: describer(world, layers, reg, null), onSelect: select,
+    buttons: operation ? [{ id: "agent", label: "agent", title: "centre on the agent", action: centreOnAgent }] : [] });
+  const internal = replay ? new GridView({ id: "internal-map", camera, title: "Internal map", background: "rgb(200,200,200)",
+    describe: describer(world, layers, reg, replay), onSelect: select }) : null;
+  display.element.dataset.decodeMs = decodeMs.toFixed(1);
   const legendSlot = h("div", { id: "legend-slot" });
   const logSlot = h("div", { id: "log-slot" });
   const toolbarSlot = h("div", {});
 
-  const rerender = () => viewPage(root);
   const redraw = () => {
-    let path = null, position = null;
-    if (operation && operation.events.length) {
-      const e = operation.events[view.event];
-      path = [operation.start, ...operation.events.slice(0, view.event + 1).map((ev) => [ev.row, ev.col])];
-      position = [e.row, e.col];
-    }
-    Plotly.react(display, displayTraces(world, path, position),
-      { ...layout(world, operation ? "True world" : world.name), shapes: cellShape(view.cell) },
-      { displayModeBar: false, responsive: true });
-    if (internal) drawInternal(internal, world, current, path, position);
-    legendSlot.replaceChildren(legendPanel(world, reg));
+    const { path, position } = agentPath(operation);
+    display.setImage(displayImage(world, layers, display.element));
+    display.setOverlay({ path, position, cell: view.cell });
+    if (internal) replay.draw(internal, path, position);
+    legendSlot.replaceChildren(legendPanel(world, layers, reg));
     if (operation) logSlot.replaceChildren(operationPanel(current, () => {
       const e = operation.events[view.event];
       if (e) view.cell = [e.row, e.col];
+      if (e && view.follow) keepInView(display, [e.row, e.col]);
       redraw();
     }));
     toolbarSlot.replaceChildren(toolbar(world, redraw));
   };
 
-  const plots = h("div", { class: operation ? "plots two" : "plots" }, display, internal);
+  const plots = h("div", { class: internal ? "plots two" : "plots" }, display.element, internal ? internal.element : null);
   root.replaceChildren(h("section", { class: "page visualization", id: "visualization" },
-    mainMenu(current, rerender),
+    mainMenu(current, () => viewPage(root)),
     h("div", { class: "vis-grid" }, toolbarSlot, h("div", { class: "center" }, plots, logSlot), legendSlot)));
   if (operation && operation.events.length && !view.cell) {
     const e = operation.events[view.event];
     view.cell = [e.row, e.col];
   }
   redraw();
-  display.on("plotly_click", (event) => {
-    const point = event.points && event.points[0];
-    if (!point) return;
-    const r = Math.round(point.y), c = Math.round(point.x);
-    if (r < 0 || c < 0 || r >= world.height || c >= world.width) return;
-    view.cell = [r, c];
-    redraw();
-  });
 }
 
-function drawInternal(div, world, current, path, position) {
-  const knowledge = current.knowledge;
-  const element = view.layer && knowledge.first_known[view.layer] ? view.layer
-    : knowledge.elements.includes("Elevation") ? "Elevation" : knowledge.elements[0];
-  const traces = [];
-  if (element) {
-    const z = knownAt(knowledge, element, view.event, world);
-    const colorscale = element === "Elevation" && view.layer !== "Elevation" ? GREY : GREEN;
-    const [lo, hi] = layerRange(world.layers[element]);
-    traces.push(heatmap(z, colorscale, `${element} (known)`, { zmin: lo, zmax: hi === lo ? lo + 1 : hi }));
-  }
-  if (path) {
-    traces.push({ type: "scatter", mode: "lines", x: path.map((p) => p[1]), y: path.map((p) => p[0]),
-                  line: { color: "#ff8c00", width: 2 }, hoverinfo: "skip" });
-    traces.push({ type: "scatter", mode: "markers", x: [position[1]], y: [position[0]],
-                  marker: { size: 13, color: "#1060ff", line: { color: "white", width: 2 } }, hoverinfo: "skip" });
-  }
-  const known = element ? knowledge.first_known[element].flat().filter((v) => v >= 0 && v <= view.event).length : 0;
-  const share = element ? (100 * known / (world.height * world.width)).toFixed(1) : "0";
-  Plotly.react(div, traces, { ...layout(world, `Internal map: ${element || "nothing sensed"}, ${share} % known`),
-    plot_bgcolor: "#c8c8c8", shapes: cellShape(view.cell) }, { displayModeBar: false, responsive: true });
-  div.dataset.knownCells = String(known);
+// the internal map's view: the current layer, or Elevation when no layer is chosen
+function replayMap(world, layers, knowledge) {
+  const map = internalMap(world, layers, knowledge);
+  const index = knowledgeIndex(knowledge, world.width);
+  const chosen = () => (view.layer && index[view.layer] ? view.layer
+    : knowledge.elements.includes("Elevation") ? "Elevation" : knowledge.elements[0]);
+  const firstKnown = {}; // element -> Int32Array of the event that revealed each cell (-1: never), on demand
+  return {
+    isKnown(name, i) {
+      if (!index[name]) return false;
+      if (!firstKnown[name]) {
+        const first = new Int32Array(world.height * world.width).fill(-1);
+        index[name].cells.forEach((cell, k) => { first[cell] = index[name].events[k]; });
+        firstKnown[name] = first;
+      }
+      return firstKnown[name][i] >= 0 && firstKnown[name][i] <= view.event;
+    },
+    draw(grid, path, position) {
+      const element = chosen();
+      let known = 0;
+      if (element) known = map.show(element, element === "Elevation" && view.layer !== "Elevation", view.event);
+      const share = 100 * known / (world.height * world.width);
+      grid.setTitle(`Internal map: ${element || "nothing sensed"}, ${known} cells known `
+        + `(${share.toFixed(share > 0 && share < 0.1 ? 3 : 1)} %)`);
+      grid.element.dataset.knownCells = String(known);
+      grid.element.dataset.element = element || "";
+      grid.setImage(element ? map.canvas : null);
+      grid.setOverlay({ path, position, cell: view.cell });
+    },
+  };
 }
 
 export function resetEvent() { view.event = 0; view.cell = null; }

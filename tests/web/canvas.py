@@ -1,0 +1,154 @@
+"""Reading the visualizer's canvas heatmaps (static/grid.js) back in browser tests.
+
+A view (`display`, the true world, or `internal-map`) reports what it shows in data
+attributes (the camera's centre `cx`, `cy` in cells and its `scale` in px per cell,
+the visible rows and columns). From them a test finds where a cell is on screen and
+reads the colour drawn there; the colour a cell should have is computed here from the
+kernel's values with the page's colour scales (static/layers.js).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+
+from scoutsim.world.world import World
+
+AGENT = (16, 96, 255)
+PATH = (255, 140, 0)
+UNKNOWN = (200, 200, 200)
+RED = (220, 0, 0)
+
+Rgb = tuple[int, int, int]
+
+
+def wait_drawn(page, view: str = "display", timeout: float = 60_000) -> None:
+    """Until `view` holds its image and the frame it asked for is drawn."""
+    page.wait_for_selector(f"#{view}[data-ready='true']", timeout=timeout)
+    next_frame(page)
+
+
+def next_frame(page) -> None:
+    page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(() => r())))")
+
+
+def state(page, view: str = "display") -> dict:
+    """The view's camera and visible range, as numbers."""
+    data = page.evaluate(f"() => ({{...document.getElementById('{view}').dataset}})")
+    out: dict = dict(data)
+    for key in ("row0", "row1", "col0", "col1"):
+        out[key] = int(data[key])
+    for key in ("scale", "cx", "cy", "drawMs"):
+        out[key] = float(data[key])
+    return out
+
+
+def canvas_box(page, view: str = "display") -> dict:
+    return page.locator(f"#{view}-canvas").bounding_box()
+
+
+def to_screen(page, x: float, y: float, view: str = "display") -> tuple[float, float]:
+    """Canvas px (from its top left) of world point (x: columns, y: rows)."""
+    s, box = state(page, view), canvas_box(page, view)
+    return (x - s["cx"]) * s["scale"] + box["width"] / 2, (y - s["cy"]) * s["scale"] + box["height"] / 2
+
+
+def to_world(page, px: float, py: float, view: str = "display") -> tuple[float, float]:
+    s, box = state(page, view), canvas_box(page, view)
+    return s["cx"] + (px - box["width"] / 2) / s["scale"], s["cy"] + (py - box["height"] / 2) / s["scale"]
+
+
+def pixels(page, points: Sequence[tuple[float, float]], view: str = "display") -> list[Rgb]:
+    """The colours drawn at canvas px `points`."""
+    next_frame(page)
+    values = page.evaluate(
+        """([id, points]) => {
+            const canvas = document.getElementById(id + '-canvas');
+            const box = canvas.getBoundingClientRect(), ctx = canvas.getContext('2d');
+            const rx = canvas.width / box.width, ry = canvas.height / box.height;
+            const all = ctx.getImageData(0, 0, canvas.width, canvas.height).data;
+            return points.map(([x, y]) => {
+                const i = 4 * (Math.floor(y * ry) * canvas.width + Math.floor(x * rx));
+                return [all[i], all[i + 1], all[i + 2]];
+            });
+        }""",
+        [view, [list(p) for p in points]],
+    )
+    return [tuple(v) for v in values]
+
+
+def cell_pixels(page, cells: Iterable[tuple[int, int]], view: str = "display") -> list[Rgb]:
+    """The colours drawn at the centres of grid cells (row, col)."""
+    s, box = state(page, view), canvas_box(page, view)
+    points = [
+        ((c + 0.5 - s["cx"]) * s["scale"] + box["width"] / 2, (r + 0.5 - s["cy"]) * s["scale"] + box["height"] / 2)
+        for r, c in cells
+    ]
+    return pixels(page, points, view)
+
+
+def click_cell(page, row: int, col: int, view: str = "display") -> None:
+    """A real mouse click on the centre of grid cell (row, col)."""
+    x, y = to_screen(page, col + 0.5, row + 0.5, view)
+    box = canvas_box(page, view)
+    page.mouse.click(box["x"] + x, box["y"] + y)
+
+
+def all_cells(world: World) -> list[tuple[int, int]]:
+    return [(r, c) for r in range(world.height) for c in range(world.width)]
+
+
+def assert_display(page, world: World, **options) -> None:
+    """Every cell of the display has the colour of its values under `options`
+    (`world_colour`); for a world small enough to check whole."""
+    cells = all_cells(world)
+    drawn = cell_pixels(page, cells)
+    wrong = [(cell, rgb, world_colour(world, *cell, **options)) for cell, rgb in zip(cells, drawn)]
+    wrong = [w for w in wrong if not close(w[1], w[2])]
+    assert not wrong, wrong[:5]
+
+
+def _t(layer: np.ndarray, value: float) -> float:
+    span = float(layer.max() - layer.min())
+    return (value - float(layer.min())) / span if span > 0 else 0.5
+
+
+def grey(t: float) -> tuple[float, float, float]:
+    g = 58 + 184 * t
+    return g, g, g
+
+
+def green(t: float, under: Sequence[float]) -> tuple[float, float, float]:
+    a = 0.10 + 0.75 * t
+    return (1 - a) * under[0], a * (110 + 40 * t) + (1 - a) * under[1], a * 40 + (1 - a) * under[2]
+
+
+def world_colour(
+    world: World, row: int, col: int, elevation: bool = True, layer: str | None = None, anomaly: str | None = None
+) -> Rgb:
+    """The colour of cell (row, col) of the true world with these display options."""
+    rgb: Sequence[float] = (255.0, 255.0, 255.0)
+    if elevation and "Elevation" in world.layers:
+        rgb = grey(_t(world.layers["Elevation"], world.layers["Elevation"][row, col]))
+    if layer:
+        rgb = green(_t(world.layers[layer], world.layers[layer][row, col]), rgb)
+    if anomaly and any((row, col) in a.cells for a in world.anomalies if a.kind == anomaly):
+        rgb = [0.9 * red + 0.1 * under for red, under in zip(RED, rgb)]
+    return tuple(int(np.clip(np.round(v), 0, 255)) for v in rgb)  # type: ignore[return-value]
+
+
+def known_colour(world: World, element: str, row: int, col: int, as_elevation: bool) -> Rgb:
+    """The colour of a known cell of the internal map."""
+    t = _t(world.layers[element], world.layers[element][row, col])
+    rgb = grey(t) if as_elevation else green(t, (255.0, 255.0, 255.0))
+    return tuple(int(np.clip(np.round(v), 0, 255)) for v in rgb)  # type: ignore[return-value]
+
+
+def close(a: Sequence[int], b: Sequence[int], tolerance: int = 2) -> bool:
+    return all(abs(int(x) - int(y)) <= tolerance for x, y in zip(a, b))
+
+
+def is_path(rgb: Sequence[int]) -> bool:
+    """Orange, allowing for the line's anti-aliasing."""
+    return rgb[0] > 200 and 90 < rgb[1] < 190 and rgb[2] < 80
