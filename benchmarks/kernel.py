@@ -2,13 +2,15 @@
 per second (state computation included), single process.
 
 With --sizes, also square random-template worlds of those sides (`scout template
-random`): ms per world build, and µs per random action over whole operations (the
-first operation on each world, which builds its tables, included) — the figure the
-incremental state statistics keep flat as the world grows.
+random`), each side in a fresh process: ms per world build, ms of the first
+operations' set-up (the world's tables), µs per random action over whole
+operations after it (each operation's own set-up included) — the figure the
+incremental state statistics keep flat as the world grows — and peak memory.
 
 Prints a table and, as its last line, one JSON object with the same figures
-(`us_per_action` and `ms_per_build` keyed by size when --sizes is given).
-Usage: python3 benchmarks/kernel.py [--worlds N] [--operations N] [--repeats R] [--sizes 12,64,256]
+(`us_per_action`, `ms_per_build`, `ms_first_setup`, `peak_mb` keyed by size when
+--sizes is given).
+Usage: python3 benchmarks/kernel.py [--worlds N] [--operations N] [--repeats R] [--sizes 12,256,1024,2048]
 """
 
 from __future__ import annotations
@@ -16,6 +18,9 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import resource
+import subprocess
+import sys
 import time
 
 from scoutsim.agent import default_agent
@@ -45,7 +50,11 @@ def main() -> None:
     parser.add_argument("--operations", type=int, default=300, help="random operations per template and repeat")
     parser.add_argument("--repeats", type=int, default=5, help="repeats; the fastest is reported")
     parser.add_argument("--sizes", default="", help="comma-separated world sides to measure (random templates)")
+    parser.add_argument("--one-size", type=int, default=0, help=argparse.SUPPRESS)  # one side, in this process
     args = parser.parse_args()
+    if args.one_size:
+        print(json.dumps(one_size(args.one_size, args.operations, min(args.repeats, 3))))
+        return
     sizes = [int(x) for x in args.sizes.split(",") if x.strip()] if args.sizes else []
     from scoutsim.world.template import MAX_SIDE
 
@@ -94,26 +103,54 @@ def main() -> None:
     print("(us/action covers a whole random operation: simulation set-up, valid actions, state, step, rewards)")
     result: dict[str, object] = {"benchmark": "kernel", "templates": figures}
     if sizes:
-        by_size = {side: size_figures(side, agent, args.operations, args.repeats) for side in sizes}
-        print(f"{'side':>6}{'cells':>10}{'ms/build':>10}{'us/action':>11}{'actions':>9}")
+        by_size = {side: size_figures(side, args.operations, args.repeats) for side in sizes}
+        print(f"{'side':>6}{'cells':>10}{'ms/build':>10}{'ms/1st':>9}{'us/action':>11}{'actions':>9}{'peak MB':>9}")
         for side, f in by_size.items():
-            print(f"{side:>6}{side * side:>10}{f['ms_per_build']:>10.1f}{f['us_per_action']:>11.2f}{f['actions']:>9}")
-        print("(random template of each side, seed 1; whole random operations on one world, its table build included)")
+            print(
+                f"{side:>6}{side * side:>10}{f['ms_per_build']:>10.1f}{f['ms_first_setup']:>9.1f}"
+                f"{f['us_per_action']:>11.2f}{f['actions']:>9}{f['peak_mb']:>9.0f}"
+            )
+        print(
+            "(random template of each side, seed 1, each side in its own process: ms/1st = the first two"
+            " operations' set-up, which builds the world's tables; us/action = whole random operations after it,"
+            " each operation's own set-up included; peak MB = that process's peak resident memory)"
+        )
         result["us_per_action"] = {str(side): f["us_per_action"] for side, f in by_size.items()}
         result["ms_per_build"] = {str(side): f["ms_per_build"] for side, f in by_size.items()}
+        result["ms_first_setup"] = {str(side): f["ms_first_setup"] for side, f in by_size.items()}
+        result["peak_mb"] = {str(side): f["peak_mb"] for side, f in by_size.items()}
     print(json.dumps(result))
 
 
-def size_figures(side: int, agent, operations: int, repeats: int) -> dict[str, float]:
-    """ms per world build and µs per action of whole random operations on a square
-    random-template world of `side` cells a side."""
+def size_figures(side: int, operations: int, repeats: int) -> dict[str, float]:
+    """The figures of one side, measured in a fresh process (so its peak memory is
+    its own): see `one_size`."""
+    command = [sys.executable, __file__, "--one-size", str(side), "--operations", str(operations)]
+    command += ["--repeats", str(repeats)]
+    done = subprocess.run(command, capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        raise SystemExit(f"side {side}: the measuring process failed:\n{done.stderr}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def one_size(side: int, operations: int, repeats: int) -> dict[str, float]:
+    """ms per build of a square random-template world of `side` cells a side; the
+    first operation's set-up on it (the world's tables); µs per action of whole
+    random operations once the tables exist (set-up of each operation included);
+    and the process's peak resident memory."""
     from scoutsim.world.random_template import random_template
 
+    agent = default_agent()
     template = random_template(f"random-{side}", side, side, seed=1)
+    build_world(random_template("warm", 16, 16, seed=1), 1)  # compiled builder loaded before timing
     build_seconds, _ = best_of(repeats, lambda: (build_world(template, 1), 1)[1])
+    world = build_world(template, 1)
+    start = time.perf_counter()
+    Simulation(world, agent, get_goal("find-human"), seed=0)
+    Simulation(world, agent, get_goal("map-water"), seed=0)
+    first = time.perf_counter() - start
 
     def operate() -> int:
-        world = build_world(template, 1)  # a fresh world: its tables are built in the timing
         actions = 0
         for index in range(operations):
             goal = get_goal("find-human" if index % 2 == 0 else "map-water")
@@ -121,11 +158,15 @@ def size_figures(side: int, agent, operations: int, repeats: int) -> dict[str, f
         return actions
 
     operate()
-    start = time.perf_counter()
-    actions = operate()
-    seconds = time.perf_counter() - start
-    build = build_seconds  # the fresh world built inside operate() is not charged to the actions
-    return {"ms_per_build": build * 1e3, "us_per_action": (seconds - build) / actions * 1e6, "actions": actions}
+    seconds, actions = best_of(repeats, operate)
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    return {
+        "ms_per_build": build_seconds * 1e3,
+        "ms_first_setup": first * 1e3,
+        "us_per_action": seconds / actions * 1e6,
+        "actions": actions,
+        "peak_mb": peak_mb,
+    }
 
 
 if __name__ == "__main__":

@@ -161,7 +161,7 @@ def event_actions(sim, event) -> tuple[str, ...]:
     """The valid actions at an event's cell with full energy (the test's operations
     never run short of energy for a scan)."""
     index = event.state.row * sim.world.width + event.state.col
-    names, options, _ = sim._options_at(index)
+    names, options, _ = sim._at(index)[5:]
     return tuple(a for a, cost in options if cost <= event.state.energy)
 
 

@@ -271,7 +271,7 @@ def test_template_random_prints_a_valid_template_fixed_by_its_seed():
         scout("template", "random", "--name", "R1", "--height", "20", "--width", "12", "--seed", "4").stdout
         == first.stdout
     )
-    too_big = scout("template", "random", "--height", "300")
+    too_big = scout("template", "random", "--height", str(MAX_SIDE + 1))
     assert too_big.returncode == 2 and "height" in too_big.stderr
 
 

@@ -49,6 +49,7 @@ def train_baseline(
         from stable_baselines3.common.base_class import BaseAlgorithm
         from stable_baselines3.common.callbacks import BaseCallback
         from stable_baselines3.common.env_util import make_vec_env
+        from stable_baselines3.common.logger import Logger
     except ImportError:
         raise ScoutError("baselines need Stable-Baselines3 and torch: pip install 'scoutsim[rl]'") from None
     from scoutsim.gym.env import ScoutEnv
@@ -100,6 +101,8 @@ def train_baseline(
             buffer_size=50_000,
             exploration_fraction=0.3,
         )
+    # a logger with no outputs: SB3's default one makes an empty SB3-<time> folder in /tmp per training
+    model.set_logger(Logger(folder=None, output_formats=[]))
     model.learn(total_timesteps=settings.timesteps, callback=Report())
     output = Path(output)
     output.parent.mkdir(parents=True, exist_ok=True)

@@ -44,31 +44,53 @@ def _digit(value: float, low: float, high: float) -> str:
     return f" {min(9, int(share * 10))}"
 
 
+def downsample(layer: np.ndarray, factor: int) -> np.ndarray:
+    """The mean of each `factor` × `factor` block of `layer` (a block at the edge
+    holds what is left; NaN cells are left out, an all-NaN block is NaN)."""
+    if factor <= 1:
+        return layer
+    height, width = layer.shape
+    rows, cols = -(-height // factor), -(-width // factor)
+    padded = np.full((rows * factor, cols * factor), np.nan)
+    padded[:height, :width] = layer
+    blocks = padded.reshape(rows, factor, cols, factor)
+    finite = np.isfinite(blocks)
+    counts = finite.sum(axis=(1, 3))
+    sums = np.where(finite, blocks, 0.0).sum(axis=(1, 3))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
+
+
 def draw_layer(
     world: World,
     element: str,
     path: Iterable[tuple[int, int]] = (),
     values: np.ndarray | None = None,
     digits: bool = False,
+    max_side: int | None = None,
 ) -> Group:
     """The layer as a grid of two-character cells, darker = higher. Anomaly cells are
     red ('H' for a Human); a path is marked '··', its first cell 'S' and last 'E'.
     With `digits` (for output without colour) each other cell shows its value's
-    tenth of the layer's range, 0 (lowest) to 9 (highest)."""
+    tenth of the layer's range, 0 (lowest) to 9 (highest). With `max_side`, a world
+    wider or taller than that is drawn downsampled: each drawn cell is the mean of
+    a block of cells, and shows an anomaly or the path if any cell of it does."""
     layer = world.layer(element) if values is None else values
+    factor = 1 if not max_side else max(1, -(-max(world.height, world.width) // max_side))
     finite = layer[np.isfinite(layer)]
     low = float(finite.min()) if finite.size else 0.0
     high = float(finite.max()) if finite.size else 0.0
-    path = list(path)
+    shown = downsample(layer, factor)
+    path = [(r // factor, c // factor) for r, c in path]
     marks: dict[tuple[int, int], str] = {cell: "··" for cell in path}
     if path:
         marks[path[0]] = "S "
         marks[path[-1]] = "E " if path[-1] != path[0] else "SE"
-    anomaly_cells = {cell: a.kind[0].upper() for a in world.anomalies for cell in a.cells}
+    anomaly_cells = {(r // factor, c // factor): a.kind[0].upper() for a in world.anomalies for r, c in a.cells}
     grid = Text()
-    for r in range(world.height):
-        for c in range(world.width):
-            value = float(layer[r, c])
+    for r in range(shown.shape[0]):
+        for c in range(shown.shape[1]):
+            value = float(shown[r, c])
             if (r, c) in anomaly_cells:
                 label = marks.get((r, c), anomaly_cells[(r, c)] + " ")
                 grid.append(label[:2].ljust(2), style=ANOMALY)
@@ -81,6 +103,11 @@ def draw_layer(
     legend = Table.grid(padding=(0, 2))
     legend.add_row(Text(f"{world.name}  {world.height}x{world.width}  ({world.scale:g} ft per cell)", style="bold"))
     legend.add_row(f"layer {element}: min {low:.2f} {unit}, max {high:.2f} {unit}")
+    if factor > 1:
+        legend.add_row(
+            f"downsampled: each drawn cell is the mean of {factor}x{factor} cells "
+            f"({shown.shape[0]}x{shown.shape[1]} drawn; --max-side changes it)"
+        )
     ramp = Text("low ")
     for step in range(8):
         value = low + (high - low) * step / 7

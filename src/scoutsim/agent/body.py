@@ -92,8 +92,8 @@ class AgentSpec(BaseModel):
     sensors: list[Sensor] = Field(default_factory=default_sensors)
     mobility: Mobility = Field(default_factory=Mobility)
     durabilities: list[Durability] = Field(default_factory=default_durabilities)
-    health: float = Field(100.0, gt=0, le=100, description="Starting (and maximum) health")
-    energy: float = Field(100.0, gt=0, le=100, description="Starting (and maximum) energy")
+    health: float = Field(100.0, gt=0, le=1_000_000, description="Starting (and maximum) health")
+    energy: float = Field(100.0, gt=0, le=1_000_000, description="Starting (and maximum) energy")
     scan_energy_factor: float = Field(0.2, ge=0, description="Scan energy = energy_expense × this (SPEC)")
 
     @model_validator(mode="after")

@@ -1,4 +1,4 @@
-"""Masks that depend only on grid size, position and radius, built once and cached.
+"""Masks that depend only on grid size, position and radius, built on first use.
 
 Cells are flattened row-major (index = row * width + col); index `cells` (one past
 the last cell) is a sentinel that stands for "off the grid", so neighbour lookups
@@ -7,7 +7,7 @@ need no bounds checks.
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -34,13 +34,23 @@ class GridGeometry:
         self.cells = height * width
         self.radii = radii
         self.elements = len(radii)
-        rows, cols = np.divmod(np.arange(self.cells), width)
-        self._rows = rows
-        self._cols = cols
-        self.neighbours = self._neighbour_table()
         self._discs: dict[int, list[np.ndarray]] = {}
         self._offsets = [_disc_offsets(radius) for radius in radii]
         self._packed: tuple[np.ndarray, np.ndarray] | None = None
+
+    @cached_property
+    def _rows(self) -> np.ndarray:
+        return np.arange(self.cells) // self.width
+
+    @cached_property
+    def _cols(self) -> np.ndarray:
+        return np.arange(self.cells) % self.width
+
+    @cached_property
+    def neighbours(self) -> np.ndarray:
+        """(cells, 4) the side neighbours of every cell (`cells` off the grid), built
+        on first use: O(cells) memory, which the simulation never asks for."""
+        return self._neighbour_table()
 
     def _neighbour_table(self) -> np.ndarray:
         table = np.full((self.cells, 4), self.cells, dtype=np.intp)

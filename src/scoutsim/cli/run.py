@@ -43,6 +43,13 @@ def run(
         help="Long-term reward: 2 (goal weight 1.5, default), 1 (goal weight 1, none at "
         "health 0) or 0 (the thesis's original, goal weight 1).",
     ),
+    energy: float = options.field(
+        OperationConfig,
+        "energy",
+        "--energy",
+        help="The agent's starting energy (100, appendix E-1); raise it for a long mission in a big world.",
+    ),
+    health: float = options.field(OperationConfig, "health", "--health", help="The agent's starting health (100)."),
     rules: str = options.rules(),
     rule: list[str] = options.rule(),
     any_memory_rules: bool = options.any_memory_rules(),
@@ -60,6 +67,8 @@ def run(
         seed=seed,
         variation=variation,
         max_actions=max_actions,
+        energy=energy,
+        health=health,
         controller=controller,
         rules=rule_set,
         any_memory_rules=any_memory_rules,

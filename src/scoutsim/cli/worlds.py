@@ -12,6 +12,9 @@ from scoutsim.cli import common, options, present
 from scoutsim.compose import defaults
 from scoutsim.errors import Invalid, ScoutError
 
+SHOW_MAX_SIDE = 64
+"""Most cells a side `scout world show` draws before it downsamples."""
+
 if TYPE_CHECKING:
     from scoutsim.world.world import World
 
@@ -64,8 +67,15 @@ def world_show(
         "Elevation", "--layer", "-l", help="Element layer to draw (name or key, e.g. water_depth)."
     ),
     log: Path | None = typer.Option(None, "--log", help="Operation log whose path to draw."),
+    max_side: int = typer.Option(
+        SHOW_MAX_SIDE,
+        "--max-side",
+        min=0,
+        help="Draw a world taller or wider than this many cells downsampled to fit (block means); 0: every cell.",
+    ),
 ) -> None:
-    """Draw one layer of a world as a coloured grid, with the anomaly (and a path)."""
+    """Draw one layer of a world as a coloured grid, with the anomaly (and a path);
+    a big world is drawn downsampled (--max-side)."""
     from scoutsim.render import draw_layer
 
     if file is None and template is None and saved is None and log is not None:
@@ -79,7 +89,7 @@ def world_show(
         raise Invalid(f"world {world.name!r} has no {element!r} layer; layers: {', '.join(world.layers)}")
     path = logged_path(read_log(log), world, log) if log is not None else []
     out = present.out
-    out.print(draw_layer(world, element, path, digits=out.no_color or not out.is_terminal))
+    out.print(draw_layer(world, element, path, digits=out.no_color or not out.is_terminal, max_side=max_side or None))
 
 
 def logged_path(data: dict[str, Any], world: World, log: Path) -> list[tuple[int, int]]:

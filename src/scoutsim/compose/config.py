@@ -85,12 +85,21 @@ Behaviours = Annotated[tuple[str, ...], BeforeValidator(_behaviours)]
 """Behaviour rule names (thesis 6.1.1); "all", "thesis" and "none" are accepted."""
 
 
-def agent_for(sensors: tuple[str, ...] | str) -> AgentSpec:
-    """The thesis's agent (appendix E-1) with these sensors."""
+MAX_RESERVE = 1_000_000.0
+"""Largest starting energy or health an agent may be given (long missions in big worlds)."""
+
+
+def agent_for(
+    sensors: tuple[str, ...] | str, energy: float = defaults.ENERGY, health: float = defaults.HEALTH
+) -> AgentSpec:
+    """The thesis's agent (appendix E-1) with these sensors, starting energy and health."""
     from scoutsim.agent.body import default_agent
     from scoutsim.agent.sensors import resolve_sensors
 
-    return default_agent(resolve_sensors(list(defaults.parse_sensors(sensors))))
+    agent = default_agent(resolve_sensors(list(defaults.parse_sensors(sensors))))
+    if (energy, health) != (defaults.ENERGY, defaults.HEALTH):
+        agent = agent.model_copy(update={"energy": float(energy), "health": float(health)})
+    return agent
 
 
 def rewards_for(variation: int, rules: Rules | None = None) -> RewardConfig:
@@ -131,6 +140,12 @@ class AgentConfig(_Config):
     sensors: Sensors = Field(defaults.SENSORS, description="The agent's sensors, by registered name")
     variation: int = Field(defaults.VARIATION, ge=0, le=2, description="Long-term reward set-up (thesis 5.3.2)")
     max_actions: int | None = Field(defaults.MAX_ACTIONS, ge=1, description="Stop after this many actions")
+    energy: float = Field(
+        defaults.ENERGY, gt=0, le=MAX_RESERVE, description="The agent's starting (and maximum) energy"
+    )
+    health: float = Field(
+        defaults.HEALTH, gt=0, le=MAX_RESERVE, description="The agent's starting (and maximum) health"
+    )
     rules: RuleSet = Field(
         default_factory=lambda: THESIS_RULES, description="Rule set: thesis (default) or scout-2018, with overrides"
     )
@@ -147,12 +162,16 @@ class AgentConfig(_Config):
         return self
 
     def agent(self) -> AgentSpec:
-        return agent_for(self.sensors)
+        return agent_for(self.sensors, self.energy, self.health)
 
     def rewards(self) -> RewardConfig:
         """The reward set-up of `variation`, under C1 (undiscounted long-term reward)
-        and C7 (goal weight 1.0, goal term zeroed on death) when they are on."""
-        return rewards_for(self.variation, self.rules)
+        and C7 (goal weight 1.0, goal term zeroed on death) when they are on; the
+        rewards count the agent's own starting energy and health as 1.0."""
+        config = rewards_for(self.variation, self.rules)
+        if (self.energy, self.health) != (defaults.ENERGY, defaults.HEALTH):
+            config = config.model_copy(update={"max_energy": self.energy, "max_health": self.health})
+        return config
 
 
 class OperationConfig(AgentConfig):
@@ -197,6 +216,8 @@ class OperationConfig(AgentConfig):
                 variation=log.get("variation", defaults.VARIATION),
                 rules=log.get("rules"),
                 start=tuple(log["start"]),
+                energy=log.get("energy", defaults.ENERGY),
+                health=log.get("health", defaults.HEALTH),
             )
         except KeyError as exc:
             raise Invalid(f"operation log has no {exc.args[0]!r}; it cannot be replayed") from None
@@ -251,6 +272,9 @@ class Operation:
             "variation": c.variation,
             "rules": c.rules.to_dict(),
             "start": list(self.sim.start),
+            # only a raised reserve is recorded, so the thesis's logs are unchanged
+            **({"energy": c.energy} if c.energy != defaults.ENERGY else {}),
+            **({"health": c.health} if c.health != defaults.HEALTH else {}),
         }
 
     def run(self) -> OperationResult:

@@ -23,6 +23,10 @@ VARIATION = 2
 """Long-term reward set-up (thesis 5.3.2): 2, goal weight 1.5, the thesis's choice."""
 MAX_ACTIONS: int | None = None
 """No action cap unless one is asked for."""
+ENERGY = 100.0
+"""The agent's starting energy (appendix E-1); a long mission in a big world raises it."""
+HEALTH = 100.0
+"""The agent's starting health (appendix E-1)."""
 CONTROLLER = "random"
 
 WORLDS = 200

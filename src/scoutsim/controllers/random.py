@@ -12,6 +12,10 @@ from scoutsim.errors import ScoutError
 from scoutsim.sim.rules2018 import biased_index
 
 
+def _unseeded() -> float:
+    raise ScoutError("the random controller draws from its operation's stream: call setup() first")
+
+
 class RandomController:
     """A uniformly random valid action; with `biased` (rule A1 of scout-2018), index
     round(U·(n − 1)), so the first and last valid actions are half as likely."""
@@ -19,7 +23,7 @@ class RandomController:
     name = "random"
 
     def __init__(self, biased: bool = False) -> None:
-        self._random = np.random.default_rng(0).random
+        self._random = _unseeded
         self.biased = biased
 
     def setup(self, map_height: int, map_width: int, rng: np.random.Generator) -> None:

@@ -19,6 +19,7 @@ always holds the valid actions for the next step.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from typing import Any
 
 import gymnasium as gym
@@ -36,6 +37,10 @@ from scoutsim.sim.simulation import Simulation
 from scoutsim.world.builder import build_world
 from scoutsim.world.world import World
 
+WORLD_CACHE = 1
+"""Worlds an env keeps by world seed (the last one built, by default): a 2048 x 2048
+world with its tables is about 300 MB."""
+
 
 class ScoutEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array", "ansi"], "render_fps": 8}  # noqa: RUF012 (gymnasium's own attribute)
@@ -52,7 +57,10 @@ class ScoutEnv(gym.Env):
         rewards: RewardConfig | None = None,
         step_reward_offset: float = 0.0,
         rules: str | dict[str, Any] | Rules | None = None,
+        world_cache: int = WORLD_CACHE,
     ) -> None:
+        if world_cache < 0:
+            raise ScoutError("world_cache must be 0 (no cache) or more worlds")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ScoutError(f"render_mode must be one of {self.metadata['render_modes']}, not {render_mode!r}")
         if max_steps < 1:
@@ -73,6 +81,8 @@ class ScoutEnv(gym.Env):
         self._sim: Simulation | None = None
         self.world: World | None = None
         self._steps = 0
+        self.world_cache = world_cache
+        self._worlds: OrderedDict[int, World] = OrderedDict()
 
     @property
     def sim(self) -> Simulation:
@@ -87,10 +97,25 @@ class ScoutEnv(gym.Env):
         options = options or {}
         world_seed = int(options.get("world_seed", self.np_random.integers(0, 2**31 - 1)))
         operation_seed = int(options.get("seed", self.np_random.integers(0, 2**31 - 1)))
-        self.world = build_world(self.template, world_seed, self.config.rules)
+        self.world = self._world(world_seed)
         self._sim = simulation(self.config, self.world, operation_seed, rewards=self.rewards)
         self._steps = 0
         return self._observation(), self._info(world_seed=world_seed, seed=operation_seed)
+
+    def _world(self, world_seed: int) -> World:
+        """The world of `world_seed`: the last `world_cache` built are kept, with the
+        tables their operations build, so resetting into one of them again (a big
+        world, or a fixed `world_seed` option) builds nothing."""
+        world = self._worlds.get(world_seed)
+        if world is None:
+            world = build_world(self.template, world_seed, self.config.rules)
+            if self.world_cache:
+                self._worlds[world_seed] = world
+                while len(self._worlds) > self.world_cache:
+                    self._worlds.popitem(last=False)
+        else:
+            self._worlds.move_to_end(world_seed)
+        return world
 
     def step(self, action):
         if self.sim.done:

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, ClassVar
 
+import numpy as np
+
 from scoutsim.errors import ScoutError
 from scoutsim.registry import Registry, check_overrides, hook
 from scoutsim.world.layers import neighbours8
@@ -55,7 +57,9 @@ class FindHuman(Goal):
             raise ScoutError(
                 f"goal {self.name!r} needs a {self.anomaly} anomaly, and world {sim.world.name!r} has none"
             )
-        self._near = world.cached(("near", self.anomaly), lambda: (mask | neighbours8(mask)).ravel().tolist())
+        self._near = world.cached(
+            ("near", self.anomaly), lambda: (mask | neighbours8(mask)).astype(np.uint8).ravel().tobytes()
+        )
 
     def completion(self, sim: Simulation) -> float:
         return 1.0 if self._near[sim.position] else 0.0

@@ -47,9 +47,9 @@ def knowledge(log: dict[str, Any], world: World | None = None) -> dict[str, Any]
         _field(log, key)
     config = OperationConfig.from_log(log)
     sim = simulation(config, world, config.seed, config.start)
-    first = np.full((len(sim.element_types), world.height, world.width), -1, dtype=np.int64)
-    known = sim.known_mask()
-    first[known] = 0
+    first = np.full((len(sim.element_types), world.height * world.width), -1, dtype=np.int64)
+    first[sim.known_mask().reshape(len(sim.element_types), -1)] = 0
+    seen = 0  # the cells each scan revealed, as the simulation recorded them: O(disc) per event
     for number, logged in enumerate(events):
         if sim.done:
             raise ScoutError(f"operation log has events after the operation ended (event {number})")
@@ -61,11 +61,13 @@ def knowledge(log: dict[str, Any], world: World | None = None) -> dict[str, Any]
                 f"operation log does not replay in its world: event {number} ends at "
                 f"{(event.row, event.col)}, the log says {(logged.get('row'), logged.get('col'))}"
             )
-        now = sim.known_mask()
-        first[now & ~known] = number
-        known = now
+        revealed = sim.revealed()
+        for element, cells in revealed[seen:]:
+            first[element, cells] = number
+        seen = len(revealed)
+    grids = first.reshape(len(sim.element_types), world.height, world.width)
     return {
         "elements": list(sim.element_types),
-        "first_known": {element: first[e].tolist() for e, element in enumerate(sim.element_types)},
+        "first_known": {element: grids[e].tolist() for e, element in enumerate(sim.element_types)},
         "events": len(events),
     }

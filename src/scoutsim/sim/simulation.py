@@ -4,15 +4,17 @@ It owns the true world, the agent's body and internal map, and is pure given its
 seed: the same world, agent, goal and seed give the same start cell and, with the
 same controller decisions, the same events.
 
-Fast path: the world is static, so every move's destination, energy cost, failure
-and fall damage, and every cell's durability damage, are computed once per
-simulation with numpy; a step is then table look-ups, and the state's quadrant
-statistics come from running totals a scan and a move update in time independent
-of the world's size (`scoutsim.agent.tally`).
+Fast path: the world is static, so every cell's durability damage is computed once
+per world with numpy, and the moves from a cell (destination, energy cost, failure,
+fall damage) the first time an agent stands there, both kept with the world; the
+state's quadrant statistics come from running totals that a scan and a move update
+in time independent of the world's size (`scoutsim.agent.tally`). Nothing an
+operation does costs time or memory proportional to the world's area.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -20,7 +22,7 @@ import numpy as np
 from scoutsim.agent.body import AgentSpec
 from scoutsim.agent.geometry import MOVES, disc_radius_cells, grid_geometry
 from scoutsim.agent.state import AgentState
-from scoutsim.agent.tally import ConeTally, read_state
+from scoutsim.agent.tally import ConeTally
 from scoutsim.errors import ScoutError
 from scoutsim.rules import THESIS_RULES, Rules
 from scoutsim.sim import rules2018
@@ -29,6 +31,9 @@ from scoutsim.sim.goals import Goal
 from scoutsim.sim.rewards import RewardConfig, long_term_reward, propagate
 from scoutsim.sim.start import SeedLike, draw_start, operation_streams, start_candidates
 from scoutsim.world.world import World
+
+MOVE_CACHE_POSITIONS = 262_144
+"""Cells whose moves a world keeps per agent and rule set; past it the cache restarts."""
 
 
 class Simulation:
@@ -79,6 +84,7 @@ class Simulation:
         self.element_types = tuple(s.element_type for s in sensors)
         self._element_row = {element: e for e, element in enumerate(self.element_types)}
         self.geometry = grid_geometry(height, width, tuple(disc_radius_cells(s.range, scale) for s in sensors))
+        self._discs = self.geometry.disc_offsets()
         self._indicator = np.array([s.element_type in self.goal.indicators for s in sensors], dtype=bool)
         self._hazard = np.array([s.hazard for s in sensors], dtype=bool)
         self._scan_cost = [s.energy_expense * agent.scan_energy_factor for s in sensors]
@@ -99,55 +105,70 @@ class Simulation:
         self._agent_key = agent.model_dump_json()
         key = ("simulation", self._agent_key, tuple(sorted(self._switches)))
         tables = world.cached(key, self._static_tables)
-        (self._truth, self._move_dest, self._move_cost, self._move_fails, self._fall_damage, self._move_cells) = tables[
+        self._truth, self._elevation, self._cell_damage, self.hazard_cells, self._shallow_rate, self._lethal = tables[
             :6
         ]
-        self._cell_damage, self.hazard_cells, self._shallow_rate, self._lethal, self._options = tables[6:]
+        self._moves = tables[6]
 
     def _static_tables(self) -> tuple:
         """What depends only on the world, the agent and the rule switches: the true
-        layers, every move's destination, cost, failure and fall damage, every cell's
-        durability damage; kept with the world (`World.cached`), so a new operation on
-        the same world builds none of it."""
+        layers, every cell's durability damage, and (filled as agents stand on
+        cells) the moves from each cell; kept with the world (`World.cached`), so a
+        new operation on the same world builds none of it."""
         truth = np.full((self._n, self.cells + 1), np.nan)
         for e, element in enumerate(self.element_types):
             truth[e, : self.cells] = self.world.layers[element].ravel()
-        return (truth, *self._prepare_moves(), *self._prepare_damage(), {})
+        elevation = self.world.layers.get("Elevation")
+        flat = np.zeros(self.cells) if elevation is None else np.ascontiguousarray(elevation.ravel())
+        return (truth, flat, *self._prepare_damage(), {})
 
-    def _options_at(self, index: int) -> tuple:
-        """Actions possible at a cell ignoring energy, their costs, and the largest
-        cost (under A4 a move needs no energy: its cost there is 0)."""
-        moves = [(MOVES[q], self._move_cost[index][q]) for q in range(4) if self._move_dest[index][q] != self.cells]
-        if self._a4:
-            moves = [(action, 0.0) for action, _ in moves]
-        options = moves + list(zip(self._scan_actions, self._scan_cost))
+    def _at(self, position: int) -> tuple:
+        """The moves from `position` (destinations, energy costs, failures, fall
+        damage, cells travelled; in MOVES order) and the actions possible there
+        ignoring energy with their costs and the largest cost; built on first use
+        and kept with the world (at most `MOVE_CACHE_POSITIONS` cells)."""
+        moves = self._moves
+        if len(moves) >= MOVE_CACHE_POSITIONS:
+            moves.clear()
+        entry = self._moves_from(position)
+        dest, cost = entry[0], entry[1]
+        options = [(MOVES[q], 0.0 if self._a4 else cost[q]) for q in range(4) if dest[q] != self.cells]
+        options += list(zip(self._scan_actions, self._scan_cost))
         if "A2" in self._switches:
             options = rules2018.order_actions(options)
-        entry = (tuple(a for a, _ in options), tuple(options), max(c for _, c in options))
-        self._options[index] = entry
+        entry += (tuple(a for a, _ in options), tuple(options), max(c for _, c in options))
+        moves[position] = entry
         return entry
 
-    def _prepare_moves(self) -> tuple:
-        world, mobility = self.world, self.agent.mobility
-        height, width, scale = world.height, world.width, world.scale
-        elevation = world.layers.get("Elevation", np.zeros((height, width)))
-        dest = self.geometry.neighbours
+    def _moves_from(self, position: int) -> tuple:
+        """SPEC "Energy" and "Mobility" for the four moves from `position`: a move off
+        the grid has destination `cells` and is costed as flat."""
+        mobility, scale, width, cells = self.agent.mobility, self.world.scale, self._width, self.cells
+        row, col = divmod(position, width)
+        dest = [
+            position - width if row > 0 else cells,
+            position + width if position + width < cells else cells,
+            position - 1 if col > 0 else cells,
+            position + 1 if col < width - 1 else cells,
+        ]
         if "S2" in self._switches:  # each move goes where the 2018 software sent it
-            dest = dest[:, list(rules2018.S2_MOVES)]
-        flat = np.append(elevation.ravel(), np.nan)
-        rise = flat[dest] - flat[:-1, None]
-        rise = np.where(np.isnan(rise), 0.0, rise)
-        slope = rise / scale
-        distance_ft = np.sqrt(scale * scale + rise * rise)
-        factor = np.maximum(0.0, 1.0 + mobility.slope_cost * slope)
-        cost = mobility.movement_cost * factor * distance_ft * mobility.energy_factor
-        fails = slope > mobility.movement_slope_upper_threshold
-        fall = np.where(
-            slope < mobility.movement_slope_lower_threshold,
-            np.abs(slope) * distance_ft * mobility.fall_damage_factor * (1.0 - mobility.movement_damage_resistance),
-            0.0,
-        )
-        return dest.tolist(), cost.tolist(), fails.tolist(), fall.tolist(), (distance_ft / scale).tolist()
+            dest = [dest[q] for q in rules2018.S2_MOVES]
+        here = self._elevation.item(position)
+        costs, fails, falls, travelled = [], [], [], []
+        for target in dest:
+            rise = 0.0 if target == cells else self._elevation.item(target) - here
+            slope = rise / scale
+            distance_ft = math.sqrt(scale * scale + rise * rise)
+            factor = max(0.0, 1.0 + mobility.slope_cost * slope)
+            costs.append(mobility.movement_cost * factor * distance_ft * mobility.energy_factor)
+            fails.append(slope > mobility.movement_slope_upper_threshold)
+            if slope < mobility.movement_slope_lower_threshold:
+                damage = abs(slope) * distance_ft * mobility.fall_damage_factor
+                falls.append(damage * (1.0 - mobility.movement_damage_resistance))
+            else:
+                falls.append(0.0)
+            travelled.append(distance_ft / scale)
+        return tuple(dest), tuple(costs), tuple(fails), tuple(falls), tuple(travelled)
 
     def _prepare_damage(self) -> tuple:
         damage = np.zeros(self.cells)
@@ -159,12 +180,11 @@ class Simulation:
         shallow_rate, lethal = None, None
         if self._a3:  # water damage by the time spent in it instead
             depth = self.world.layers.get("Water Depth", np.zeros((self.world.height, self.world.width))).ravel()
-            rate, is_lethal = rules2018.shallow_water_rates(depth)
-            shallow_rate, lethal = rate.tolist(), is_lethal.tolist()
+            shallow_rate, lethal = rules2018.shallow_water_rates(depth)
         hazard_cells = damage > 0
         if "Water Depth" in self.world.layers:
             hazard_cells |= self.world.layers["Water Depth"].ravel() > 0
-        return damage.tolist(), hazard_cells, shallow_rate, lethal
+        return damage, hazard_cells, shallow_rate, lethal
 
     def _draw_start(self) -> tuple[int, int]:
         key = ("start", self._agent_key, "W7" in self._switches)
@@ -192,8 +212,7 @@ class Simulation:
         tally.reset(self.position)
         self._known = tally.known  # the internal map: the true value where known
         self._known_count = [0] * n
-        self._visited = bytearray(self.cells)
-        self._visited[self.position] = 1
+        self._visited = {self.position}
         self.events: list[Event] = []
         self.end: LongTermEvent | None = None
         self._state: AgentState | None = None
@@ -225,6 +244,11 @@ class Simulation:
         shape = (len(self.element_types), self.world.height, self.world.width)
         return self._known[:, :-1].reshape(shape).copy()
 
+    def revealed(self) -> list[tuple[int, np.ndarray]]:
+        """The scans of this operation that revealed cells, in order: (element row,
+        flat indices of the cells it revealed). Read-only."""
+        return self._tally.added
+
     def known_fraction(self, element: str) -> float:
         e = self._element_row.get(element)
         return 0.0 if e is None else self._known_count[e] / self.cells
@@ -236,8 +260,8 @@ class Simulation:
         """Moves that stay on the grid and scans, each only if the agent can pay for it."""
         if self.end is not None:
             return ()
-        entry = self._options.get(self.position)
-        names, options, most = entry if entry is not None else self._options_at(self.position)
+        entry = self._moves.get(self.position) or self._at(self.position)
+        names, options, most = entry[5:]
         if self.energy >= most:
             return names
         return tuple(action for action, cost in options if cost <= self.energy)
@@ -249,12 +273,8 @@ class Simulation:
 
     def _compute_state(self) -> AgentState:
         position = self.position
-        geometry = self.geometry
-        self._tally.move(position)
         r, c = divmod(position, self._width)
-        in_range, known, average, immediate, neighbours = read_state(
-            self._tally, self._known, self._truth, r, c, geometry.neighbours[position], geometry.disc_offsets()
-        )
+        in_range, known, average, immediate, neighbours = self._tally.state(r, c, self._truth, self._discs)
         if self._state_switches:
             in_range, known, average, immediate, neighbours = rules2018.transform_state(
                 self._known[:, position], in_range, known, average, immediate, neighbours, self._state_switches
@@ -284,27 +304,28 @@ class Simulation:
         position = origin = self.position
         is_move, slot = kind
         if is_move:
-            dest = self._move_dest[position][slot]
+            moves = self._moves.get(position) or self._at(position)
+            dest = moves[0][slot]
             if dest == self.cells:
                 raise ScoutError(f"action {action!r} would leave the grid")
-            cost = self._move_cost[position][slot]
+            cost = moves[1][slot]
             if cost > self.energy and not self._a4:
                 raise ScoutError(f"action {action!r} costs {cost:.3f} energy; the agent has {self.energy:.3f}")
-            if self._move_fails[position][slot]:
+            if moves[2][slot]:
                 success, damage, action_share = False, 0.0, 0.0
             else:
                 success = True
-                damage = self._fall_damage[position][slot]
-                action_share = 0.0 if self._visited[dest] else 1.0
+                damage = moves[3][slot]
+                action_share = 0.0 if dest in self._visited else 1.0
                 self.position = position = dest
-                self._visited[dest] = 1
+                self._visited.add(dest)
         else:
             cost = self._scan_cost[slot]
             if cost > self.energy:
                 raise ScoutError(f"action {action!r} costs {cost:.3f} energy; the agent has {self.energy:.3f}")
             success, damage = True, 0.0
             action_share = self._scan(slot, position)
-        damage += self._cell_damage[position]
+        damage += self._cell_damage.item(position)
         if self._a3:
             damage += self._shallow_damage(position, is_move, slot, origin)
         health_before, energy_before = self.health, self.energy
@@ -341,22 +362,17 @@ class Simulation:
 
     def _shallow_damage(self, position: int, is_move: bool, slot: int, origin: int) -> float:
         """A3: 5 health a second in water 0.25–1 ft deep, all of it in deeper water."""
-        if self._lethal[position]:
+        if self._lethal.item(position):
             return self.health
-        seconds = rules2018.action_seconds(is_move, self._move_cells[origin][slot] if is_move else 1.0)
-        return self._shallow_rate[position] * seconds
+        cells = (self._moves.get(origin) or self._at(origin))[4][slot] if is_move else 1.0
+        return self._shallow_rate.item(position) * rules2018.action_seconds(is_move, cells)
 
     def _scan(self, slot: int, position: int) -> float:
         """Copy the true values of the sensor's disc into the internal map; return the
         share of scanned cells that were unknown before."""
-        indices = self.geometry.disc_indices(position, slot)
-        scanned = indices.size
-        fresh = indices[~self._known[slot, indices]]
-        newly = fresh.size
-        if newly:
-            values = self._truth[slot, fresh]
-            self._tally.add(slot, fresh, values)
-            self._known_count[slot] += newly
+        row, col = divmod(position, self._width)
+        newly, scanned = self._tally.scan(slot, row, col, self._truth, self._discs)
+        self._known_count[slot] += newly
         return newly / scanned
 
     def _end_reason(self) -> str:

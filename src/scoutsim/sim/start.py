@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import lru_cache
 
 import numpy as np
 
@@ -25,10 +26,20 @@ def _seed_sequence(seed: SeedLike) -> np.random.SeedSequence:
 
 
 def operation_streams(seed: SeedLike) -> tuple[np.random.Generator, np.random.Generator]:
-    """Independent generators for the start cell and for the controller."""
-    root = _seed_sequence(seed)
-    start, controller = root.spawn(2)
+    """Independent generators for the start cell and for the controller: the two
+    first children of the seed's SeedSequence (a spawned child depends only on its
+    parent's entropy and its own index, so an integer seed's are kept)."""
+    if isinstance(seed, np.random.SeedSequence):
+        start, controller = seed.spawn(2)
+    else:
+        start, controller = _children(_seed_sequence(seed).entropy)
     return np.random.default_rng(start), np.random.default_rng(controller)
+
+
+@lru_cache(maxsize=4096)
+def _children(entropy: int) -> tuple[np.random.SeedSequence, np.random.SeedSequence]:
+    start, controller = np.random.SeedSequence(entropy).spawn(2)
+    return start, controller
 
 
 def draw_start(
@@ -66,4 +77,8 @@ def start_candidates(
     if w7:
         shallow = world.layers.get("Water Depth", np.zeros((world.height, world.width))) <= 0.25
         harmless = (np.asarray(cell_damage) == 0).reshape(world.height, world.width) & shallow & ~near
-    return harmless, [np.flatnonzero(mask) for mask in (safe & ~near, safe & ~anomaly, ~anomaly)]
+    for mask in (safe & ~near, safe & ~anomaly, ~anomaly):  # only the first kind with a cell is ever drawn from
+        flat = np.flatnonzero(mask)
+        if flat.size:
+            return harmless, [flat]
+    return harmless, []

@@ -14,11 +14,10 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from scoutsim.registry import hook
 from scoutsim.rules import THESIS_RULES, Rules
+from scoutsim.world import kernels
 from scoutsim.world.components import MODIFICATIONS
 from scoutsim.world.layers import edge_depth
 from scoutsim.world.quantities import Quantity
-
-_NEIGHBOURS8 = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
 
 
 class TerrainModification(BaseModel):
@@ -56,37 +55,8 @@ def _random_free_cell(free: np.ndarray, rng: np.random.Generator) -> tuple[int, 
     return divmod(index, free.shape[1])
 
 
-def grow_feature(free: np.ndarray, target_cells: int, rng: np.random.Generator) -> list[tuple[int, int]]:
-    """Algorithm 3's walk: a random free start cell, then random free 8-neighbours of
-    the feature, until it has `target_cells` cells or cannot grow. Returns the cells
-    in the order they joined (the start cell first), or [] when no cell is free."""
-    start = _random_free_cell(free, rng)
-    if start is None:
-        return []
-    height, width = free.shape
-    taken = np.zeros_like(free)
-    taken[start] = True
-    cells = [start]
-    frontier: list[tuple[int, int]] = []
-    queued = np.zeros_like(free)
-
-    def enqueue_neighbours(cell: tuple[int, int]) -> None:
-        r, c = cell
-        for dr, dc in _NEIGHBOURS8:
-            nr, nc = r + dr, c + dc
-            if 0 <= nr < height and 0 <= nc < width and free[nr, nc] and not taken[nr, nc] and not queued[nr, nc]:
-                queued[nr, nc] = True
-                frontier.append((nr, nc))
-
-    enqueue_neighbours(start)
-    while len(cells) < target_cells and frontier:
-        pick = int(rng.random() * len(frontier))
-        frontier[pick], frontier[-1] = frontier[-1], frontier[pick]
-        cell = frontier.pop()
-        taken[cell] = True
-        cells.append(cell)
-        enqueue_neighbours(cell)
-    return cells
+grow_feature = kernels.grow_feature
+"""Algorithm 3's walk (compiled): flat indices of the feature's cells, start first."""
 
 
 def target_size(coverage_percent: float, height: int, width: int) -> int:
@@ -106,11 +76,10 @@ def slope_profile(mask: np.ndarray, slope_percent: float) -> np.ndarray:
     return np.where(mask, np.minimum(1.0, depth / (band + 1.0)), 0.0)
 
 
-def _mask_of(cells: list[tuple[int, int]], shape: tuple[int, int]) -> np.ndarray:
-    mask = np.zeros(shape, dtype=bool)
-    rows, cols = zip(*cells)
-    mask[list(rows), list(cols)] = True
-    return mask
+def _mask_of(cells: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    mask = np.zeros(shape[0] * shape[1], dtype=bool)
+    mask[cells] = True
+    return mask.reshape(shape)
 
 
 def _percent(description: str, default: float, **bounds: float) -> Quantity:
@@ -142,20 +111,20 @@ class ElevationModification(TerrainModification):
     def modify_under(self, layers, modified, scale, rng, rules) -> None:
         elevation = layers["Elevation"]
         cells = grow_feature(~modified, target_size(self.coverage, *elevation.shape), rng)
-        if not cells:
+        if not cells.size:
             return
-        offsets = np.zeros(elevation.shape)
+        offsets = np.zeros(elevation.size)
         offsets[cells[0]] = self.modification
-        if len(cells) > 1:
+        if cells.size > 1:
             draws = rng.uniform(
-                self.modification - self.deviation, self.modification + self.deviation, size=len(cells) - 1
+                self.modification - self.deviation, self.modification + self.deviation, size=cells.size - 1
             )
-            rows, cols = zip(*cells[1:])
-            offsets[list(rows), list(cols)] = draws
+            offsets[cells[1:]] = draws
+        offsets = offsets.reshape(elevation.shape)
         mask = _mask_of(cells, elevation.shape)
         if rules.on("W4"):  # sheer: no slope blending, the start cell set to the modification
             elevation += offsets
-            elevation[cells[0]] = self.modification
+            elevation[divmod(int(cells[0]), elevation.shape[1])] = self.modification
         else:
             elevation += offsets * slope_profile(mask, self.slope)
         modified |= mask
@@ -186,12 +155,12 @@ class WaterPoolModification(TerrainModification):
     def modify_under(self, layers, modified, scale, rng, rules) -> None:
         depth = layers["Water Depth"]
         cells = grow_feature(~modified, target_size(self.coverage, *depth.shape), rng)
-        if not cells:
+        if not cells.size:
             return
-        core = rng.uniform(self.max_depth - self.deviation, self.max_depth + self.deviation, size=len(cells))
-        values = np.zeros(depth.shape)
-        rows, cols = zip(*cells)
-        values[list(rows), list(cols)] = np.maximum(core, 0.0)
+        core = rng.uniform(self.max_depth - self.deviation, self.max_depth + self.deviation, size=cells.size)
+        values = np.zeros(depth.size)
+        values[cells] = np.maximum(core, 0.0)
+        values = values.reshape(depth.shape)
         mask = _mask_of(cells, depth.shape)
         depth += values if rules.on("W5") else values * slope_profile(mask, self.slope)
         modified |= mask
@@ -261,12 +230,13 @@ class WaterStreamModification(TerrainModification):
         across = np.linspace(-(channel_width - 1) / 2.0, (channel_width - 1) / 2.0, channel_width)
 
         def lay(point: tuple[float, float], angle: float) -> None:
-            perp = (math.cos(angle), -math.sin(angle))
-            for offset in across:
-                r = _round_half_up(point[0] + offset * perp[0])
-                c = _round_half_up(point[1] + offset * perp[1])
-                if 0 <= r < height and 0 <= c < width and not modified[r, c]:
-                    channel[r, c] = True
+            # each offset rounded half up, as _round_half_up does, for the whole row at once
+            rows = np.floor(point[0] + across * math.cos(angle) + 0.5).astype(np.int64)
+            cols = np.floor(point[1] + across * -math.sin(angle) + 0.5).astype(np.int64)
+            inside = (rows >= 0) & (rows < height) & (cols >= 0) & (cols < width)
+            rows, cols = rows[inside], cols[inside]
+            keep = ~modified[rows, cols]
+            channel[rows[keep], cols[keep]] = True
 
         lay(position, heading)
         current = start

@@ -27,9 +27,9 @@ from scoutsim.world.elements import ELEMENTS
 from scoutsim.world.modifications import TerrainModification  # (and the built-in modifications)
 from scoutsim.world.quantities import Quantity
 
-MAX_SIDE = 256
+MAX_SIDE = 2048
 """Largest height or width a template may ask for (cells)."""
-MAX_CELLS = 65_536
+MAX_CELLS = 2048 * 2048
 """Largest height × width a template may ask for (cells)."""
 DEFAULT_SCALE_FT = 10.0
 BUILTIN_TEMPLATES = ("EASY", "MEDIUM", "HARD")

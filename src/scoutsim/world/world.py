@@ -1,13 +1,18 @@
 """The World (thesis appendix A-1): a grid of element layers plus placed anomalies.
 
 Layers are float64 arrays of shape (height, width); row 0 is the north edge. The
-file format is versioned JSON (docs/worlds.md); floats are written in Python's
-shortest round-trip form, so a world file is byte-identical for the same world.
+file format is versioned JSON (docs/worlds.md). A world of up to
+`LIST_LAYER_CELLS` cells writes its layers as nested lists of floats in Python's
+shortest round-trip form (version 1); a bigger one writes each layer as compressed
+binary (version 2: float64 little-endian, bytes shuffled by significance, zlib,
+base64), exact to the bit. Either way a world file is byte-identical for the same world.
 """
 
 from __future__ import annotations
 
+import base64
 import json
+import zlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,6 +26,44 @@ from scoutsim.world.elements import ELEMENTS
 
 WORLD_FORMAT = "scoutsim.world"
 WORLD_VERSION = 1
+"""The version of a world whose layers are lists of floats."""
+BINARY_WORLD_VERSION = 2
+"""The version of a world whose layers are compressed binary (`encode_layer`)."""
+LIST_LAYER_CELLS = 65_536
+"""Most cells a world may have for its file to hold its layers as lists of floats
+(every world of the thesis's size); a bigger world's layers are binary."""
+LAYER_CODEC = "shuffle8-zlib-base64"
+
+
+def encode_layer(values: np.ndarray) -> dict[str, Any]:
+    """A layer as compressed binary: its float64 values little-endian, the eight
+    bytes of every value regrouped by significance (all first bytes, then all second
+    bytes, ...: smooth layers compress far better), zlib (level 1), base64."""
+    raw = np.ascontiguousarray(values, dtype="<f8")
+    shuffled = raw.view(np.uint8).reshape(-1, 8).T.tobytes()
+    return {
+        "codec": LAYER_CODEC,
+        "dtype": "float64",
+        "shape": list(raw.shape),
+        "data": base64.b64encode(zlib.compress(shuffled, 1)).decode("ascii"),
+    }
+
+
+def decode_layer(item: Any, shape: tuple[int, int]) -> np.ndarray:
+    """The inverse of `encode_layer`; a clear error for anything else."""
+    if not isinstance(item, dict) or item.get("codec") != LAYER_CODEC or item.get("dtype") != "float64":
+        raise ScoutError(f'a binary layer needs "codec": "{LAYER_CODEC}" and "dtype": "float64"')
+    if tuple(item.get("shape", ())) != shape:
+        raise ScoutError(f"a binary layer has shape {item.get('shape')!r}, expected {list(shape)}")
+    try:
+        shuffled = zlib.decompress(base64.b64decode(item["data"], validate=True))
+    except (KeyError, TypeError, ValueError, zlib.error) as exc:
+        raise ScoutError(f"a binary layer's data cannot be decoded: {exc}") from None
+    cells = shape[0] * shape[1]
+    if len(shuffled) != 8 * cells:
+        raise ScoutError(f"a binary layer holds {len(shuffled)} bytes, expected {8 * cells}")
+    raw = np.frombuffer(shuffled, dtype=np.uint8).reshape(8, cells).T.copy()
+    return raw.view("<f8").reshape(shape).astype(float)
 
 
 @dataclass(frozen=True)
@@ -74,9 +117,11 @@ class World:
         return mask
 
     def to_dict(self) -> dict[str, Any]:
+        binary = self.height * self.width > LIST_LAYER_CELLS
+        layers = {name: encode_layer(values) if binary else values.tolist() for name, values in self.layers.items()}
         return {
             "format": WORLD_FORMAT,
-            "version": WORLD_VERSION,
+            "version": BINARY_WORLD_VERSION if binary else WORLD_VERSION,
             "name": self.name,
             "template": self.template,
             "seed": self.seed,
@@ -84,7 +129,7 @@ class World:
             "height": self.height,
             "width": self.width,
             "scale": self.scale,
-            "layers": {name: values.tolist() for name, values in self.layers.items()},
+            "layers": layers,
             "anomalies": [
                 {"anomaly": a.kind, "cells": [list(cell) for cell in a.cells], "parameters": a.parameters}
                 for a in self.anomalies
@@ -103,8 +148,12 @@ class World:
     def from_dict(cls, data: dict[str, Any]) -> World:
         if not isinstance(data, dict) or data.get("format") != WORLD_FORMAT:
             raise ScoutError(f'not a world file (expected "format": "{WORLD_FORMAT}")')
-        if data.get("version") != WORLD_VERSION:
-            raise ScoutError(f"unsupported world file version {data.get('version')!r}; this is version {WORLD_VERSION}")
+        version = data.get("version")
+        if version not in (WORLD_VERSION, BINARY_WORLD_VERSION):
+            raise ScoutError(
+                f"unsupported world file version {version!r}; this reads versions {WORLD_VERSION} and "
+                f"{BINARY_WORLD_VERSION}"
+            )
         try:
             height, width = int(data["height"]), int(data["width"])
             from scoutsim.world.template import MAX_CELLS, MAX_SIDE
@@ -117,7 +166,10 @@ class World:
             for name, values in data["layers"].items():
                 if name not in ELEMENTS:
                     raise ScoutError(f"world layer {name!r} is not a known element type")
-                array = np.asarray(values, dtype=float)
+                if isinstance(values, dict):
+                    array = decode_layer(values, (height, width))
+                else:
+                    array = np.asarray(values, dtype=float)
                 if array.shape != (height, width):
                     raise ScoutError(f"world layer {name!r} has shape {array.shape}, expected {(height, width)}")
                 if not np.isfinite(array).all():

@@ -1,0 +1,146 @@
+"""Compiled builders of whole-world layers: the feature walk of algorithm 3, the
+rim distance that shapes slopes, and the smoothing pass, each in time proportional
+to the cells it touches, so a 2048 × 2048 world builds in seconds.
+
+Each one does exactly the arithmetic, in exactly the order, of the plain numpy
+reading it replaced (tests/legacy_builder.py keeps that reading; a test checks the
+two agree bit for bit), and the walk draws from the builder's own generator, so a
+world is the same pure function of (template, seed) as before.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+_DR8 = np.array([-1, -1, -1, 0, 0, 1, 1, 1], dtype=np.int64)
+_DC8 = np.array([-1, 0, 1, -1, 1, -1, 0, 1], dtype=np.int64)
+
+
+@numba.njit(cache=True)
+def _walk(free, start, target, rng, dr8, dc8):  # pragma: no cover - compiled
+    height, width = free.shape
+    cells = np.empty(max(1, min(target, height * width)), dtype=np.int64)
+    frontier = np.empty(height * width, dtype=np.int64)
+    seen = np.zeros(height * width, dtype=np.bool_)  # taken or queued
+    cells[0] = start
+    seen[start] = True
+    count = 1
+    size = 0
+    cell = start
+    while True:
+        r = cell // width
+        c = cell - r * width
+        for k in range(8):
+            nr = r + dr8[k]
+            nc = c + dc8[k]
+            if 0 <= nr < height and 0 <= nc < width:
+                index = nr * width + nc
+                if free[nr, nc] and not seen[index]:
+                    seen[index] = True
+                    frontier[size] = index
+                    size += 1
+        if count >= target or size == 0:
+            break
+        pick = int(rng.random() * size)
+        cell = frontier[pick]
+        frontier[pick] = frontier[size - 1]
+        size -= 1
+        cells[count] = cell
+        count += 1
+    return cells[:count].copy()
+
+
+def grow_feature(free: np.ndarray, target_cells: int, rng: np.random.Generator) -> np.ndarray:
+    """Algorithm 3's walk: a random free start cell, then random free 8-neighbours of
+    the feature (the frontier in the order cells joined it, a pick swapped with the
+    last), until it has `target_cells` cells or cannot grow. Returns the flat
+    indices of its cells in the order they joined (the start cell first); empty
+    when no cell is free."""
+    candidates = np.flatnonzero(free)
+    if candidates.size == 0:
+        return np.zeros(0, dtype=np.int64)
+    start = int(candidates[int(rng.random() * candidates.size)])
+    return _walk(np.ascontiguousarray(free, dtype=np.bool_), start, int(target_cells), rng, _DR8, _DC8)
+
+
+@numba.njit(cache=True)
+def _rim_distance(mask, dr8, dc8):  # pragma: no cover - compiled
+    height, width = mask.shape
+    depth = np.zeros((height, width))
+    queue = np.empty(height * width, dtype=np.int64)
+    head = tail = 0
+    for r in range(height):
+        for c in range(width):
+            if not mask[r, c]:
+                continue
+            for k in range(8):
+                nr = r + dr8[k]
+                nc = c + dc8[k]
+                if 0 <= nr < height and 0 <= nc < width and not mask[nr, nc]:
+                    depth[r, c] = 1.0
+                    queue[tail] = r * width + c
+                    tail += 1
+                    break
+    while head < tail:
+        cell = queue[head]
+        head += 1
+        r = cell // width
+        c = cell - r * width
+        for k in range(8):
+            nr = r + dr8[k]
+            nc = c + dc8[k]
+            if 0 <= nr < height and 0 <= nc < width and mask[nr, nc] and depth[nr, nc] == 0.0:
+                depth[nr, nc] = depth[r, c] + 1.0
+                queue[tail] = nr * width + nc
+                tail += 1
+    return depth
+
+
+def edge_depth(mask: np.ndarray) -> np.ndarray:
+    """For each cell of `mask`, its Chebyshev distance (in cells) to the nearest cell
+    outside `mask` within the grid: 1 on the feature's rim, 2 one ring in, and so on
+    (a breadth-first walk inward from the rim). Cells of a feature that fills the
+    grid get +inf. Zero outside `mask`."""
+    if not mask.any():
+        return np.zeros(mask.shape)
+    if mask.all():
+        return np.full(mask.shape, np.inf)
+    return _rim_distance(np.ascontiguousarray(mask, dtype=np.bool_), _DR8, _DC8)
+
+
+@numba.njit(cache=True)
+def _smooth(layer, weight, dr, dc):  # pragma: no cover - compiled
+    height, width = layer.shape
+    out = np.empty((height, width))
+    reach = 0
+    for k in range(dr.size):
+        reach = max(reach, abs(dr[k]), abs(dc[k]))
+    for r in range(height):
+        for c in range(width):
+            total = weight * layer[r, c]
+            count = weight
+            if reach <= r < height - reach and reach <= c < width - reach:  # no neighbour off the grid
+                for k in range(dr.size):
+                    total = total + layer[r + dr[k], c + dc[k]]
+                    count = count + 1.0
+                out[r, c] = total / count
+                continue
+            for k in range(dr.size):
+                rr = r + dr[k]
+                cc = c + dc[k]
+                if 0 <= rr < height and 0 <= cc < width:
+                    total = total + layer[rr, cc]
+                    count = count + 1.0
+                else:  # the numpy reading added the zero padding and a zero count
+                    total = total + 0.0
+                    count = count + 0.0
+            out[r, c] = total / count
+    return out
+
+
+def smooth_pass(layer: np.ndarray, weight: float, offsets: tuple[tuple[int, int], ...]) -> np.ndarray:
+    """One synchronous smoothing pass over `offsets` (in their order)."""
+    dr = np.array([o[0] for o in offsets], dtype=np.int64)
+    dc = np.array([o[1] for o in offsets], dtype=np.int64)
+    return _smooth(np.ascontiguousarray(layer, dtype=np.float64), float(weight), dr, dc)
