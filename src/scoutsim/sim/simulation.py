@@ -14,7 +14,6 @@ operation does costs time or memory proportional to the world's area.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -28,6 +27,7 @@ from scoutsim.rules import THESIS_RULES, Rules
 from scoutsim.sim import rules2018
 from scoutsim.sim.events import Event, LongTermEvent
 from scoutsim.sim.goals import Goal
+from scoutsim.sim.moves import moves_from
 from scoutsim.sim.rewards import RewardConfig, long_term_reward, propagate
 from scoutsim.sim.start import SeedLike, draw_start, operation_streams, start_candidates
 from scoutsim.world.world import World
@@ -141,34 +141,15 @@ class Simulation:
         return entry
 
     def _moves_from(self, position: int) -> tuple:
-        """SPEC "Energy" and "Mobility" for the four moves from `position`: a move off
-        the grid has destination `cells` and is costed as flat."""
-        mobility, scale, width, cells = self.agent.mobility, self.world.scale, self._width, self.cells
-        row, col = divmod(position, width)
-        dest = [
-            position - width if row > 0 else cells,
-            position + width if position + width < cells else cells,
-            position - 1 if col > 0 else cells,
-            position + 1 if col < width - 1 else cells,
-        ]
-        if "S2" in self._switches:  # each move goes where the 2018 software sent it
-            dest = [dest[q] for q in rules2018.S2_MOVES]
-        here = self._elevation.item(position)
-        costs, fails, falls, travelled = [], [], [], []
-        for target in dest:
-            rise = 0.0 if target == cells else self._elevation.item(target) - here
-            slope = rise / scale
-            distance_ft = math.sqrt(scale * scale + rise * rise)
-            factor = max(0.0, 1.0 + mobility.slope_cost * slope)
-            costs.append(mobility.movement_cost * factor * distance_ft * mobility.energy_factor)
-            fails.append(slope > mobility.movement_slope_upper_threshold)
-            if slope < mobility.movement_slope_lower_threshold:
-                damage = abs(slope) * distance_ft * mobility.fall_damage_factor
-                falls.append(damage * (1.0 - mobility.movement_damage_resistance))
-            else:
-                falls.append(0.0)
-            travelled.append(distance_ft / scale)
-        return tuple(dest), tuple(costs), tuple(fails), tuple(falls), tuple(travelled)
+        return moves_from(
+            position,
+            self._width,
+            self.cells,
+            self._elevation,
+            self.world.scale,
+            self.agent.mobility,
+            "S2" in self._switches,
+        )
 
     def _prepare_damage(self) -> tuple:
         damage = np.zeros(self.cells)
