@@ -141,6 +141,35 @@ class LocalBackend(Backend):
             self._pool.shutdown(wait=True, cancel_futures=True)
 
 
+RAY_TASK_RETRIES = 5
+"""How often Ray runs a unit again when the node or worker process running it dies
+(not when the unit raises). A unit is pure — its rows follow from its seeds — so the
+rerun's rows are the rows, and the caller's `on_done` still sees each unit once."""
+
+
+def _token_auth_if_given() -> None:
+    """A head started by `ray start --head` turns on token authentication, which every
+    client must turn on too (RAY_AUTH_MODE=token, read when Ray is imported); a token
+    given through RAY_AUTH_TOKEN or RAY_AUTH_TOKEN_PATH says as much, so it turns the
+    mode on unless one is set."""
+    if "RAY_AUTH_MODE" not in os.environ and (
+        os.environ.get("RAY_AUTH_TOKEN") or os.environ.get("RAY_AUTH_TOKEN_PATH")
+    ):
+        os.environ["RAY_AUTH_MODE"] = "token"
+
+
+def _join(ray: Any, address: str) -> None:
+    """Connect to the cluster at `address`, saying what a refused connection needs."""
+    try:
+        ray.init(address=address, log_to_driver=False)
+    except (ConnectionError, ray.exceptions.AuthenticationError) as error:
+        raise ScoutError(
+            f"cannot join the Ray cluster at {address} ({error}); a cluster with token authentication "
+            "(the default of `ray start --head`) needs RAY_AUTH_MODE=token and its token in RAY_AUTH_TOKEN, "
+            "in the file RAY_AUTH_TOKEN_PATH names, or in ~/.ray/auth_token"
+        ) from None
+
+
 class RayBackend(Backend):
     """Work units as Ray tasks. With `address`, joins that cluster; without, starts a
     local Ray instance bound to loopback for the run and shuts it down after."""
@@ -151,6 +180,8 @@ class RayBackend(Backend):
         # read by Ray when it is imported: without it Ray replaces 127.0.0.1 by the
         # machine's address and binds beyond loopback
         os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
+        if address:
+            _token_auth_if_given()
         try:
             import ray
         except ImportError:
@@ -159,7 +190,7 @@ class RayBackend(Backend):
         self._started_here = False
         if not ray.is_initialized():
             if address:
-                ray.init(address=address, log_to_driver=False)
+                _join(ray, address)
             else:
                 ray.init(
                     num_cpus=workers or os.cpu_count() or 1,
@@ -170,7 +201,7 @@ class RayBackend(Backend):
                 )
                 self._started_here = True
         self.workers = int(ray.cluster_resources().get("CPU", 1))
-        self._remote = ray.remote(run_unit)
+        self._remote = ray.remote(max_retries=RAY_TASK_RETRIES)(run_unit)
         self._objects: dict[str, object] = {}
 
     def _ship_memories(self, unit: WorkUnit) -> WorkUnit:
