@@ -38,8 +38,9 @@ def test_over_the_size_cap_is_refused_with_the_field_named():
     import pytest
 
     from scoutsim.errors import TemplateError
+    from scoutsim.world.template import MAX_SIDE
 
     with pytest.raises(TemplateError, match="height"):
-        random_template("R", 300, 10, 0)
+        random_template("R", MAX_SIDE + 1, 10, 0)
     with pytest.raises(TemplateError, match="width"):
         random_template("R", 10, 0, 0)
