@@ -127,15 +127,18 @@ def test_energy_and_health_scale_a_mission_and_its_rewards():
 
 def test_a_2048_world_builds_and_one_operation_stays_within_a_gibibyte(tmp_path):
     """In a fresh process (its own peak memory): build a 2048 x 2048 random world,
-    run a random operation in it, report the process's peak resident memory."""
+    run a random operation in it, report the process's peak resident memory. A first
+    process does the same at 64 x 64, so the compiled kernels are in numba's cache:
+    compiling them (once per installation) takes a few hundred MB of its own."""
     program = (
-        "import json, resource\n"
+        "import json, resource, sys\n"
         "from scoutsim.agent import default_agent\n"
         "from scoutsim.controllers import make_controller\n"
         "from scoutsim.sim import Simulation, get_goal, run_operation\n"
         "from scoutsim.world import build_world\n"
         "from scoutsim.world.random_template import random_template\n"
-        "w = build_world(random_template('big', 2048, 2048, seed=1), 1)\n"
+        "side = int(sys.argv[1])\n"
+        "w = build_world(random_template('big', side, side, seed=1), 1)\n"
         "end = run_operation(Simulation(w, default_agent(), get_goal('find-human'), seed=0),"
         " make_controller('random')).end\n"
         "print(json.dumps({'actions': end.actions, 'peak_mb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss"
@@ -144,7 +147,9 @@ def test_a_2048_world_builds_and_one_operation_stays_within_a_gibibyte(tmp_path)
     import subprocess
     import sys
 
-    done = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True, timeout=600)
+    warm = subprocess.run([sys.executable, "-c", program, "64"], capture_output=True, text=True, timeout=600)
+    assert warm.returncode == 0, warm.stderr
+    done = subprocess.run([sys.executable, "-c", program, "2048"], capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     figures = json.loads(done.stdout.strip().splitlines()[-1])
     assert figures["cells"] == 2048 * 2048 and figures["actions"] > 0

@@ -179,8 +179,36 @@ def test_pooled_buffers_come_back_clean():
     gc.collect()
     key = (world.height, world.width, len(agent.sensors))
     assert len(tally._POOL[key]) == 1  # the dropped simulation's buffers, back in the pool
-    trees, known = tally._POOL[key][0]
+    trees, known = tally._POOL[key][0].trees, tally._POOL[key][0].known
     assert not trees.any() and not known.any()
     play(5)  # reuses them, knows other cells, and returns them
     gc.collect()
     assert play(2) == fresh and fresh[1] > 0
+
+
+def test_a_big_grid_maps_its_buffers_and_hands_their_pages_back(monkeypatch):
+    import gc
+
+    from scoutsim.agent import tally
+
+    side = 600  # 360,000 cells: above MAPPED_CELLS
+    assert side * side > tally.MAPPED_CELLS
+    monkeypatch.setattr(tally, "RELEASE_AFTER_CELLS", 50)
+    tally._POOL.clear()
+    rng = np.random.default_rng(0)
+    key = (side, side, 2)
+    for round_ in range(3):
+        t = ConeTally(side, side, 2)
+        assert t._buffers.maps  # anonymous maps, not numpy's (huge-page) allocations
+        t.reset(side * 300 + 300)
+        cells = np.unique(rng.integers(0, side * side, size=40))
+        t.add(0, cells, rng.normal(size=cells.size))
+        assert t.known[0, cells].all() and t.trees.any()
+        buffers = t._buffers
+        del t
+        gc.collect()
+        assert tally._POOL[key] == [buffers]
+        assert not buffers.trees.any() and not buffers.known.any()  # clean either way
+        # 40 cells a round: cleared cell by cell until the count passes 50, then handed back whole
+        assert buffers.added_cells == (40 if round_ % 2 == 0 else 0)
+        tally._POOL[key] = [buffers]

@@ -53,23 +53,64 @@ def _lines(height: int, width: int) -> np.ndarray:
 POOLED_BUFFERS = 4
 """Cleared buffers (trees and known-cell flags) kept per grid shape for the next
 tally, so a new operation on a big world zeroes nothing proportional to its area."""
-_POOL: dict[tuple[int, int, int], list[tuple[np.ndarray, np.ndarray]]] = {}
-POOLED_MAX_CELLS = 262_144
-"""Grids up to this many cells pool their buffers; a bigger grid's buffers are fresh
-anonymous memory maps, zero pages the kernel supplies as they are first touched (in
-small pages: numpy would ask for huge ones, which a sparse tally fills 2 MB at a
-time), returned to the system when the tally is dropped."""
+MAPPED_CELLS = 262_144
+"""A grid of more than this many cells keeps its buffers in anonymous memory maps:
+zero pages the kernel supplies in small pages as a tally first touches them (numpy
+would ask for 2 MB huge pages, which a sparse tally fills 2 MB at a time)."""
+RELEASE_AFTER_CELLS = 20_000
+"""A mapped buffer hands all its pages back to the kernel (MADV_DONTNEED, which
+also zeroes it) once tallies have added this many cells to it since the last time,
+instead of being cleared cell by cell: the pages operations touched stay resident
+for about twenty random operations, not for ever."""
+HUGE_PAGES = False
+"""Ask for transparent huge pages on a mapped buffer (MADV_HUGEPAGE): fewer TLB misses
+(a 2048² random action measured 83 µs against 119 µs with small pages), but every
+operation in a new part of the world faults in 2 MB pages, so a process running
+many operations holds about 1 GiB; off by default."""
+_POOL: dict[tuple[int, int, int], list[_Buffers]] = {}
 
 
-def _mapped_zeros(shape: tuple[int, ...], dtype: type) -> np.ndarray:
-    nbytes = int(np.prod(shape)) * np.dtype(dtype).itemsize
-    return np.frombuffer(mmap.mmap(-1, max(nbytes, 1)), dtype=dtype, count=int(np.prod(shape))).reshape(shape)
+class _Buffers:
+    """A tally's trees and known-cell flags, and for a mapped grid the maps behind
+    them and the cells added since their pages were last handed back."""
+
+    def __init__(self, height: int, width: int, elements: int) -> None:
+        cells = height * width
+        self.maps: list[mmap.mmap] = []
+        if cells <= MAPPED_CELLS:
+            self.trees = np.zeros((elements, 4, cells))
+            self.known = np.zeros((elements, cells + 1), dtype=bool)
+        else:
+            self.trees = self._mapped((elements, 4, cells), np.float64)
+            self.known = self._mapped((elements, cells + 1), np.bool_)
+        self.added_cells = 0
+
+    def _mapped(self, shape: tuple[int, ...], dtype: type) -> np.ndarray:
+        count = int(np.prod(shape))
+        size = max(count * np.dtype(dtype).itemsize, 1)
+        private = getattr(mmap, "MAP_PRIVATE", 0) | getattr(mmap, "MAP_ANONYMOUS", 0)
+        # private: MADV_DONTNEED then drops the pages (a shared map would keep their contents)
+        self.maps.append(mmap.mmap(-1, size, flags=private) if private else mmap.mmap(-1, size))
+        if HUGE_PAGES and hasattr(mmap, "MADV_HUGEPAGE"):
+            self.maps[-1].madvise(mmap.MADV_HUGEPAGE)
+        return np.frombuffer(self.maps[-1], dtype=dtype, count=count).reshape(shape)
+
+    def clear(self, added: list, width: int, height: int, layout: np.ndarray) -> None:
+        """Forget `added` (what tallies added): cell by cell, or, for a mapped buffer
+        past `RELEASE_AFTER_CELLS`, by handing every page back."""
+        self.added_cells += sum(cells.size for _, cells in added)
+        if self.maps and self.added_cells > RELEASE_AFTER_CELLS and hasattr(mmap, "MADV_DONTNEED"):
+            for memory in self.maps:
+                memory.madvise(mmap.MADV_DONTNEED)  # private anonymous pages read back as zeros
+            self.added_cells = 0
+            added.clear()
+        else:
+            _clear(self.trees, self.known, added, width, height, layout)
 
 
-def _release(key: tuple[int, int, int], buffers: tuple[np.ndarray, np.ndarray], added: list, layout) -> None:
+def _release(key: tuple[int, int, int], buffers: _Buffers, added: list, layout) -> None:
     """Clear what a tally touched and keep its buffers for the next one."""
-    trees, known = buffers
-    _clear(trees, known, added, key[1], key[0], layout)
+    buffers.clear(added, key[1], key[0], layout)
     free = _POOL.setdefault(key, [])
     if len(free) < POOLED_BUFFERS:
         free.append(buffers)
@@ -92,26 +133,18 @@ class ConeTally:
         self.height, self.width, self.elements = height, width, elements
         self.layout = _lines(height, width)
         key = (height, width, elements)
-        pooled = height * width <= POOLED_MAX_CELLS
-        free = _POOL.get(key) if pooled else None
-        if free:
-            self.trees, self.known = free.pop()
-        elif pooled:
-            self.trees = np.zeros((elements, 4, height * width))
-            self.known = np.zeros((elements, height * width + 1), dtype=bool)
-        else:
-            self.trees = _mapped_zeros((elements, 4, height * width), np.float64)
-            self.known = _mapped_zeros((elements, height * width + 1), np.bool_)
+        free = _POOL.get(key)
+        self._buffers = free.pop() if free else _Buffers(height, width, elements)
+        self.trees, self.known = self._buffers.trees, self._buffers.known
         self.totals = np.zeros((elements, 4, 2))
         self.compensation = np.zeros((elements, 4))
         self._added: list[tuple[int, np.ndarray]] = []
         self._uv = np.zeros(2, dtype=np.int64)  # the agent's rotated position (u, v)
-        if pooled:
-            weakref.finalize(self, _release, key, (self.trees, self.known), self._added, self.layout)
+        weakref.finalize(self, _release, key, self._buffers, self._added, self.layout)
 
     def reset(self, position: int) -> None:
         """Forget every known cell; put the agent at `position`."""
-        _clear(self.trees, self.known, self._added, self.width, self.height, self.layout)
+        self._buffers.clear(self._added, self.width, self.height, self.layout)
         self.totals[:] = 0.0
         self.compensation[:] = 0.0
         self._uv[:] = self._rotated(position)
