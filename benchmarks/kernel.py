@@ -133,6 +133,19 @@ def size_figures(side: int, operations: int, repeats: int) -> dict[str, float]:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
+def _peak_mb() -> float:
+    """This process image's peak resident memory: VmHWM where /proc has it (getrusage's
+    ru_maxrss can carry over the forked parent's), else ru_maxrss."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as status:
+            for line in status:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
 def one_size(side: int, operations: int, repeats: int) -> dict[str, float]:
     """ms per build of a square random-template world of `side` cells a side; the
     first operation's set-up on it (the world's tables); µs per action of whole
@@ -159,7 +172,7 @@ def one_size(side: int, operations: int, repeats: int) -> dict[str, float]:
 
     operate()
     seconds, actions = best_of(repeats, operate)
-    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    peak_mb = _peak_mb()
     return {
         "ms_per_build": build_seconds * 1e3,
         "ms_first_setup": first * 1e3,

@@ -131,7 +131,7 @@ def test_a_2048_world_builds_and_one_operation_stays_within_a_gibibyte(tmp_path)
     process does the same at 64 x 64, so the compiled kernels are in numba's cache:
     compiling them (once per installation) takes a few hundred MB of its own."""
     program = (
-        "import json, resource, sys\n"
+        "import json, sys\n"
         "from scoutsim.agent import default_agent\n"
         "from scoutsim.controllers import make_controller\n"
         "from scoutsim.sim import Simulation, get_goal, run_operation\n"
@@ -141,8 +141,9 @@ def test_a_2048_world_builds_and_one_operation_stays_within_a_gibibyte(tmp_path)
         "w = build_world(random_template('big', side, side, seed=1), 1)\n"
         "end = run_operation(Simulation(w, default_agent(), get_goal('find-human'), seed=0),"
         " make_controller('random')).end\n"
-        "print(json.dumps({'actions': end.actions, 'peak_mb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss"
-        " / 1024, 'cells': w.height * w.width}))\n"
+        # VmHWM is this process image's own peak; ru_maxrss would carry over the forked parent's (pytest's)
+        "peak = [int(line.split()[1]) for line in open('/proc/self/status') if line.startswith('VmHWM')][0]\n"
+        "print(json.dumps({'actions': end.actions, 'peak_mb': peak / 1024, 'cells': w.height * w.width}))\n"
     )
     import subprocess
     import sys
