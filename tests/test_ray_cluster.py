@@ -212,7 +212,9 @@ def test_killing_the_worker_node_mid_study_finishes_on_the_head_with_every_row_o
     watch.finish()
 
     assert 1 <= stored_at_kill < units
-    assert cluster.active_nodes() == 1, cluster.status()  # the head alone finished the study
+    # the head marks the node dead after a few failed health checks (seconds), which can come
+    # after the study's last unit when the head alone finished it quickly
+    cluster.wait_for(1, timeout=60)
     driver = cluster.driver_logs()  # Ray's own account: the unit in flight died with its node and ran again
     assert "failed with error NODE_DIED" in driver and "Attempting to resubmit task" in driver
     cluster.wait_empty(cluster.worker)  # nothing of the node is left on its host
