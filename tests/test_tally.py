@@ -26,8 +26,9 @@ OPERATIONS = 500
 """Whole operations per template and controller in the reference check."""
 
 
-@pytest.mark.parametrize("shape", [(7, 11), (12, 12), (5, 3), (1, 6), (6, 1)])
+@pytest.mark.parametrize("shape", [(7, 11), (12, 12), (5, 3), (1, 6), (6, 1), (300, 280), (40, 530)])
 def test_tallies_equal_mask_sums_over_random_scans_and_moves(shape):
+    """Small grids, and grids whose lines span many blocks and super-blocks."""
     height, width = shape
     cells = height * width
     rng = np.random.default_rng(height * 100 + width)
@@ -40,7 +41,7 @@ def test_tallies_equal_mask_sums_over_random_scans_and_moves(shape):
     for _ in range(400):
         if rng.random() < 0.3:
             element = int(rng.integers(2))
-            picked = rng.choice(cells, size=min(5, cells), replace=False)
+            picked = rng.choice(cells, size=max(min(5, cells), cells // 40), replace=False)
             fresh = picked[~known[element, picked]]
             known[element, fresh] = True
             tally.add(element, fresh, values[element, fresh])
@@ -56,7 +57,7 @@ def test_tallies_equal_mask_sums_over_random_scans_and_moves(shape):
             assert np.allclose(sums[e], expected, atol=1e-9)
         assert cone_sizes(height, width, *divmod(position, width)) == tuple(masks.sum(axis=1))
     tally.reset(0)
-    assert not tally.trees.any() and not tally.totals.any()  # a reset clears exactly what was added
+    assert not tally.sums.any() and not tally.totals.any()  # a reset clears exactly what was added
 
 
 def _events(result):
@@ -179,8 +180,8 @@ def test_pooled_buffers_come_back_clean():
     gc.collect()
     key = (world.height, world.width, len(agent.sensors))
     assert len(tally._POOL[key]) == 1  # the dropped simulation's buffers, back in the pool
-    trees, known = tally._POOL[key][0].trees, tally._POOL[key][0].known
-    assert not trees.any() and not known.any()
+    sums, known = tally._POOL[key][0].sums, tally._POOL[key][0].known
+    assert not sums.any() and not known.any()
     play(5)  # reuses them, knows other cells, and returns them
     gc.collect()
     assert play(2) == fresh and fresh[1] > 0
@@ -203,12 +204,12 @@ def test_a_big_grid_maps_its_buffers_and_hands_their_pages_back(monkeypatch):
         t.reset(side * 300 + 300)
         cells = np.unique(rng.integers(0, side * side, size=40))
         t.add(0, cells, rng.normal(size=cells.size))
-        assert t.known[0, cells].all() and t.trees.any()
+        assert t.known[0, cells].all() and t.sums.any()
         buffers = t._buffers
         del t
         gc.collect()
         assert tally._POOL[key] == [buffers]
-        assert not buffers.trees.any() and not buffers.known.any()  # clean either way
+        assert not buffers.sums.any() and not buffers.known.any()  # clean either way
         # 40 cells a round: cleared cell by cell until the count passes 50, then handed back whole
         assert buffers.added_cells == (40 if round_ % 2 == 0 else 0)
         tally._POOL[key] = [buffers]

@@ -197,6 +197,7 @@ class Simulation:
         self.events: list[Event] = []
         self.end: LongTermEvent | None = None
         self._state: AgentState | None = None
+        self._valid: Sequence[str] | None = None  # valid_actions() until the next step
         self._completion = self.goal.completion(self)
         return self.state()
 
@@ -239,13 +240,17 @@ class Simulation:
 
     def valid_actions(self) -> Sequence[str]:
         """Moves that stay on the grid and scans, each only if the agent can pay for it."""
+        if self._valid is not None:
+            return self._valid
         if self.end is not None:
             return ()
         entry = self._moves.get(self.position) or self._at(self.position)
         names, options, most = entry[5:]
         if self.energy >= most:
-            return names
-        return tuple(action for action, cost in options if cost <= self.energy)
+            self._valid = names
+        else:
+            self._valid = tuple(action for action, cost in options if cost <= self.energy)
+        return self._valid
 
     def state(self) -> AgentState:
         if self._state is None:
@@ -255,7 +260,7 @@ class Simulation:
     def _compute_state(self) -> AgentState:
         position = self.position
         r, c = divmod(position, self._width)
-        in_range, known, average, immediate, neighbours = self._tally.state(r, c, self._truth, self._discs)
+        in_range, known, average, immediate, neighbours = self._tally.state(position, self._truth, self._discs)
         if self._state_switches:
             in_range, known, average, immediate, neighbours = rules2018.transform_state(
                 self._known[:, position], in_range, known, average, immediate, neighbours, self._state_switches
@@ -329,7 +334,7 @@ class Simulation:
         r, c = divmod(position, self._width)
         event = Event(len(self.events), state, action, success, health_change, energy_change, reward, r, c)
         self.events.append(event)
-        self._state = None
+        self._state = self._valid = None
         self._completion = completion = self.goal.completion(self)
         if (
             health <= 0.0
@@ -351,8 +356,7 @@ class Simulation:
     def _scan(self, slot: int, position: int) -> float:
         """Copy the true values of the sensor's disc into the internal map; return the
         share of scanned cells that were unknown before."""
-        row, col = divmod(position, self._width)
-        newly, scanned = self._tally.scan(slot, row, col, self._truth, self._discs)
+        newly, scanned = self._tally.scan(slot, position, self._truth, self._discs)
         self._known_count[slot] += newly
         return newly / scanned
 
@@ -366,6 +370,7 @@ class Simulation:
         return "action-cap"
 
     def _finish(self, reason: str) -> None:
+        self._valid = ()
         config = self.rewards
         health = self.health / config.max_health
         energy = self.energy / config.max_energy

@@ -1,59 +1,86 @@
-"""The compiled side of `scoutsim.agent.tally`: Fenwick trees per line, the running
+"""The compiled side of `scoutsim.agent.tally`: block sums per line, the running
 quadrant totals, a scan's additions, a move's shift and the state's read-out (the
-layout and the algorithm are described there)."""
+layout and the algorithm are described there).
+
+`layout` rows, per orientation o (0: anti-diagonals u, 1: diagonals v) at 5·o: each
+line's lowest row, its length, then the flat index of its first block, of its first
+super-block and of its total in `sums` (elements, entries, 2: count, value sum)."""
 
 from __future__ import annotations
 
 import numba
 import numpy as np
 
-_COUNT_U, _SUM_U, _COUNT_V, _SUM_V = 0, 1, 2, 3
+BLOCK_SHIFT = 4
+"""A block is 2**BLOCK_SHIFT (16) consecutive cells of a line."""
+SUPER_SHIFT = 8
+"""A super-block is 2**SUPER_SHIFT (256) consecutive cells of a line (16 blocks)."""
+_BLOCKS_PER_SUPER = 1 << (SUPER_SHIFT - BLOCK_SHIFT)
 
 
 @numba.njit(cache=True, inline="always")
-def _fenwick_add(tree: np.ndarray, offset: int, length: int, position: int, value: float) -> None:
-    p = position + 1
-    while p <= length:
-        tree[offset + p - 1] += value
-        p += p & -p
+def _put(sums, e, index, value):
+    sums[e, index, 0] += 1.0
+    sums[e, index, 1] += value
 
 
 @numba.njit(cache=True, inline="always")
-def _fenwick_prefix(tree: np.ndarray, offset: int, length: int, position: int) -> float:
-    """Sum of positions 0..position of one line's tree (clipped to the line)."""
-    if position >= length:
-        position = length - 1
-    total = 0.0
-    p = position + 1
-    while p > 0:
-        total += tree[offset + p - 1]
-        p -= p & -p
-    return total
+def _cell(o, line, i, width, height):
+    """Flat index of row i of line `line` (orientation o)."""
+    if o == 0:
+        return i * (width - 1) + line  # (i, line − i)
+    return i * (width + 1) + line - (height - 1)  # (i, i + line − (height − 1))
 
 
 @numba.njit(cache=True)
-def _ray(tree, offset, low, length, lines, line, split, upper, count_row, sum_row, out):
+def _prefix(sums, known, values, e, o, line, t, width, height, layout, out):
+    """Count and value sum of positions 0..t of a line into out[0], out[1]: whole
+    super-blocks, then whole blocks, then the cells of t's block (near the agent)."""
+    base = 5 * o
+    low = layout[base, line]
+    supers = t >> SUPER_SHIFT
+    blocks = t >> BLOCK_SHIFT
+    count = 0.0
+    total = 0.0
+    first = layout[base + 3, line]
+    for k in range(first, first + supers):
+        count += sums[e, k, 0]
+        total += sums[e, k, 1]
+    first = layout[base + 2, line]
+    for k in range(first + supers * _BLOCKS_PER_SUPER, first + blocks):
+        count += sums[e, k, 0]
+        total += sums[e, k, 1]
+    for i in range(low + (blocks << BLOCK_SHIFT), low + t + 1):
+        index = _cell(o, line, i, width, height)
+        if known[e, index]:
+            count += 1.0
+            total += values[e, index]
+    out[0] = count
+    out[1] = total
+
+
+@numba.njit(cache=True)
+def _ray(sums, known, values, e, o, line, lines, split, upper, width, height, layout, out):
     """Count and sum of the cells of line `line` whose row is ≤ split (upper) or
     > split (not upper) into out[0], out[1]."""
     out[0] = 0.0
     out[1] = 0.0
     if line < 0 or line >= lines:
         return
-    off, lo, n = offset[line], low[line], length[line]
-    cut = split - lo
+    base = 5 * o
+    cut = split - layout[base, line]
+    n = layout[base + 1, line]
     if upper:
-        if cut < 0:
-            return
-        out[0] = _fenwick_prefix(tree[count_row], off, n, cut)
-        out[1] = _fenwick_prefix(tree[sum_row], off, n, cut)
-    else:
-        if cut >= n - 1:
-            return
-        out[0] = _fenwick_prefix(tree[count_row], off, n, n - 1)
-        out[1] = _fenwick_prefix(tree[sum_row], off, n, n - 1)
         if cut >= 0:
-            out[0] -= _fenwick_prefix(tree[count_row], off, n, cut)
-            out[1] -= _fenwick_prefix(tree[sum_row], off, n, cut)
+            _prefix(sums, known, values, e, o, line, min(cut, n - 1), width, height, layout, out)
+        return
+    if cut >= n - 1:
+        return
+    whole = layout[base + 4, line]
+    if cut >= 0:
+        _prefix(sums, known, values, e, o, line, cut, width, height, layout, out)
+    out[0] = sums[e, whole, 0] - out[0]
+    out[1] = sums[e, whole, 1] - out[1]
 
 
 @numba.njit(cache=True, inline="always")
@@ -70,20 +97,25 @@ def _accumulate(totals, compensation, e, q, count, value, sign):
 
 
 @numba.njit(cache=True)
-def _add_cells(trees, totals, compensation, e, cells, values, width, height, layout, U, V):
-    u_off, u_low, u_len, v_off, v_low, v_len = layout[0], layout[1], layout[2], layout[3], layout[4], layout[5]
-    tree = trees[e]
+def _add_cells(sums, values, totals, compensation, e, cells, added, width, height, layout, U, V):
+    """Add known cells (their values `added`) of element e to the lines' sums, the
+    value layer and the totals of the quadrants of (U, V) they lie in."""
     for k in range(cells.size):
         index = cells[k]
         i = index // width
         j = index - i * width
-        x = values[k]
+        x = added[k]
+        values[e, index] = x
         a = i + j
         b = j - i + height - 1
-        _fenwick_add(tree[_COUNT_U], u_off[a], u_len[a], i - u_low[a], 1.0)
-        _fenwick_add(tree[_SUM_U], u_off[a], u_len[a], i - u_low[a], x)
-        _fenwick_add(tree[_COUNT_V], v_off[b], v_len[b], i - v_low[b], 1.0)
-        _fenwick_add(tree[_SUM_V], v_off[b], v_len[b], i - v_low[b], x)
+        t = i - layout[0, a]
+        _put(sums, e, layout[2, a] + (t >> BLOCK_SHIFT), x)
+        _put(sums, e, layout[3, a] + (t >> SUPER_SHIFT), x)
+        _put(sums, e, layout[4, a], x)
+        t = i - layout[5, b]
+        _put(sums, e, layout[7, b] + (t >> BLOCK_SHIFT), x)
+        _put(sums, e, layout[8, b] + (t >> SUPER_SHIFT), x)
+        _put(sums, e, layout[9, b], x)
         if a <= U and b >= V:
             _accumulate(totals, compensation, e, 0, 1.0, x, 1.0)
         if a >= U and b <= V:
@@ -95,24 +127,22 @@ def _add_cells(trees, totals, compensation, e, cells, values, width, height, lay
 
 
 @numba.njit(cache=True)
-def _shift(trees, totals, compensation, height, layout, U, V, target_u, target_v):
+def _shift(sums, known, values, totals, compensation, width, height, layout, U, V, target_u, target_v):
     """Move the quadrant totals of every element from (U, V) to (target_u, target_v)."""
-    u_off, u_low, u_len, v_off, v_low, v_len = layout[0], layout[1], layout[2], layout[3], layout[4], layout[5]
-    lines = u_off.size
+    lines = layout.shape[1]
     ray = np.zeros(2)
-    elements = trees.shape[0]
+    elements = sums.shape[0]
     while target_u != U:
         step = 1 if target_u > U else -1
         new = U + step
         for e in range(elements):
-            tree = trees[e]
             # line u = a: row i has v = a − 2i + height − 1, so v ≥ V ⟺ i ≤ (a + height − 1 − V) // 2
             for a, quadrant_pairs in ((new if step > 0 else U, 0), (U if step > 0 else new, 1)):
                 split = (a + height - 1 - V) // 2
                 # rows ≤ split: v ≥ V (north, east); rows > split: v < V, plus v = V exactly at split
                 for upper in (True, False):
                     cut = split if upper else split - (1 if (a + height - 1 - V) % 2 == 0 else 0)
-                    _ray(tree, u_off, u_low, u_len, lines, a, cut, upper, _COUNT_U, _SUM_U, ray)
+                    _ray(sums, known, values, e, 0, a, lines, cut, upper, width, height, layout, ray)
                     if quadrant_pairs == 0:  # the line joins the u ≤ side (step > 0) or leaves it
                         q = 0 if upper else 2
                         sign = 1.0 if step > 0 else -1.0
@@ -125,14 +155,13 @@ def _shift(trees, totals, compensation, height, layout, U, V, target_u, target_v
         step = 1 if target_v > V else -1
         new = V + step
         for e in range(elements):
-            tree = trees[e]
             for b, quadrant_pairs in ((V if step > 0 else new, 0), (new if step > 0 else V, 1)):
                 d = b - (height - 1)
                 # line v = b: row i has u = 2i + d, so u ≤ U ⟺ i ≤ (U − d) // 2
                 split = (U - d) // 2
                 for upper in (True, False):
                     cut = split if upper else split - (1 if (U - d) % 2 == 0 else 0)
-                    _ray(tree, v_off, v_low, v_len, lines, b, cut, upper, _COUNT_V, _SUM_V, ray)
+                    _ray(sums, known, values, e, 1, b, lines, cut, upper, width, height, layout, ray)
                     if quadrant_pairs == 0:  # the line leaves the v ≥ side (step > 0) or joins it
                         q = 0 if upper else 3
                         sign = -1.0 if step > 0 else 1.0
@@ -144,33 +173,36 @@ def _shift(trees, totals, compensation, height, layout, U, V, target_u, target_v
 
 
 @numba.njit(cache=True)
-def _clear_cells(trees, known, elements, cells, width, height, layout):
-    """Zero every tree entry the cells' additions touched and forget the cells (an
-    exact reset); `elements[k]` is the element of `cells[k]`."""
-    u_off, u_low, u_len, v_off, v_low, v_len = layout[0], layout[1], layout[2], layout[3], layout[4], layout[5]
+def _clear_cells(sums, known, values, elements, cells, width, height, layout):
+    """Zero every entry the cells' additions touched and forget the cells (an exact
+    reset); `elements[k]` is the element of `cells[k]`."""
     for k in range(cells.size):
-        tree = trees[elements[k]]
-        known[elements[k], cells[k]] = False
-        i = cells[k] // width
-        j = cells[k] - i * width
+        e = elements[k]
+        index = cells[k]
+        known[e, index] = False
+        values[e, index] = 0.0
+        i = index // width
+        j = index - i * width
         a = i + j
         b = j - i + height - 1
-        p = i - u_low[a] + 1
-        while p <= u_len[a]:
-            tree[_COUNT_U, u_off[a] + p - 1] = 0.0
-            tree[_SUM_U, u_off[a] + p - 1] = 0.0
-            p += p & -p
-        p = i - v_low[b] + 1
-        while p <= v_len[b]:
-            tree[_COUNT_V, v_off[b] + p - 1] = 0.0
-            tree[_SUM_V, v_off[b] + p - 1] = 0.0
-            p += p & -p
+        t = i - layout[0, a]
+        for entry in (layout[2, a] + (t >> BLOCK_SHIFT), layout[3, a] + (t >> SUPER_SHIFT), layout[4, a]):
+            sums[e, entry, 0] = 0.0
+            sums[e, entry, 1] = 0.0
+        t = i - layout[5, b]
+        for entry in (layout[7, b] + (t >> BLOCK_SHIFT), layout[8, b] + (t >> SUPER_SHIFT), layout[9, b]):
+            sums[e, entry, 0] = 0.0
+            sums[e, entry, 1] = 0.0
 
 
 @numba.njit(cache=True)
-def _scan(trees, totals, compensation, known, truth, e, row, col, height, width, offsets, starts, layout, uv):
-    """Mark element e's disc around (row, col) known; add its newly known cells
-    (ascending) to the trees and totals. Returns (those cells, cells of the disc)."""
+def _scan(sums, values, totals, compensation, known, truth, where, e, position, offsets, starts, layout):
+    """Mark element e's disc around `position` known; add its newly known cells
+    (ascending) to the sums and totals. `where`: (u, v, height, width) of the agent
+    and the grid. Returns (those cells, cells of the disc)."""
+    height, width = where[2], where[3]
+    row = position // width
+    col = position - row * width
     begin, end = starts[e], starts[e + 1]
     fresh = np.empty(end - begin, dtype=np.int64)
     newly = 0
@@ -186,32 +218,33 @@ def _scan(trees, totals, compensation, known, truth, e, row, col, height, width,
                 fresh[newly] = index
                 newly += 1
     cells = fresh[:newly].copy()
-    values = np.empty(newly)
+    added = np.empty(newly)
     for k in range(newly):
-        values[k] = truth[e, cells[k]]
-    _add_cells(trees, totals, compensation, e, cells, values, width, height, layout, uv[0], uv[1])
+        added[k] = truth[e, cells[k]]
+    _add_cells(sums, values, totals, compensation, e, cells, added, width, height, layout, where[0], where[1])
     return cells, scanned
 
 
 @numba.njit(cache=True)
-def _state(
-    trees, totals, compensation, layout, uv, known, truth, row, col, height, width, offsets, starts, ranges, quads
-):
-    """Move the totals to (row, col), then read the state into `ranges` (n,) and
-    `quads` (4, n, 4): percent known, average, immediate, neighbour values."""
+def _state(sums, values, totals, compensation, known, truth, where, position, offsets, starts, layout, ranges, quads):
+    """Move the totals to `position` (updating `where`'s u and v), then read the state
+    into `ranges` (n,) and `quads` (4, n, 4): percent known, average, immediate,
+    neighbour values."""
+    height, width = where[2], where[3]
+    row = position // width
+    col = position - row * width
     target_u = row + col
     target_v = col - row + height - 1
-    if target_u != uv[0] or target_v != uv[1]:
-        _shift(trees, totals, compensation, height, layout, uv[0], uv[1], target_u, target_v)
-        uv[0] = target_u
-        uv[1] = target_v
+    if target_u != where[0] or target_v != where[1]:
+        _shift(sums, known, values, totals, compensation, width, height, layout, where[0], where[1], target_u, target_v)
+        where[0] = target_u
+        where[1] = target_v
     cells = height * width
-    here = row * width + col
     neighbours = np.empty(4, dtype=np.int64)
-    neighbours[0] = here - width if row > 0 else cells
-    neighbours[1] = here + width if row < height - 1 else cells
-    neighbours[2] = here - 1 if col > 0 else cells
-    neighbours[3] = here + 1 if col < width - 1 else cells
+    neighbours[0] = position - width if row > 0 else cells
+    neighbours[1] = position + width if row < height - 1 else cells
+    neighbours[2] = position - 1 if col > 0 else cells
+    neighbours[3] = position + 1 if col < width - 1 else cells
     parts = (ranges, quads[0], quads[1], quads[2], quads[3])
     _read_state(known, truth, totals, compensation, row, col, height, width, neighbours, offsets, starts, parts)
 
