@@ -30,6 +30,7 @@ from scoutsim.world import build_world, load_builtin_template
 from scoutsim.world.components import ANOMALIES, MODIFICATIONS, SEEDS
 from scoutsim.world.modifications import TerrainModification
 from scoutsim.world.template import BUILTIN_TEMPLATES, MAX_CELLS, MAX_SIDE, parse_template, template_schema
+from tests.server.contract import watch
 
 SENSORS = ["elevation", "water", "temperature", "decibel"]
 
@@ -65,7 +66,7 @@ ROUTES = {
 
 def make_client(tmp_path: Path, **settings) -> TestClient:
     app = create_app(ServerSettings(workspace=tmp_path / "ws.sqlite", memories=tmp_path / "memories", **settings))
-    return TestClient(app, raise_server_exceptions=False)
+    return watch(TestClient(app, raise_server_exceptions=False))  # every status seen must be documented
 
 
 @pytest.fixture

@@ -16,14 +16,17 @@ a file in the memories folder (the resolver is made with `files=False`).
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from fastapi import FastAPI
+from fastapi.routing import APIRoute
 from fastapi.staticfiles import StaticFiles
 
 from scoutsim import __version__
 from scoutsim.compose import Resolver
 from scoutsim.server.errors import install_handlers
 from scoutsim.server.middleware import BodyLimit
+from scoutsim.server.openapi import document
 from scoutsim.server.routes import API_ROUTERS, ui
 from scoutsim.server.settings import (
     DEFAULT_MAX_BODY_BYTES,
@@ -56,6 +59,7 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
         'Errors are JSON: {"detail": message, "errors": [{"field", "message"}]}.',
         docs_url=None,  # Swagger UI loads from a CDN; the UI and /openapi.json are served here
         redoc_url=None,
+        generate_unique_id_function=_operation_id,
     )
     app.state.settings = settings
     app.state.workspace = workspace
@@ -72,4 +76,14 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
     app.mount("/static", StaticFiles(directory=str(ui.STATIC)), name="static")
     for router in API_ROUTERS:
         app.include_router(router)
+
+    def openapi() -> dict[str, Any]:
+        return document(app, settings)
+
+    app.openapi = openapi  # type: ignore[method-assign]
     return app
+
+
+def _operation_id(route: APIRoute) -> str:
+    """A route's operationId is its function's name (the document's links use them)."""
+    return route.name

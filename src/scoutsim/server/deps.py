@@ -5,9 +5,10 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import Depends, Request
+from fastapi import Depends, Path, Request
 
 from scoutsim.compose import Resolver
+from scoutsim.server.schemas import NAME_MAX, NAME_PATTERN
 from scoutsim.server.settings import ServerSettings
 from scoutsim.store.workspace import Workspace
 
@@ -28,3 +29,13 @@ async def resolver(request: Request) -> Resolver:
 SettingsDep = Annotated[ServerSettings, Depends(settings)]
 WorkspaceDep = Annotated[Workspace, Depends(workspace)]
 ResolverDep = Annotated[Resolver, Depends(resolver)]
+NamePath = Annotated[
+    str,
+    Path(
+        description="A name in the workspace",
+        json_schema_extra={"pattern": NAME_PATTERN, "minLength": 1, "maxLength": NAME_MAX},
+    ),
+]
+"""A name in a path: documented with its pattern, and checked by the workspace
+(`check_name`, 400) rather than by the request model, so that it reads like a name
+in a body."""

@@ -14,6 +14,7 @@ from typing import Any
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from fastapi.routing import APIRoute
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from scoutsim.errors import AlreadyExists, DependencyMissing, Invalid, InvalidName, NotFound, ScoutError
@@ -28,6 +29,8 @@ STATUS: tuple[tuple[type[ScoutError], int], ...] = (
 )
 """The HTTP status of each error kind; the first kind an error is an instance of wins
 (`InvalidName` is also `Invalid`, `TemplateError` and `UnknownName` are `Invalid`)."""
+INVALID_NAME = "invalid_name"
+"""The request-model error type of a bad name (`models.Name`), answered with 400."""
 REPLACE_HINT = " (send force: true to replace it)"
 """Added to an `AlreadyExists` message: how to ask for the replacement."""
 
@@ -82,13 +85,23 @@ async def _scout_error(_: Request, exc: Exception) -> JSONResponse:
     return _reply(ApiError.of(exc))
 
 
-async def _http_error(_: Request, exc: Exception) -> JSONResponse:
+async def _http_error(request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, StarletteHTTPException)
-    return JSONResponse(
-        {"detail": str(exc.detail), "errors": []},
-        status_code=exc.status_code,
-        headers=getattr(exc, "headers", None),
-    )
+    headers = dict(getattr(exc, "headers", None) or {})
+    if exc.status_code == 405:
+        headers["Allow"] = ", ".join(allowed_methods(request))
+    return JSONResponse({"detail": str(exc.detail), "errors": []}, status_code=exc.status_code, headers=headers)
+
+
+def allowed_methods(request: Request) -> list[str]:
+    """Every method some route serves at the request's path (Starlette's 405 names
+    only the first route's, and GET and POST of one path are two routes here)."""
+    path = request.url.path
+    methods: set[str] = set()
+    for route in request.app.routes:
+        if isinstance(route, APIRoute) and route.path_regex.match(path):
+            methods |= route.methods or set()
+    return sorted(methods - {"HEAD"})
 
 
 async def _invalid_request(_: Request, exc: Exception) -> JSONResponse:
@@ -99,7 +112,10 @@ async def _invalid_request(_: Request, exc: Exception) -> JSONResponse:
     if any(e.get("type") == "json_invalid" for e in exc.errors()):
         return JSONResponse({"detail": "malformed JSON in the request body", "errors": errors}, status_code=400)
     text = "; ".join(f"{e['field']}: {e['message']}" for e in errors)
-    return JSONResponse({"detail": f"invalid request: {text}", "errors": errors}, status_code=422)
+    names_only = all(e.get("type") == INVALID_NAME for e in exc.errors())  # as a name in a path is
+    return JSONResponse(
+        {"detail": f"invalid request: {text}", "errors": errors}, status_code=400 if names_only else 422
+    )
 
 
 def install_handlers(app: FastAPI) -> None:

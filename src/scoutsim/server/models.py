@@ -3,13 +3,56 @@ fields refused); operation defaults come from `scoutsim.compose.defaults`."""
 
 from __future__ import annotations
 
-from typing import Any
+import re
+from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, StrictBool, WithJsonSchema
+from pydantic_core import PydanticCustomError
 
-from scoutsim.compose import TemplateRef, defaults
+from scoutsim.compose import defaults
 from scoutsim.compose.config import MAX_SEED
+from scoutsim.server.errors import INVALID_NAME
+from scoutsim.server.schemas import NAME_MAX, NAME_PATTERN, NAME_SCHEMA, TEMPLATE_MARK, TemplateDocument
 from scoutsim.world.template import MAX_SIDE
+
+
+def _name(value: str) -> str:
+    """`value` if it is a workspace name (the whole of it: no trailing newline)."""
+    if len(value) > NAME_MAX or re.fullmatch(NAME_PATTERN, value) is None:
+        raise PydanticCustomError(
+            INVALID_NAME,
+            "invalid name {name!r}: use 1-64 letters, digits, '_', '-' or '.', starting with a letter or digit",
+            {"name": value},
+        )
+    return value
+
+
+def _not_a_bool(value: Any) -> Any:
+    """JSON's true, false and "5" are no integers (pydantic's lax mode takes them); an
+    integral number such as 3.0 is one, as JSON Schema says."""
+    if isinstance(value, bool | str):
+        raise PydanticCustomError("int_type", "Input should be a valid integer")
+    return value
+
+
+Integer = Annotated[int, BeforeValidator(_not_a_bool)]
+"""An integer field: whole numbers, never a boolean."""
+Name = Annotated[str, AfterValidator(_name), WithJsonSchema(NAME_SCHEMA)]
+"""A name in the workspace or the memories folder."""
+TemplateObject = TemplateDocument
+"""A template, checked by the template rules (`parse_template`), not by the request model."""
+
+
+def _template_ref(value: str | dict[str, Any]) -> str | dict[str, Any]:
+    return _name(value) if isinstance(value, str) else value
+
+
+TemplateRef = Annotated[
+    str | dict[str, Any],
+    AfterValidator(_template_ref),
+    WithJsonSchema({"anyOf": [NAME_SCHEMA, {TEMPLATE_MARK: True}]}),
+]
+"""A built-in or saved template's name, or a template object."""
 
 
 class _Request(BaseModel):
@@ -18,9 +61,9 @@ class _Request(BaseModel):
 
 class RandomWorldRequest(_Request):
     name: str = Field("Random", min_length=1, max_length=64, description="Name of the environment")
-    height: int = Field(16, ge=1, le=MAX_SIDE, description="Rows of cells")
-    width: int = Field(16, ge=1, le=MAX_SIDE, description="Columns of cells")
-    seed: int = Field(defaults.SEED, ge=0, le=MAX_SEED, description="Seed of the random template and of the world")
+    height: Integer = Field(16, ge=1, le=MAX_SIDE, description="Rows of cells")
+    width: Integer = Field(16, ge=1, le=MAX_SIDE, description="Columns of cells")
+    seed: Integer = Field(defaults.SEED, ge=0, le=MAX_SEED, description="Seed of the random template and of the world")
 
 
 RulesRef = str | dict[str, str | bool]
@@ -33,41 +76,41 @@ RULES_DESCRIPTION = (
 
 class BuildWorldRequest(_Request):
     template: TemplateRef = Field(description="A built-in or saved template's name, or a template object")
-    seed: int = Field(
+    seed: Integer = Field(
         defaults.SEED, ge=0, le=MAX_SEED, description="World seed: the world is a pure function of (template, seed)"
     )
     rules: RulesRef = Field("thesis", description=RULES_DESCRIPTION)
 
 
 class ValidateTemplateRequest(_Request):
-    template: dict[str, Any]
+    template: TemplateObject
 
 
 class SaveTemplateRequest(_Request):
-    name: str | None = Field(None, description="Name in the workspace (default: the template's name)")
-    template: dict[str, Any]
-    force: bool = Field(False, description="Replace a saved template of the same name")
+    name: Name | None = Field(None, description="Name in the workspace (default: the template's name)")
+    template: TemplateObject
+    force: StrictBool = Field(False, description="Replace a saved template of the same name")
 
 
 class SaveWorldRequest(_Request):
-    name: str = Field(description="Name in the workspace")
+    name: Name = Field(description="Name in the workspace")
     world: dict[str, Any] = Field(description="A world object (format scoutsim.world)")
-    force: bool = Field(False, description="Replace a saved world of the same name")
+    force: StrictBool = Field(False, description="Replace a saved world of the same name")
 
 
 class RunOperationRequest(_Request):
     template: TemplateRef | None = Field(None, description="Build the world from this template (with seed)")
-    world: str | None = Field(None, description="Or run in this saved world")
-    seed: int = Field(
+    world: Name | None = Field(None, description="Or run in this saved world")
+    seed: Integer = Field(
         defaults.SEED, ge=0, le=MAX_SEED, description="Seed of the world (from a template) and of the operation"
     )
     goal: str = Field(defaults.GOAL, description="find-human or map-water")
     controller: str = Field(defaults.CONTROLLER, description="A served controller (GET /api/components lists them)")
-    memory: str | None = Field(None, description="scout only: name of a memory file in the memories folder")
-    weights: str | None = Field(None, description="scout only: name of a weights file in the memories folder")
+    memory: Name | None = Field(None, description="scout only: name of a memory file in the memories folder")
+    weights: Name | None = Field(None, description="scout only: name of a weights file in the memories folder")
     sensors: list[str] = Field(list(defaults.SENSORS), min_length=1, max_length=16)
-    variation: int = Field(defaults.VARIATION, ge=0, le=2, description="Long-term reward set-up (thesis 5.3.2)")
-    max_actions: int | None = Field(None, ge=1, description="Stop after this many actions (the server caps it)")
+    variation: Integer = Field(defaults.VARIATION, ge=0, le=2, description="Long-term reward set-up (thesis 5.3.2)")
+    max_actions: Integer | None = Field(None, ge=1, description="Stop after this many actions (the server caps it)")
     rules: RulesRef = Field("thesis", description=RULES_DESCRIPTION)
-    save: str | None = Field(None, description="Save the operation log in the workspace under this name")
-    force: bool = Field(False, description="Replace a saved operation of the same name")
+    save: Name | None = Field(None, description="Save the operation log in the workspace under this name")
+    force: StrictBool = Field(False, description="Replace a saved operation of the same name")

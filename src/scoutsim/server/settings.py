@@ -34,3 +34,7 @@ class ServerSettings:
     request; the default is every world a template may ask for. A 2048 × 2048 world
     takes seconds to build and hundreds of MB while it is answered, so a server shared
     by many users may lower it."""
+    token: str | None = None
+    """When set, every request must carry `Authorization: Bearer TOKEN` (`auth`)."""
+    read_only: bool = False
+    """Refuse (403) every request that would write to the workspace."""

@@ -11,7 +11,9 @@ from pydantic import BaseModel
 
 from scoutsim.errors import NotFound
 from scoutsim.server.deps import SettingsDep
+from scoutsim.server.openapi import answers
 from scoutsim.server.responses import json_response
+from scoutsim.server.schemas import Component, Components
 
 router = APIRouter()
 
@@ -78,7 +80,9 @@ def components() -> Listing:
     return {"elements": _elements(), **_world_components(), **_agent_components()}
 
 
-@router.get("/api/components", summary="The component registry, with each component's JSON Schema")
+@router.get(
+    "/api/components", summary="The component registry, with each component's JSON Schema", response_model=Components
+)
 def list_components(settings: SettingsDep) -> Response:
     from scoutsim.world.template import BUILTIN_TEMPLATES, MAX_CELLS, MAX_SIDE
 
@@ -119,6 +123,8 @@ def rule_sets() -> dict[str, Any]:
 @router.get(
     "/api/components/{kind}/{name}",
     summary="One component (elements, seeds, modifications, anomalies, sensors, goals, controllers)",
+    response_model=Component,
+    responses=answers(404),
 )
 def get_component(kind: str, name: str) -> Response:
     registry = components()

@@ -10,9 +10,11 @@ from fastapi import APIRouter
 from fastapi.responses import HTMLResponse, Response
 
 from scoutsim.errors import NotFound
-from scoutsim.server.deps import WorkspaceDep
+from scoutsim.server.deps import NamePath, WorkspaceDep
 from scoutsim.server.errors import ApiError
+from scoutsim.server.openapi import answers
 from scoutsim.server.responses import json_response
+from scoutsim.server.schemas import Experiment, ExperimentItem
 from scoutsim.store.workspace import Workspace
 
 router = APIRouter()
@@ -25,7 +27,7 @@ def _experiment(workspace: Workspace, name: str) -> dict[str, Any]:
     return entry
 
 
-@router.get("/api/experiments", summary="Experiments in the results store")
+@router.get("/api/experiments", summary="Experiments in the results store", response_model=list[ExperimentItem])
 def list_experiments(workspace: WorkspaceDep) -> Response:
     return json_response(
         [
@@ -42,8 +44,13 @@ def list_experiments(workspace: WorkspaceDep) -> Response:
     )
 
 
-@router.get("/api/experiments/{name}", summary="An experiment's spec and results (tables, curves, GA history)")
-def get_experiment(name: str, workspace: WorkspaceDep) -> Response:
+@router.get(
+    "/api/experiments/{name}",
+    summary="An experiment's spec and results (tables, curves, GA history)",
+    response_model=Experiment,
+    responses=answers(400, 404),
+)
+def get_experiment(name: NamePath, workspace: WorkspaceDep) -> Response:
     from scoutsim.experiments.batch import averages
     from scoutsim.reports.report import TEMPLATE_ORDER, overall
 
@@ -68,8 +75,9 @@ def get_experiment(name: str, workspace: WorkspaceDep) -> Response:
     "/api/experiments/{name}/report",
     summary="The experiment's report page (tables and plots, HTML)",
     response_class=HTMLResponse,
+    responses=answers(400, 404, 409, 501),
 )
-def get_report(name: str, workspace: WorkspaceDep) -> Response:
+def get_report(name: NamePath, workspace: WorkspaceDep) -> Response:
     from scoutsim.reports.report import build_report
 
     entry = _experiment(workspace, name)

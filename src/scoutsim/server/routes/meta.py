@@ -8,10 +8,11 @@ from fastapi.responses import Response
 from scoutsim import __version__
 from scoutsim.server.deps import WorkspaceDep
 from scoutsim.server.responses import json_response
+from scoutsim.server.schemas import Health
 
 router = APIRouter()
 
 
-@router.get("/api/health", summary="Server status")
+@router.get("/api/health", summary="Server status", response_model=Health)
 def health(workspace: WorkspaceDep) -> Response:
     return json_response({"status": "ok", "version": __version__, "workspace": str(workspace.path)})

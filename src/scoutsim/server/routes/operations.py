@@ -10,11 +10,13 @@ from fastapi.responses import Response
 
 from scoutsim.compose import MEMORY_SUFFIX, WEIGHTS_SUFFIX, OperationConfig, Resolver
 from scoutsim.errors import EntryExists, InvalidName, ScoutError
-from scoutsim.server.deps import ResolverDep, SettingsDep, WorkspaceDep
+from scoutsim.server.deps import NamePath, ResolverDep, SettingsDep, WorkspaceDep
 from scoutsim.server.errors import ApiError
 from scoutsim.server.knowledge import compact, keep, kept
 from scoutsim.server.models import RunOperationRequest
+from scoutsim.server.openapi import answers
 from scoutsim.server.responses import json_response
+from scoutsim.server.schemas import Entry, Knowledge, MemoryFile, OperationLog, OperationRun
 from scoutsim.server.validation import built_world, check_world_size, resolve_template, template_field
 from scoutsim.store.workspace import Workspace, check_name
 
@@ -40,7 +42,7 @@ def _is_name(name: str) -> bool:
     return True
 
 
-@router.get("/api/memories", summary="Memory and weights files in the memories folder")
+@router.get("/api/memories", summary="Memory and weights files in the memories folder", response_model=list[MemoryFile])
 def list_memories(resolver: ResolverDep) -> Response:
     found = []
     memories = resolver.memories
@@ -134,7 +136,12 @@ def _config(request: RunOperationRequest, controller: str, label: str, cap: int)
     )
 
 
-@router.post("/api/operations/run", summary="Run one operation; returns its log and what the agent knew")
+@router.post(
+    "/api/operations/run",
+    summary="Run one operation; returns its log and what the agent knew",
+    response_model=OperationRun,
+    responses=answers(400, 404, 409, 413, 422, 501),
+)
 def run_operation_route(
     request: RunOperationRequest, workspace: WorkspaceDep, resolver: ResolverDep, settings: SettingsDep
 ) -> Response:
@@ -162,21 +169,28 @@ def run_operation_route(
 # ----- saved logs -----
 
 
-@router.get("/api/operations", summary="Saved operations")
+@router.get("/api/operations", summary="Saved operations", response_model=list[Entry])
 def list_operations(workspace: WorkspaceDep) -> Response:
     return json_response(workspace.list("operation"))
 
 
-@router.get("/api/operations/{name}", summary="A saved operation's log (with its world)")
-def get_operation(name: str, workspace: WorkspaceDep) -> Response:
+@router.get(
+    "/api/operations/{name}",
+    summary="A saved operation's log (with its world)",
+    response_model=OperationLog,
+    responses=answers(400, 404),
+)
+def get_operation(name: NamePath, workspace: WorkspaceDep) -> Response:
     return Response(workspace.load_text("operation", name), media_type="application/json")  # as stored: logs are big
 
 
 @router.get(
     "/api/operations/{name}/knowledge",
     summary="What the agent knew at each event: per element, the event that first revealed each cell",
+    response_model=Knowledge,
+    responses=answers(400, 404, 422),
 )
-def get_knowledge(name: str, workspace: WorkspaceDep) -> Response:
+def get_knowledge(name: NamePath, workspace: WorkspaceDep) -> Response:
     import json
 
     from scoutsim.sim.replay import knowledge

@@ -7,10 +7,12 @@ from typing import Any
 from fastapi import APIRouter
 from fastapi.responses import Response
 
-from scoutsim.server.deps import WorkspaceDep
+from scoutsim.server.deps import NamePath, WorkspaceDep
 from scoutsim.server.errors import ApiError
 from scoutsim.server.models import SaveTemplateRequest, ValidateTemplateRequest
+from scoutsim.server.openapi import BODY, answers
 from scoutsim.server.responses import json_response
+from scoutsim.server.schemas import TEMPLATE_MARK, Saved, TemplateItem, ValidTemplate
 from scoutsim.server.validation import parse_template, resolve_template
 from scoutsim.store.workspace import check_name
 
@@ -26,14 +28,18 @@ def _summary(template: Any) -> dict[str, Any]:
     }
 
 
-@router.get("/api/templates/schema", summary="JSON Schema of the template format (all registered components)")
+@router.get(
+    "/api/templates/schema",
+    summary="JSON Schema of the template format (all registered components)",
+    response_model=dict[str, Any],
+)
 def get_template_schema() -> Response:
     from scoutsim.world.template import template_schema
 
     return json_response(template_schema())
 
 
-@router.get("/api/templates", summary="Built-in and saved templates")
+@router.get("/api/templates", summary="Built-in and saved templates", response_model=list[TemplateItem])
 def list_templates(workspace: WorkspaceDep) -> Response:
     from scoutsim.world.template import BUILTIN_TEMPLATES, load_builtin_template
 
@@ -48,17 +54,32 @@ def list_templates(workspace: WorkspaceDep) -> Response:
     return json_response(items)
 
 
-@router.get("/api/templates/{name}", summary="A built-in or saved template, every default filled in")
-def get_template(name: str, workspace: WorkspaceDep) -> Response:
+@router.get(
+    "/api/templates/{name}",
+    summary="A built-in or saved template, every default filled in",
+    responses={200: {"content": {"application/json": {"schema": {TEMPLATE_MARK: True}}}}, **answers(400, 404, 422)},
+)
+def get_template(name: NamePath, workspace: WorkspaceDep) -> Response:
     return json_response(resolve_template(workspace, name, "name").to_json_dict())
 
 
-@router.post("/api/templates/validate", summary="Check a template; errors name their field")
+@router.post(
+    "/api/templates/validate",
+    summary="Check a template; errors name their field",
+    response_model=ValidTemplate,
+    responses=answers(*BODY),
+)
 def validate_template(request: ValidateTemplateRequest) -> Response:
     return json_response({"valid": True, "template": parse_template(request.template).to_json_dict()})
 
 
-@router.post("/api/templates", status_code=201, summary="Save a template in the workspace")
+@router.post(
+    "/api/templates",
+    status_code=201,
+    summary="Save a template in the workspace",
+    response_model=Saved,
+    responses=answers(400, 409, 413, 422),
+)
 def save_template(request: SaveTemplateRequest, workspace: WorkspaceDep) -> Response:
     from scoutsim.world.template import BUILTIN_TEMPLATES
 

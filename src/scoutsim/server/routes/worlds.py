@@ -8,10 +8,13 @@ from fastapi import APIRouter
 from fastapi.responses import Response
 
 from scoutsim.errors import ScoutError, TemplateError
-from scoutsim.server.deps import SettingsDep, WorkspaceDep
+from scoutsim.server.deps import NamePath, SettingsDep, WorkspaceDep
 from scoutsim.server.errors import ApiError
 from scoutsim.server.models import BuildWorldRequest, RandomWorldRequest, SaveWorldRequest
+from scoutsim.server.openapi import BODY, answers
 from scoutsim.server.responses import json_response
+from scoutsim.server.schemas import BuiltWorld, Entry, Saved
+from scoutsim.server.schemas import World as WorldModel
 from scoutsim.server.validation import built_world, check_world_size, resolve_template, template_field
 from scoutsim.store.workspace import check_name
 
@@ -26,7 +29,12 @@ def _world_reply(template: TemplateBase, seed: int, rules: object = None) -> Res
     return json_response({"template": template.to_json_dict(), "world": world.to_dict()})
 
 
-@router.post("/api/worlds/random", summary="A random world: name and size given, the rest chosen by the server")
+@router.post(
+    "/api/worlds/random",
+    summary="A random world: name and size given, the rest chosen by the server",
+    response_model=BuiltWorld,
+    responses=answers(*BODY),
+)
 def random_world(request: RandomWorldRequest, settings: SettingsDep) -> Response:
     from scoutsim.world.random_template import random_template
 
@@ -38,24 +46,37 @@ def random_world(request: RandomWorldRequest, settings: SettingsDep) -> Response
     return _world_reply(template, request.seed)
 
 
-@router.post("/api/worlds/build", summary="Build a world from a template (name or object) and a seed")
+@router.post(
+    "/api/worlds/build",
+    summary="Build a world from a template (name or object) and a seed",
+    response_model=BuiltWorld,
+    responses=answers(400, 404, 413, 422),
+)
 def build(request: BuildWorldRequest, workspace: WorkspaceDep, settings: SettingsDep) -> Response:
     template = resolve_template(workspace, request.template)
     check_world_size(template.height, template.width, settings.max_world_cells, template_field(request.template))
     return _world_reply(template, request.seed, request.rules)
 
 
-@router.get("/api/worlds", summary="Saved worlds")
+@router.get("/api/worlds", summary="Saved worlds", response_model=list[Entry])
 def list_worlds(workspace: WorkspaceDep) -> Response:
     return json_response(workspace.list("world"))
 
 
-@router.get("/api/worlds/{name}", summary="A saved world")  # as stored: no parse
-def get_world(name: str, workspace: WorkspaceDep) -> Response:
+@router.get(  # as stored: no parse
+    "/api/worlds/{name}", summary="A saved world", response_model=WorldModel, responses=answers(400, 404)
+)
+def get_world(name: NamePath, workspace: WorkspaceDep) -> Response:
     return Response(workspace.load_text("world", name), media_type="application/json")
 
 
-@router.post("/api/worlds", status_code=201, summary="Save a world in the workspace")
+@router.post(
+    "/api/worlds",
+    status_code=201,
+    summary="Save a world in the workspace",
+    response_model=Saved,
+    responses=answers(400, 409, 413, 422),
+)
 def save_world(request: SaveWorldRequest, workspace: WorkspaceDep, settings: SettingsDep) -> Response:
     from scoutsim.world import World
 

@@ -1,0 +1,167 @@
+"""The API's answers as models, for the OpenAPI document: the routes answer with
+`json_response` (no per-element encoding of big worlds), and FastAPI documents a
+route's `response_model` without checking a `Response` against it. One error model,
+`ErrorBody`, is every 4xx answer's."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, WithJsonSchema
+
+NAME_PATTERN = r"^[A-Za-z0-9](\.?[A-Za-z0-9_-])*\.?$"
+"""A workspace name (`scoutsim.store.workspace.check_name`): letters, digits, `_`, `-`
+and `.`, starting with a letter or digit, never `..`; written without look-ahead so
+that JSON Schema, pydantic and schemathesis read it alike. With `NAME_MAX` characters
+at most."""
+NAME_MAX = 64
+NAME_SCHEMA: dict[str, Any] = {"type": "string", "pattern": NAME_PATTERN, "minLength": 1, "maxLength": NAME_MAX}
+"""The schema of a name, in a path or a body."""
+TEMPLATE_REF = "#/components/schemas/Template"
+"""Where the template format's schema is in the document."""
+TEMPLATE_MARK = "x-scout-template"
+"""Marks a schema that is the template format; the document makes it a reference to
+`TEMPLATE_REF` (a model cannot name a component pydantic does not know)."""
+TemplateDocument = Annotated[dict[str, Any], WithJsonSchema({TEMPLATE_MARK: True})]
+"""A template, in the format GET /api/templates/schema gives."""
+
+
+class _Open(BaseModel):
+    """A reply that may carry more keys than it lists (a file format, a registry entry)."""
+
+    model_config = ConfigDict(extra="allow")
+
+
+class FieldError(BaseModel):
+    field: str = Field(description="Where: body.seed, template.terrain-modifications.0.Coverage, name, ...")
+    message: str
+
+
+class ErrorBody(BaseModel):
+    """Every error answer."""
+
+    detail: str = Field(description="What was refused and why")
+    errors: list[FieldError] = Field(description="The fields at fault; empty when no one field is")
+
+
+class Health(BaseModel):
+    status: Literal["ok"]
+    version: str
+    workspace: str
+
+
+class Component(_Open):
+    kind: str
+    name: str
+
+
+class Limits(BaseModel):
+    max_side: int
+    max_cells: int
+    max_world_cells: int
+    max_operation_actions: int
+
+
+class RuleSets(BaseModel):
+    profiles: list[dict[str, str]]
+    switches: list[dict[str, Any]]
+
+
+class Components(BaseModel):
+    elements: list[Component]
+    seeds: list[Component]
+    modifications: list[Component]
+    anomalies: list[Component]
+    sensors: list[Component]
+    goals: list[Component]
+    controllers: list[Component]
+    limits: Limits
+    builtin_templates: list[str]
+    rule_sets: RuleSets
+
+
+class TemplateItem(BaseModel):
+    name: str
+    source: Literal["built-in", "workspace"]
+    created: float | None = Field(None, description="Unix time it was saved (saved templates)")
+    summary: dict[str, Any]
+
+
+class ValidTemplate(BaseModel):
+    valid: Literal[True]
+    template: TemplateDocument
+
+
+class Saved(BaseModel):
+    saved: str
+    kind: Literal["template", "world"]
+
+
+class World(_Open):
+    """A world file (format scoutsim.world, docs/worlds.md)."""
+
+    format: Literal["scoutsim.world"]
+    height: int
+    width: int
+    layers: dict[str, Any]
+
+
+class BuiltWorld(BaseModel):
+    template: TemplateDocument
+    world: World
+
+
+class Entry(BaseModel):
+    """A saved entry as the workspace lists it."""
+
+    kind: str
+    name: str
+    created: float = Field(description="Unix time it was saved")
+    summary: dict[str, Any]
+
+
+class OperationLog(_Open):
+    """An operation log (format scoutsim.operation, docs/operations.md), with its world."""
+
+    format: Literal["scoutsim.operation"]
+    world: World
+
+
+class Knowledge(_Open):
+    """Per element, the event that first revealed each cell (grids, or sparse)."""
+
+    elements: list[str]
+    events: int
+    first_known: dict[str, Any]
+
+
+class OperationRun(BaseModel):
+    name: str | None
+    summary: dict[str, Any]
+    log: OperationLog
+    knowledge: Knowledge
+
+
+class MemoryFile(BaseModel):
+    name: str
+    kind: Literal["memory", "weights"]
+    bytes: int
+
+
+class ExperimentItem(BaseModel):
+    name: str
+    kind: str
+    status: str
+    created: float
+    finished: float | None
+    description: str
+
+
+class Experiment(_Open):
+    name: str
+    kind: str
+    status: str
+    created: float
+    finished: float | None
+    spec: dict[str, Any]
+    summary: dict[str, Any] | None

@@ -1,0 +1,65 @@
+"""`scout serve` in a subprocess on 127.0.0.1, for the tests that need a real server."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import httpx
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@dataclass
+class Server:
+    url: str
+    workspace: Path
+    process: subprocess.Popen
+    stderr: str = ""
+
+
+@contextlib.contextmanager
+def serve(tmp_path: Path, *options: str, env: dict[str, str] | None = None) -> Iterator[Server]:
+    """A `scout serve` on a free loopback port with a workspace in `tmp_path`; its
+    stderr (the banner, uvicorn's log) is in `Server.stderr` once it has stopped."""
+    port = free_port()
+    workspace = tmp_path / "ws.sqlite"
+    command = [sys.executable, "-m", "scoutsim.cli", "--workspace", str(workspace), "serve", "--port", str(port)]
+    process = subprocess.Popen(
+        [*command, "--log-level", "info", *options],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, **(env or {})},
+    )
+    server = Server(f"http://127.0.0.1:{port}", workspace, process)
+    try:
+        _wait(server)
+        yield server
+    finally:
+        process.send_signal(signal.SIGINT)
+        _, server.stderr = process.communicate(timeout=30)
+
+
+def _wait(server: Server) -> None:
+    deadline = time.monotonic() + 60
+    while True:
+        try:
+            httpx.get(server.url + "/openapi.json", timeout=2)
+            return
+        except httpx.TransportError:
+            assert server.process.poll() is None, server.process.communicate()[1]
+            assert time.monotonic() < deadline, "scout serve did not answer within 60 s"
+            time.sleep(0.2)

@@ -1,0 +1,97 @@
+"""The OpenAPI document: valid OpenAPI 3.1, one error model for every error, the
+constraints the server checks, links between the routes that save and those that
+read, and the statuses the route tests see (tests/server/contract.py)."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+from openapi_spec_validator import validate
+
+from scoutsim.errors import InvalidName
+from scoutsim.server.schemas import NAME_PATTERN
+from scoutsim.store.workspace import check_name
+from tests.server.test_api import make_client
+
+
+@pytest.fixture
+def document(tmp_path):
+    with make_client(tmp_path) as client:
+        return client.get("/openapi.json").json()
+
+
+def _operations(document):
+    return [(path, method, op) for path, item in document["paths"].items() for method, op in item.items()]
+
+
+def test_the_document_is_valid_openapi(document):
+    validate(document)
+    assert document["openapi"].startswith("3.1")
+
+
+def test_every_error_answer_is_the_one_error_model(document):
+    for path, method, op in _operations(document):
+        for status, answer in op["responses"].items():
+            if status[0] in "45":
+                assert answer["content"] == {
+                    "application/json": {"schema": {"$ref": "#/components/schemas/ErrorBody"}}
+                }, (method, path, status)
+            else:
+                assert answer["content"], (method, path, status)  # a declared model, never nothing
+    assert "HTTPValidationError" not in document["components"]["schemas"]
+    error = document["components"]["schemas"]["ErrorBody"]
+    assert error["required"] == ["detail", "errors"]
+
+
+def test_every_route_with_a_body_declares_400_413_and_422(document):
+    for path, method, op in _operations(document):
+        if "requestBody" in op:
+            assert {"400", "413", "422"} <= set(op["responses"]), (method, path)
+        if "{name}" in path and "components" not in path:
+            assert {"400", "404"} <= set(op["responses"]), (method, path)
+
+
+@pytest.mark.parametrize(
+    "name", ["a", "EASY", "keep-world", "v1.2_x", "a.", "A" * 64, "", "..", "a..b", ".a", "-a", "a/b", "a\n", "A" * 65]
+)
+def test_the_name_pattern_is_the_workspaces_rule(name):
+    try:
+        check_name(name)
+        allowed = "\n" not in name
+    except InvalidName:
+        allowed = False
+    assert (re.fullmatch(NAME_PATTERN, name) is not None and len(name) <= 64) == allowed
+
+
+def test_request_schemas_state_the_servers_constraints(document):
+    schemas = document["components"]["schemas"]
+    seed = schemas["RunOperationRequest"]["properties"]["seed"]
+    assert (seed["type"], seed["minimum"], seed["maximum"]) == ("integer", 0, 2**63 - 1)
+    assert schemas["RandomWorldRequest"]["properties"]["height"]["maximum"] == 2048
+    assert schemas["SaveWorldRequest"]["properties"]["name"]["pattern"] == NAME_PATTERN
+    assert schemas["BuildWorldRequest"]["properties"]["template"]["anyOf"][1] == {
+        "$ref": "#/components/schemas/Template"
+    }
+    assert schemas["Template"]["properties"]["elements"]["uniqueItems"] is True
+    get_world = document["paths"]["/api/worlds/{name}"]["get"]
+    assert get_world["parameters"][0]["schema"]["pattern"] == NAME_PATTERN
+
+
+def test_links_lead_from_saving_to_reading(document):
+    ids = {op["operationId"] for _, _, op in _operations(document)}
+    links = document["paths"]["/api/worlds"]["post"]["responses"]["201"]["links"]
+    assert links["GetSavedWorld"] == {"operationId": "get_world", "parameters": {"name": "$response.body#/saved"}}
+    run = document["paths"]["/api/operations/run"]["post"]["responses"]["200"]["links"]
+    assert {link["operationId"] for link in run.values()} == {"get_operation", "get_knowledge"} <= ids
+
+
+def test_the_route_tests_saw_only_declared_statuses_and_errors_on_every_erring_route():
+    """After test_api.py (earlier in this folder's order); each status it saw was
+    checked against the document as it came (contract.watch)."""
+    from tests.server.contract import OBSERVED
+
+    if not OBSERVED:
+        pytest.skip("the route tests did not run in this session")
+    erring = {key for key, statuses in OBSERVED.items() if any(s >= 400 for s in statuses)}
+    assert {("post", "/api/worlds"), ("post", "/api/operations/run"), ("get", "/api/worlds/{name}")} <= erring
