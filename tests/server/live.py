@@ -40,7 +40,7 @@ def serve(tmp_path: Path, *options: str, env: dict[str, str] | None = None) -> I
     process = subprocess.Popen(
         [*command, "--log-level", "info", *options],
         stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
+        stderr=subprocess.STDOUT,  # uvicorn's access log is on stdout: both in `Server.stderr`
         text=True,
         env={**os.environ, **(env or {})},
     )
@@ -50,7 +50,7 @@ def serve(tmp_path: Path, *options: str, env: dict[str, str] | None = None) -> I
         yield server
     finally:
         process.send_signal(signal.SIGINT)
-        _, server.stderr = process.communicate(timeout=30)
+        server.stderr, _ = process.communicate(timeout=30)
 
 
 def _wait(server: Server) -> None:
@@ -60,6 +60,6 @@ def _wait(server: Server) -> None:
             httpx.get(server.url + "/openapi.json", timeout=2)
             return
         except httpx.TransportError:
-            assert server.process.poll() is None, server.process.communicate()[1]
+            assert server.process.poll() is None, server.process.communicate()[0]
             assert time.monotonic() < deadline, "scout serve did not answer within 60 s"
             time.sleep(0.2)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import ipaddress
+import secrets
 from pathlib import Path
 
 import typer
@@ -14,6 +16,16 @@ MAX_OPERATION_ACTIONS = 5000
 written here too so that starting the CLI does not import the web stack."""
 
 
+def is_loopback(host: str) -> bool:
+    """Whether `host` is a loopback address (only this machine can reach it)."""
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host.strip("[]")).is_loopback
+    except ValueError:
+        return False
+
+
 def register(app: typer.Typer) -> None:
     app.command("serve")(serve_command)
 
@@ -23,7 +35,7 @@ def serve_command(
     host: str = typer.Option(
         "127.0.0.1",
         "--host",
-        help="Address to listen on (loopback by default; the API has no authentication, so think before widening it).",
+        help="Address to listen on (loopback by default; on any other address the API needs a token).",
     ),
     port: int = typer.Option(8080, "--port", min=1, max=65535, help="TCP port."),
     memories: Path | None = typer.Option(
@@ -39,6 +51,18 @@ def serve_command(
     log_level: str = typer.Option(
         "info", "--log-level", help="uvicorn log level: critical, error, warning, info, debug."
     ),
+    token: str | None = typer.Option(
+        None,
+        "--token",
+        envvar="SCOUT_TOKEN",
+        show_envvar=True,
+        help="The token API requests must send (Authorization: Bearer TOKEN); generated and printed "
+        "when one is needed and none is given. Prefer SCOUT_TOKEN: other users can read a command line.",
+    ),
+    require_token: bool = typer.Option(
+        False, "--require-token", help="Ask for the token on loopback too (it is always asked for elsewhere)."
+    ),
+    read_only: bool = typer.Option(False, "--read-only", help="Serve the workspace without any write (403)."),
 ) -> None:
     """Serve the web platform: the browser UI at http://HOST:PORT/ and the JSON API under /api
     (OpenAPI document at /openapi.json)."""
@@ -47,9 +71,29 @@ def serve_command(
     from scoutsim.server import ServerSettings, create_app
 
     workspace = common.workspace(ctx)
-    settings = ServerSettings(workspace=workspace.path, memories=memories, max_operation_actions=max_actions)
+    if token is None and (require_token or not is_loopback(host)):
+        token = secrets.token_urlsafe(32)
+        present.err.print(
+            f"API token (Authorization: Bearer TOKEN; the web page asks for it): {token}", highlight=False
+        )
+    settings = ServerSettings(
+        workspace=workspace.path,
+        memories=memories,
+        max_operation_actions=max_actions,
+        token=token,
+        read_only=read_only,
+    )
     application = create_app(settings)
-    present.serve_banner(host, port, workspace.path)
+    if read_only:
+        present.err.print("read-only: the workspace is served, nothing is saved", highlight=False)
+    if token is None:
+        present.serve_banner(host, port, workspace.path)  # loopback: no token is needed
+    else:
+        shown = f"[{host}]" if ":" in host else host
+        present.err.print(
+            f"SCOUt at http://{shown}:{port}/  (workspace {workspace.path}; the API needs the token; Ctrl-C stops)",
+            highlight=False,
+        )
     try:
         uvicorn.run(application, host=host, port=port, log_level=log_level.lower())
     except OSError as exc:

@@ -24,6 +24,7 @@ from fastapi.staticfiles import StaticFiles
 
 from scoutsim import __version__
 from scoutsim.compose import Resolver
+from scoutsim.server.auth import Gate
 from scoutsim.server.errors import install_handlers
 from scoutsim.server.middleware import BodyLimit
 from scoutsim.server.openapi import document
@@ -71,6 +72,7 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
         limit=settings.max_body_bytes,
         routes=dict.fromkeys(WORLD_BODY_ROUTES, settings.max_world_body_bytes),
     )
+    app.add_middleware(Gate, token=settings.token, read_only=settings.read_only)  # outermost: before the body
 
     app.include_router(ui.router)
     app.mount("/static", StaticFiles(directory=str(ui.STATIC)), name="static")

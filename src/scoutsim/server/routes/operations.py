@@ -149,6 +149,10 @@ def run_operation_route(
     from scoutsim.sim.replay import knowledge
 
     _check_place(request)
+    if request.save is not None and settings.read_only:
+        raise ApiError(
+            403, "this server is read-only: run without save", [{"field": "body.save", "message": "read-only"}]
+        )
     if request.save is not None:
         _check_free(workspace, request.save, request.force)
     controller, label = _controller(request, resolver)

@@ -8,13 +8,24 @@ export class ApiError extends Error {
   }
 }
 
-export async function api(path, body) {
-  const options = body === undefined ? {} : {
-    method: "POST",
-    headers: { "Content-Type": "application/json" },
-    body: JSON.stringify(body),
-  };
+const TOKEN_KEY = "scout-token";
+
+// The server's token, asked for once when it answers 401, kept for this tab.
+async function send(path, body, asked = false) {
+  const headers = body === undefined ? {} : { "Content-Type": "application/json" };
+  const token = sessionStorage.getItem(TOKEN_KEY);
+  if (token) headers.Authorization = `Bearer ${token}`;
+  const options = body === undefined ? { headers } : { method: "POST", headers, body: JSON.stringify(body) };
   const response = await fetch(path, options);
+  if (response.status !== 401 || asked) return response;
+  const given = window.prompt("This SCOUt server needs its token (printed by scout serve):");
+  if (!given) return response;
+  sessionStorage.setItem(TOKEN_KEY, given.trim());
+  return send(path, body, true);
+}
+
+export async function api(path, body) {
+  const response = await send(path, body);
   const text = await response.text();
   let data = null;
   try { data = text ? JSON.parse(text) : null; } catch (_) { data = text; }
