@@ -32,6 +32,7 @@ COMMANDS = [
     ["template"],
     ["template", "schema"],
     ["template", "check"],
+    ["template", "import"],
     ["template", "list"],
     ["template", "show"],
     ["template", "save"],
@@ -51,6 +52,7 @@ COMMANDS = [
     ["experiment"],
     ["experiment", "list"],
     ["experiment", "show"],
+    ["experiment", "schema"],
     ["experiment", "run"],
     ["results"],
     ["results", "ls"],
@@ -228,7 +230,7 @@ def test_malformed_json_is_a_clear_error(tmp_path):
     path.write_text('{"name": "X", "height": 4,')
     result = scout("template", "check", str(path))
     assert result.returncode == 2
-    assert "malformed JSON" in result.stderr
+    assert "not valid JSON" in result.stderr
     assert "Traceback" not in result.stderr
 
 
@@ -314,7 +316,7 @@ def test_workspace_option_overrides_environment(tmp_path):
 
 def test_bad_world_files_are_clear_errors(tmp_path):
     missing = scout("world", "show", str(tmp_path / "nope.json"))
-    assert missing.returncode == 2 and "cannot read world file" in missing.stderr
+    assert missing.returncode == 2 and "cannot read the world file" in missing.stderr
     not_world = tmp_path / "t.json"
     not_world.write_text(json.dumps({"name": "x"}))
     wrong = scout("run", "--world", str(not_world))
@@ -322,7 +324,7 @@ def test_bad_world_files_are_clear_errors(tmp_path):
     broken = tmp_path / "b.json"
     broken.write_text("{")
     malformed = scout("world", "show", str(broken))
-    assert malformed.returncode == 2 and "malformed JSON" in malformed.stderr
+    assert malformed.returncode == 2 and "not valid JSON" in malformed.stderr
     for result in (missing, wrong, malformed):
         assert "Traceback" not in result.stderr
 

@@ -87,7 +87,7 @@ def test_bad_specs_name_the_field(tmp_path):
     with pytest.raises(ScoutError, match="name"):
         load_spec(bad)
     bad.write_text('kind = "train" name')
-    with pytest.raises(ScoutError, match="malformed TOML"):
+    with pytest.raises(ScoutError, match="not valid TOML"):
         load_spec(bad)
     with pytest.raises(ScoutError, match="neither a file nor a shipped spec"):
         resolve_spec("no-such-spec")

@@ -43,6 +43,15 @@ def experiment_show(spec: str = typer.Argument(..., help="Shipped spec name or s
     present.echo_json(resolve_spec(spec).model_dump(mode="json"), indent=2)
 
 
+@experiment_group.command("schema")
+def experiment_schema(indent: int = typer.Option(2, help="JSON indentation.")) -> None:
+    """Print the JSON Schema of the spec format (train, evaluate, tune, baseline; the
+    `kind` field picks one)."""
+    from scoutsim.experiments.specs import spec_schema
+
+    present.echo_json(spec_schema(), indent=indent)
+
+
 @experiment_group.command("run")
 def experiment_run(
     ctx: typer.Context,

@@ -29,6 +29,11 @@ def error(text: str) -> None:
     err.print(f"[bold red]error:[/] {escape(text)}", highlight=False, soft_wrap=True)
 
 
+def note(text: str) -> None:
+    """A `note: ...` line on stderr: something the command did that the user should know."""
+    err.print(f"[bold yellow]note:[/] {escape(text)}", highlight=False, soft_wrap=True)
+
+
 def interrupted() -> None:
     err.print("interrupted: finished work is kept; run the same command again to carry on", highlight=False)
 

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
 import typer
 
 from scoutsim.cli import common, present
-from scoutsim.errors import Invalid
+from scoutsim.errors import AlreadyExists, Invalid
+from scoutsim.store.files import atomic_write_text
 
 group = typer.Typer(help="Inspect and validate environment templates.", no_args_is_help=True)
 
@@ -27,10 +29,39 @@ def template_schema(indent: int = typer.Option(2, help="JSON indentation.")) -> 
 
 @group.command("check")
 def template_check(file: Path = typer.Argument(..., help="Template JSON file to validate.")) -> None:
-    """Validate a template file; name every bad field, exit 2 if any."""
+    """Validate a template file; name every bad field, exit 2 if any. A template
+    written by the thesis's GUI is converted first, with a note."""
     from scoutsim.world.template import load_template
 
-    typer.echo(present.template_check_line(file, load_template(file)))
+    notes: list[str] = []
+    template = load_template(file, notes)
+    for note in notes:
+        present.note(note)
+    typer.echo(present.template_check_line(file, template))
+
+
+@group.command("import")
+def template_import(
+    file: Path = typer.Argument(..., help="Template file written by the thesis's GUI (Latin-1 is fine)."),
+    output: Path | None = typer.Option(None, "--output", "-o", help="Write here (UTF-8) instead of stdout."),
+    force: bool = typer.Option(False, "--force", help="Replace --output if it exists."),
+) -> None:
+    """Convert a template of the thesis's GUI (its form metadata, Latin-1 units) to
+    ours: the form's values as appendix-E quantities, validated (docs/worlds.md)."""
+    from scoutsim.world.template import load_template
+
+    notes: list[str] = []
+    template = load_template(file, notes)
+    for note in notes:
+        present.note(note)
+    text = json.dumps(template.to_json_dict(), indent=2, ensure_ascii=False) + "\n"
+    if output is None:
+        typer.echo(text, nl=False)
+        return
+    if output.exists() and not force:
+        raise AlreadyExists(f"{output} exists")
+    atomic_write_text(output, text)
+    present.err.print(f"wrote {output}", highlight=False)
 
 
 @group.command("list")

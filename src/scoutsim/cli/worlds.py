@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -10,7 +9,8 @@ import typer
 
 from scoutsim.cli import common, options, present
 from scoutsim.compose import defaults
-from scoutsim.errors import Invalid, ScoutError
+from scoutsim.errors import Invalid
+from scoutsim.files import read_json
 
 SHOW_MAX_SIDE = 64
 """Most cells a side `scout world show` draws before it downsamples."""
@@ -124,12 +124,7 @@ def read_log(path: Path) -> dict[str, Any]:
     """An operation log file, refused with a one-line error if it is not one."""
     from scoutsim.sim.operation import LOG_FORMAT
 
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ScoutError(f"cannot read log {str(path)!r}: {exc.strerror}") from None
-    except json.JSONDecodeError as exc:
-        raise Invalid(f"malformed JSON in log {str(path)!r}: {exc}") from None
+    data = read_json(path, "operation log")
     if not isinstance(data, dict) or data.get("format") != LOG_FORMAT:
         raise Invalid(f'{path} is not an operation log (expected "format": "{LOG_FORMAT}")')
     return data

@@ -4,13 +4,13 @@ of HeuristicFH and HeuristicMW is a named, documented field with the thesis's va
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from scoutsim.errors import ScoutError
+from scoutsim.files import read_json
 
 
 class _HeuristicConfig(BaseModel):
@@ -113,10 +113,7 @@ def _load_overrides(argument: str | None, controller: str) -> dict:
             f"the {controller} controller's argument must be a JSON file of config overrides; "
             f"{argument!r} is not a file"
         )
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ScoutError(f"cannot read {controller} config {argument!r}: {exc}") from None
+    data = read_json(path, f"{controller} config")
     if not isinstance(data, dict):
         raise ScoutError(f"{controller} config {argument!r} must hold a JSON object of field overrides")
     return data

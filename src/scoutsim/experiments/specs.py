@@ -42,6 +42,7 @@ from scoutsim.compose import defaults
 from scoutsim.compose.config import Behaviours, GoalName, RuleSet
 from scoutsim.errors import ScoutError
 from scoutsim.experiments.goals import HYBRID, training_goals
+from scoutsim.files import parse_json, parse_toml, read_text
 from scoutsim.rules import THESIS_RULES, Rules
 
 if TYPE_CHECKING:
@@ -330,6 +331,11 @@ Spec = Annotated[AnySpec, Field(discriminator="kind")]
 _ADAPTER: TypeAdapter[AnySpec] = TypeAdapter(Spec)
 
 
+def spec_schema() -> dict[str, Any]:
+    """The JSON Schema of a spec file (as TOML or JSON): one of the kinds, by `kind`."""
+    return _ADAPTER.json_schema()
+
+
 def parse_spec(data: dict[str, Any]) -> AnySpec:
     try:
         return _ADAPTER.validate_python(data)
@@ -342,14 +348,9 @@ def parse_spec(data: dict[str, Any]) -> AnySpec:
 
 def load_spec(path: str | Path) -> AnySpec:
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ScoutError(f"cannot read spec {str(path)!r}: {exc.strerror}") from None
-    try:
-        data = json.loads(text) if path.suffix == ".json" else tomllib.loads(text)
-    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
-        raise ScoutError(f"{path}: malformed {'JSON' if path.suffix == '.json' else 'TOML'}: {exc}") from None
+    text = read_text(path, "experiment spec").text
+    parse = parse_json if path.suffix == ".json" else parse_toml
+    data = parse(text, str(path), "experiment spec")
     try:
         return parse_spec(data)
     except ScoutError as exc:

@@ -11,6 +11,7 @@ JSON Schema without an edit here.
 from __future__ import annotations
 
 import json
+import warnings
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -19,11 +20,13 @@ from typing import TYPE_CHECKING, Annotated, Any, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator, model_validator
 
-from scoutsim.errors import TemplateError
+from scoutsim.errors import ScoutError, TemplateError
+from scoutsim.files import decode, read_text
 from scoutsim.world import seeds as _seeds  # noqa: F401  (registers components)
 from scoutsim.world.anomalies import AnomalySpec  # (and registers the built-in anomalies)
 from scoutsim.world.components import ANOMALIES, MODIFICATIONS, SEEDS
 from scoutsim.world.elements import ELEMENTS
+from scoutsim.world.gui_import import convert_gui_template, is_gui_template
 from scoutsim.world.modifications import TerrainModification  # (and the built-in modifications)
 from scoutsim.world.quantities import Quantity
 
@@ -173,13 +176,21 @@ def format_validation_error(error: ValidationError) -> str:
     return "\n".join(lines)
 
 
+def parse_template_json(text: str | bytes) -> Any:
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise TemplateError(
+            f"not valid JSON for a template: {exc.msg} (line {exc.lineno}, column {exc.colno})"
+        ) from None
+    except RecursionError:
+        raise TemplateError("JSON nested too deeply for a template") from None
+
+
 def parse_template(data: Any) -> TemplateBase:
     """Validate a template given as a dict (or JSON text); raise TemplateError naming the field."""
     if isinstance(data, (str, bytes)):
-        try:
-            data = json.loads(data)
-        except json.JSONDecodeError as exc:
-            raise TemplateError(f"malformed JSON: {exc}") from None
+        data = parse_template_json(data)
     if not isinstance(data, dict):
         raise TemplateError("a template must be a JSON object")
     try:
@@ -188,16 +199,53 @@ def parse_template(data: Any) -> TemplateBase:
         raise TemplateError(format_validation_error(exc)) from None
 
 
-def load_template(path: str | Path) -> TemplateBase:
+class TemplateNote(UserWarning):
+    """What loading a template file changed on the way (a template of the thesis's
+    GUI converted, a Latin-1 file decoded); the command line prints it as a note."""
+
+
+def read_template_data(path: str | Path) -> tuple[Any, list[str]]:
+    """A template file's JSON value in our format, and notes: a template written by
+    the thesis's GUI (`scoutsim.world.gui_import`) is converted, and may be Latin-1;
+    any other file must be UTF-8."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise TemplateError(f"cannot read template {str(path)!r}: {exc.strerror}") from None
+        text = read_text(path, "template", latin1=True)
+    except ScoutError as exc:
+        raise TemplateError(str(exc)) from None
     try:
-        return parse_template(text)
+        data = parse_template_json(text.text)
     except TemplateError as exc:
         raise TemplateError(f"{path}: {exc}") from None
+    notes: list[str] = []
+    if is_gui_template(data):
+        data, changes = convert_gui_template(data)
+        notes.append(f"{path}: a template of the thesis's GUI, converted (`scout template import` writes ours)")
+        notes += [f"{path}: {change}" for change in changes]
+        if text.note:
+            notes.insert(0, text.note)
+    elif text.note:  # Latin-1 is the GUI's; any other template is UTF-8
+        try:
+            decode(path.read_bytes(), str(path), "template")
+        except ScoutError as exc:
+            raise TemplateError(str(exc)) from None
+    return data, notes
+
+
+def load_template(path: str | Path, notes: list[str] | None = None) -> TemplateBase:
+    """A template file, validated. What the loading changed (`TemplateNote`) goes to
+    `notes` when given, else is issued as a warning."""
+    data, found = read_template_data(path)
+    try:
+        template = parse_template(data)
+    except TemplateError as exc:
+        raise TemplateError(f"{path}: {exc}") from None
+    if notes is not None:
+        notes.extend(found)
+    else:
+        for note in found:
+            warnings.warn(note, TemplateNote, stacklevel=2)
+    return template
 
 
 def load_builtin_template(name: str) -> TemplateBase:

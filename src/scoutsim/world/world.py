@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from scoutsim.errors import ScoutError
+from scoutsim.files import parse_json, read_json
 from scoutsim.rules import THESIS_RULES, Rules
 from scoutsim.world.elements import ELEMENTS
 
@@ -204,16 +205,12 @@ class World:
 
     @classmethod
     def from_json(cls, text: str) -> World:
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ScoutError(f"malformed JSON in world file: {exc}") from None
-        return cls.from_dict(data)
+        return cls.from_dict(parse_json(text, None, "world file"))
 
     @classmethod
     def load(cls, path: str | Path) -> World:
+        data = read_json(path, "world file")
         try:
-            text = Path(path).read_text(encoding="utf-8")
-        except OSError as exc:
-            raise ScoutError(f"cannot read world file {str(path)!r}: {exc.strerror}") from None
-        return cls.from_json(text)
+            return cls.from_dict(data)
+        except ScoutError as exc:
+            raise ScoutError(f"{path}: {exc}") from None

@@ -19,6 +19,7 @@ from pathlib import Path
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from scoutsim.errors import ScoutError
+from scoutsim.files import read_json
 
 WEIGHTS_FORMAT = "scoutsim.scout-weights"
 
@@ -90,12 +91,7 @@ class ScoutWeights(BaseModel):
 
     @classmethod
     def load(cls, path: str | Path) -> ScoutWeights:
-        try:
-            data = json.loads(Path(path).read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise ScoutError(f"cannot read weights file {str(path)!r}: {exc.strerror}") from None
-        except json.JSONDecodeError as exc:
-            raise ScoutError(f"malformed JSON in weights file {str(path)!r}: {exc}") from None
+        data = read_json(path, "weights file")
         if isinstance(data, dict) and data.get("format") == WEIGHTS_FORMAT:
             data = data.get("weights", {})
         try:

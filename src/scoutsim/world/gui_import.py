@@ -1,0 +1,112 @@
+"""Templates written by the thesis's own GUI (the 2018 software's web front end).
+
+Such a file carries, beside or instead of the appendix-E fields, the GUI's form
+metadata: each element seed, terrain modification and anomaly keeps its fields as
+a form, ``{"field-keys": [NAME, ...], "fields": {NAME: {"type", "unit", "value",
+"lowerBound", "upperBound"}}}`` with the value as a string — on a seed inline, on a
+modification or an anomaly under a ``"json"`` key (an object, or that object as JSON
+text) — and a ``"selected"`` flag on modifications and anomalies. The 2018 software
+read the form (its decoder takes `field-keys` and each field's string `value`), so
+the conversion does too: each form field becomes an appendix-E quantity
+``{"value": number, "unit": unit}``, replacing an appendix field of the same name
+(each replacement that changes a value is noted); the form's type and bounds, and
+`selected`, are dropped. The files are Latin-1 (the degree sign of units), which
+`scoutsim.files.read_text(..., latin1=True)` reads.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+from scoutsim.errors import TemplateError
+
+FORM_KEYS = ("field-keys", "fields")
+GUI_ENTRY_KEYS = ("json", "selected")
+SECTIONS = (("terrain-modifications", "terrain-modification"), ("anomalies", "anomaly"))
+
+
+def is_gui_template(data: Any) -> bool:
+    """Whether `data` (a parsed template) carries the GUI's form metadata."""
+    if not isinstance(data, dict):
+        return False
+    seeds = data.get("seeds")
+    if isinstance(seeds, dict) and any(isinstance(s, dict) and set(FORM_KEYS) & set(s) for s in seeds.values()):
+        return True
+    for section, _ in SECTIONS:
+        entries = data.get(section)
+        if isinstance(entries, list) and any(isinstance(e, dict) and set(GUI_ENTRY_KEYS) & set(e) for e in entries):
+            return True
+    return False
+
+
+def convert_gui_template(data: dict[str, Any]) -> tuple[dict[str, Any], list[str]]:
+    """(the template in our format, notes on what the conversion changed)."""
+    out = dict(data)
+    notes: list[str] = []
+    seeds = data.get("seeds")
+    if isinstance(seeds, dict):
+        out["seeds"] = {
+            element: _merge_form(seed, seed, f"seeds.{element}", notes) if isinstance(seed, dict) else seed
+            for element, seed in seeds.items()
+        }
+    for section, kind in SECTIONS:
+        entries = data.get(section)
+        if not isinstance(entries, list):
+            continue
+        converted = []
+        for index, entry in enumerate(entries):
+            if not isinstance(entry, dict):
+                converted.append(entry)
+                continue
+            where = f"{section}[{index}]"
+            if entry.get("selected") is False:
+                notes.append(f"{where} ({entry.get(kind)}): the GUI had it unselected; kept, as its decoder did")
+            form = _form_of(entry.get("json"), f"{where}.json")
+            converted.append(_merge_form(entry, form, where, notes))
+        out[section] = converted
+    return out, notes
+
+
+def _form_of(raw: Any, where: str) -> dict[str, Any]:
+    if raw is None:
+        return {}
+    if isinstance(raw, str):
+        try:
+            raw = json.loads(raw)
+        except (json.JSONDecodeError, RecursionError):
+            raise TemplateError(f"{where}: the GUI's form is not valid JSON") from None
+    if not isinstance(raw, dict):
+        raise TemplateError(f"{where}: the GUI's form must be an object with field-keys and fields")
+    return raw
+
+
+def _merge_form(entry: dict[str, Any], form: dict[str, Any], where: str, notes: list[str]) -> dict[str, Any]:
+    """`entry` without the GUI's keys, its form's fields written over its own."""
+    merged = {k: v for k, v in entry.items() if k not in FORM_KEYS and k not in GUI_ENTRY_KEYS}
+    keys = form.get("field-keys")
+    fields = form.get("fields", {})
+    if keys is None and not fields:
+        return merged
+    if not isinstance(keys, list) or not isinstance(fields, dict):
+        raise TemplateError(f"{where}: the GUI's form needs a field-keys list and a fields object")
+    for key in keys:
+        field = fields.get(key)
+        if not isinstance(field, dict) or "value" not in field:
+            raise TemplateError(f"{where}.fields.{key}: the GUI's form field has no value")
+        quantity: dict[str, Any] = {"value": field["value"]}
+        if isinstance(field.get("unit"), str):
+            quantity["unit"] = field["unit"]
+        before = merged.get(key)
+        old = before.get("value") if isinstance(before, dict) else before
+        if before is not None and _number(old) != _number(field["value"]):
+            notes.append(f"{where}.{key}: the GUI form's value {field['value']!r} replaces {old!r}")
+        merged[key] = quantity
+    return merged
+
+
+def _number(value: Any) -> Any:
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return value
