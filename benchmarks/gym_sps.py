@@ -1,10 +1,13 @@
 """Random-policy steps per second of ScoutEnv, single process and in a vector env,
 beside MiniGrid's MiniGrid-Empty-8x8-v0 measured in the same run (when minigrid is
 installed). The random policy samples the action space (invalid actions included,
-as a library's random agent would).
+as a library's random agent would). The JAX env (`scoutsim.jax`, when JAX is
+installed) is measured the same way at several batch sizes: one jitted call runs a
+`lax.scan` of steps over a `vmap`ped batch, random actions and `auto_reset` included,
+on the default device (CPU here).
 
 Prints a table; the last line is a JSON object with the same figures.
-Usage: python3 benchmarks/gym_sps.py [--steps 20000] [--envs 8] [--repeats 3]
+Usage: python3 benchmarks/gym_sps.py [--steps 20000] [--envs 8] [--repeats 3] [--jax-batches 1,64,1024,4096]
 """
 
 from __future__ import annotations
@@ -48,11 +51,62 @@ def vector(env_id: str, steps: int, count: int, repeats: int) -> float:
     return best
 
 
+def jax_batched(template: str, goal: str, batch: int, steps: int, repeats: int) -> float:
+    """Random-policy env steps per second of the JAX env at `batch` operations in
+    parallel, about `steps` env steps per timed call (best of `repeats`, compiled first)."""
+    import jax
+
+    from scoutsim.jax import auto_reset, make_params_for, reset, step
+
+    params = make_params_for(template, goal, worlds=256)
+    length = max(1, steps // batch)
+    batch_reset = jax.vmap(reset, in_axes=(0, None))
+    batch_step = jax.vmap(step, in_axes=(0, 0, None))
+    batch_auto_reset = jax.vmap(auto_reset, in_axes=(0, None, 0, 0))
+
+    def one(carry, _):
+        key, state = carry
+        key, action_key, reset_key = jax.random.split(key, 3)
+        actions = jax.random.randint(action_key, (batch,), 0, 8)
+        state, timestep = batch_step(state, actions, params)
+        state, timestep = batch_auto_reset(jax.random.split(reset_key, batch), params, state, timestep)
+        return (key, state), timestep.reward.sum()
+
+    @jax.jit
+    def run(key, state):
+        (key, state), rewards = jax.lax.scan(one, (key, state), length=length)
+        return key, state, rewards.sum()
+
+    key = jax.random.key(0)
+    state, _ = batch_reset(jax.random.split(key, batch), params)
+    key, state, total = run(key, state)
+    total.block_until_ready()
+    best = 0.0
+    for _ in range(repeats):
+        start = time.perf_counter()
+        key, state, total = run(key, state)
+        total.block_until_ready()
+        best = max(best, length * batch / (time.perf_counter() - start))
+    return best
+
+
+def jax_figures(batches: list[int], steps: int, repeats: int) -> dict[str, float]:
+    """`jax_batched` of FindHuman-EASY per batch size, keyed by the size (as text, for JSON)."""
+    try:
+        import jax
+    except ImportError:
+        print("(JAX is not installed: pip install -e '.[jax]' to measure the JAX env)")
+        return {}
+    print(f"JAX env on {jax.devices()[0].platform}")
+    return {str(batch): jax_batched("EASY", "find-human", batch, max(steps, 50 * batch), repeats) for batch in batches}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=20000)
     parser.add_argument("--envs", type=int, default=8)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--jax-batches", default="1,64,1024,4096", help="batch sizes of the JAX env ('' to skip it)")
     args = parser.parse_args()
     figures = {}
     for env_id in ("SCOUt/FindHuman-EASY-v0", "SCOUt/FindHuman-HARD-v0", "SCOUt/MapWater-HARD-v0"):
@@ -78,7 +132,14 @@ def main() -> None:
         ratio = figures["SCOUt/FindHuman-EASY-v0"]["single_sps"] / figures["MiniGrid-Empty-8x8-v0"]["single_sps"]
         print(f"SCOUt/FindHuman-EASY-v0 single / MiniGrid-Empty-8x8-v0 single = {ratio:.2f}")
         figures["ratio_easy_to_minigrid"] = ratio
-    print(json.dumps({"benchmark": "gym_sps", **figures}))
+    jax_sps = jax_figures([int(b) for b in args.jax_batches.split(",") if b], args.steps, args.repeats)
+    if jax_sps:
+        single_easy = figures["SCOUt/FindHuman-EASY-v0"]["single_sps"]
+        print(f"{'JAX FindHuman-EASY, batch':<28}{'steps/s':>12}{'x single':>14}")
+        for batch, sps in jax_sps.items():
+            print(f"{batch:<28}{sps:>12.0f}{sps / single_easy:>14.1f}")
+        figures["jax_to_single_easy"] = max(jax_sps.values()) / single_easy
+    print(json.dumps({"benchmark": "gym_sps", **figures, "jax_steps_per_s": jax_sps}))
 
 
 if __name__ == "__main__":
