@@ -32,11 +32,12 @@ INVALID_SHARE = 0.05
 FIELDS = ("action", "reward", "terminated", "truncated", "health", "energy", "reason", "invalid", "observation", "mask")
 
 
-def numpy_operations(template: str, goal: str, count: int, seed: int) -> dict:
-    """Run `count` operations of the Gymnasium env (a new world each) with random
-    actions from a fixed seed; record what it returned at every step, padded into
-    (steps, operations, ...) arrays with `live` marking each operation's own steps."""
-    env = ScoutEnv(template, goal)
+def numpy_operations(template: str, goal: str, count: int, seed: int, **settings) -> dict:
+    """Run `count` operations of the Gymnasium env (a new world each; `settings`:
+    its reward and length settings) with random actions from a fixed seed; record
+    what it returned at every step, padded into (steps, operations, ...) arrays with
+    `live` marking each operation's own steps."""
+    env = ScoutEnv(template, goal, **settings)
     rng = np.random.default_rng(seed)
     worlds, starts, first, runs = [], [], [], []
     for i in range(count):
@@ -150,6 +151,7 @@ def operations(request) -> tuple[str, dict]:
     return goal, numpy_operations(template, goal, OPERATIONS, seed=1 + CASES.index(request.param))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("x64", [False, True], ids=["float32", "float64"])
 def test_jax_env_matches_the_gym_env_step_by_step(operations, x64: bool) -> None:
     goal, record = operations
@@ -167,6 +169,17 @@ def test_jax_env_matches_the_gym_env_step_by_step(operations, x64: bool) -> None
         assert END_REASONS.index("goal") in ended
     assert record["invalid"][live].sum() > 10
     assert live.sum() > OPERATIONS * 10
+
+
+def test_truncation_and_reward_settings_match_the_gym_env() -> None:
+    settings = {"max_steps": 25, "long_term_weight": 10.0, "step_reward_offset": 1.0, "invalid_action_reward": -0.5}
+    record = numpy_operations("HARD", "find-human", 60, seed=11, **settings)
+    params = make_params(record["worlds"], record["agent"], "find-human", record["rewards"], **settings)
+    first, steps = jax_operations(params, record["starts"], record["action"])
+    assert_same_operations(record, first, steps, x64=False)
+    assert record["truncated"].sum() > 10 and record["terminated"].sum() > 10
+    invalid = record["invalid"] & record["live"]
+    assert invalid.sum() > 5 and (record["reward"][invalid] == -0.5).all()
 
 
 def test_reset_draws_worlds_and_the_kernels_start_cells() -> None:
