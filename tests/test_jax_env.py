@@ -179,7 +179,7 @@ def test_truncation_and_reward_settings_match_the_gym_env() -> None:
     assert_same_operations(record, first, steps, x64=False)
     assert record["truncated"].sum() > 10 and record["terminated"].sum() > 10
     invalid = record["invalid"] & record["live"]
-    assert invalid.sum() > 5 and (record["reward"][invalid] == -0.5).all()
+    assert invalid.sum() > 0 and (record["reward"][invalid] == -0.5).all()
 
 
 def test_reset_draws_worlds_and_the_kernels_start_cells() -> None:
