@@ -5,6 +5,7 @@ read, and the statuses the route tests see (tests/server/contract.py)."""
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import pytest
 from openapi_spec_validator import validate
@@ -95,3 +96,30 @@ def test_the_route_tests_saw_only_declared_statuses_and_errors_on_every_erring_r
         pytest.skip("the route tests did not run in this session")
     erring = {key for key, statuses in OBSERVED.items() if any(s >= 400 for s in statuses)}
     assert {("post", "/api/worlds"), ("post", "/api/operations/run"), ("get", "/api/worlds/{name}")} <= erring
+
+
+_STATIC = Path(__file__).resolve().parents[2] / "src" / "scoutsim" / "server" / "static"
+_CALL = re.compile(r"""\bapi\(\s*(["`])(/api/[^"`]*)\1\s*(,)?""")
+_LINK = re.compile(r"""href:\s*`(/api/[^`]*)`""")
+
+
+def _ui_calls() -> set[tuple[str, str]]:
+    """(method, path) of every API call in the web UI's scripts: `api(path)` is a GET,
+    `api(path, body)` a POST (static/api.js), a link into /api/ a GET; each
+    `${...}` of a template literal becomes a path parameter."""
+    calls = set()
+    for script in sorted(_STATIC.glob("*.js")):
+        text = script.read_text(encoding="utf-8")
+        for match in _CALL.finditer(text):
+            calls.add(("post" if match.group(3) else "get", re.sub(r"\$\{[^}]*\}", "{}", match.group(2))))
+        for match in _LINK.finditer(text):
+            calls.add(("get", re.sub(r"\$\{[^}]*\}", "{}", match.group(1))))
+    return calls
+
+
+def test_every_call_the_web_ui_makes_is_in_the_document(document):
+    calls = _ui_calls()
+    assert len(calls) >= 15, calls  # the reader finds the UI's calls (there are more than 15)
+    declared = {(method, re.sub(r"\{[^}]*\}", "{}", path)) for path, method, _ in _operations(document)}
+    assert sorted(calls - declared) == []
+    assert ("get", "/api/operations/{}/knowledge") in calls and ("post", "/api/operations/run") in calls
