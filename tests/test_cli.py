@@ -48,6 +48,8 @@ COMMANDS = [
     ["evaluate"],
     ["memory"],
     ["memory", "info"],
+    ["memory", "ls"],
+    ["memory", "add"],
     ["tune"],
     ["experiment"],
     ["experiment", "list"],

@@ -194,8 +194,50 @@ def test_report_has_tables_plots_and_one_page(tmp_path):
     table = (tmp_path / "report" / "e.csv").read_text().splitlines()
     assert table[0].startswith("controller,template,operations,goal_completion")
     assert len(table) == 1 + 2 * 3 + 2  # per template and averaged over them
+    # a contents list linking every section, a caption under every figure
+    import re
+
+    contents = re.search(r"<nav class='contents'>(.*?)</nav>", html, re.S)
+    assert contents is not None
+    links = re.findall(r"href='#([^']+)'", contents.group(1))
+    ids = re.findall(r"<h2 id='([^']+)'>", html)
+    assert len(links) >= 2 and links == ids[: len(links)]
+    figures = re.findall(r"<figure><img [^>]*><figcaption>([^<]+)</figcaption></figure>", html)
+    assert len(figures) == 3 and all("operations" in c or "iteration" in c for c in figures), figures
     with pytest.raises(ScoutError, match="no experiment"):
         build_report(ctx.workspace, ["nothing"], tmp_path / "r2")
+
+
+def test_a_difference_within_noise_gets_a_caveat():
+    from scoutsim.reports.page import noise_caveat
+    from scoutsim.reports.plots import LABELS
+
+    pairs = [
+        {"difference": "A − B", LABELS["goal_completion"]: "+4.0 [-1.5, +9.5]", LABELS["actions"]: "-3.0 [-5.0, -1.0]"}
+    ]
+    caveat = noise_caveat(pairs)
+    assert "A − B: " + LABELS["goal_completion"] in caveat and LABELS["actions"] not in caveat
+    assert noise_caveat([{"difference": "A − B", LABELS["actions"]: "-3.0 [-5.0, -1.0]"}]) == ""
+
+
+def test_line_charts_have_whole_iterations_and_lines_told_apart():
+    """Iteration and generation axes tick at whole numbers only; each series has its
+    own marker and dash."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from scoutsim.reports import plots
+
+    figure, axis = plt.subplots()
+    axis.plot([0, 1, 2], [0.0, 1.0, 0.5])
+    plots._integer_ticks(axis)
+    figure.canvas.draw()
+    assert all(float(t).is_integer() for t in axis.get_xticks())
+    plt.close(figure)
+    styles = {(plots.MARKERS[k % len(plots.MARKERS)], plots.LINE_STYLES[k % len(plots.LINE_STYLES)]) for k in range(4)}
+    assert len(styles) == 4
 
 
 def test_replicates_are_their_own_memories_and_share_the_operations(tmp_path):

@@ -39,6 +39,30 @@ def resolver(ctx: typer.Context, files: bool = True) -> Resolver:
     return Resolver(workspace=workspace(ctx), files=files)
 
 
+def memories_folder(ctx: typer.Context) -> Path:
+    """The workspace's memories: `memories/` beside its database, where `scout train
+    --memory NAME` writes, `scout:NAME` reads and `scout serve` looks."""
+    return workspace(ctx).path.parent / "memories"
+
+
+def memory_target(ctx: typer.Context, ref: str) -> Path:
+    """Where a memory `ref` is written: a path (with a folder or a suffix) as given, a
+    bare NAME as NAME.scoutmem in the workspace's memories folder (made if need be)."""
+    from scoutsim.compose.resolve import MEMORY_SUFFIX
+    from scoutsim.store.workspace import check_name
+
+    if "/" in ref or Path(ref).suffix:
+        return Path(ref)
+    folder = memories_folder(ctx)
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder / f"{check_name(ref)}{MEMORY_SUFFIX}"
+
+
+def memory_source(ctx: typer.Context, ref: str) -> Path:
+    """An existing memory: a file by path, or NAME in the workspace's memories folder."""
+    return resolver(ctx).memory(ref)
+
+
 def load_world(
     ctx: typer.Context,
     file: Path | None,

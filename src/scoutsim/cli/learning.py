@@ -11,7 +11,7 @@ import typer
 
 from scoutsim.cli import common, options, present
 from scoutsim.compose import BatchConfig, defaults
-from scoutsim.errors import Invalid, NotFound
+from scoutsim.errors import Invalid, NotFound, ScoutError
 
 if TYPE_CHECKING:
     from scoutsim.experiments.specs import EvaluateSpec
@@ -26,6 +26,7 @@ def register(app: typer.Typer) -> None:
 
 
 def train_command(
+    ctx: typer.Context,
     goal: str = options.default(defaults.GOAL, "--goal", "-g", help="find-human, map-water or both (SCOUt-H)."),
     iterations: int | None = typer.Option(
         None,
@@ -34,7 +35,13 @@ def train_command(
         min=0,
         help="Training iterations (default: the thesis's 30; 120 under a rule set with C5, as the 2018 software).",
     ),
-    memory: Path = typer.Option(..., "--memory", "-m", help="Memory file to create or to continue training."),
+    memory_ref: str = typer.Option(
+        ...,
+        "--memory",
+        "-m",
+        help="Memory to create or to continue training: a NAME (kept in the workspace's memories folder, "
+        "then scout:NAME everywhere and in scout serve) or a file path.",
+    ),
     templates: str = options.default(
         defaults.TRAINING_TEMPLATES, "--templates", help="Templates, one training operation each per iteration."
     ),
@@ -80,6 +87,7 @@ def train_command(
     from scoutsim.experiments.training import TrainingSettings, train
 
     chosen = common.parse_rules(rules, rule)
+    memory = common.memory_target(ctx, memory_ref)
     if iterations is None:
         iterations = defaults.training_iterations(chosen)
     settings = TrainingSettings(
@@ -169,7 +177,7 @@ def evaluate_command(
     from scoutsim.experiments.specs import parse_spec
     from scoutsim.progress import ProgressReporter
 
-    entries: list[dict[str, Any]] = [controller_entry(item) for item in common.split(controllers)]
+    entries: list[dict[str, Any]] = [controller_entry(item, ctx) for item in common.split(controllers)]
     for entry in entries:
         entry["behaviour"] = behaviour
         if features is not None and entry["spec"] == "scout":
@@ -202,20 +210,27 @@ def evaluate_command(
     present.out.print(present.averages_table(table_rows, f"{goal}: evaluation {key!r} (seed {seed})"))
 
 
-def controller_entry(item: str) -> dict[str, str]:
+def controller_entry(item: str, ctx: typer.Context | None = None) -> dict[str, str]:
     """One controller of an evaluation spec from its command-line spec (a scout
-    controller's memory and weights as absolute paths)."""
+    controller's memory and weights as absolute paths; with `ctx`, a bare NAME is a
+    memory of the workspace's memories folder)."""
     kind, _, argument = item.partition(":")
     entry = {"label": item, "spec": kind}
     if kind == "scout":
         if not argument:
             raise Invalid("the scout controller needs a memory file: scout:MEMORY or scout:MEMORY@WEIGHTS")
         memory, _, weights = argument.partition("@")
-        if not Path(memory).is_file():
+        if ctx is not None and not Path(memory).is_file():
+            entry["memory"] = str(common.memory_source(ctx, memory).resolve())
+        elif not Path(memory).is_file():
             raise NotFound(f"memory file {memory!r} does not exist")
-        entry["memory"] = str(Path(memory).resolve())
+        else:
+            entry["memory"] = str(Path(memory).resolve())
         if weights:
-            entry["weights"] = str(Path(weights).resolve())
+            named = ctx is not None and not Path(weights).is_file()
+            entry["weights"] = str(
+                (common.resolver(ctx).weights(weights) if named and ctx else Path(weights)).resolve()
+            )
     elif argument:
         entry["spec"] = item
     return entry
@@ -234,13 +249,66 @@ def _evaluation_name(ctx: typer.Context, name: str | None) -> str:
 
 @memory_group.command("info")
 def memory_info(
-    file: Path = typer.Argument(..., help="SCOUt memory file."), as_json: bool = options.as_json("Print JSON.")
+    ctx: typer.Context,
+    ref: str = typer.Argument(..., help="A memory's NAME (in the workspace's memories folder) or file."),
+    as_json: bool = options.as_json("Print JSON."),
 ) -> None:
-    """Summarise a memory file: SARs, elements, goals, templates, sensors, training."""
+    """Summarise a memory: SARs, elements, goals, templates, sensors, training."""
     from scoutsim.store.memory_file import MemoryFile
 
+    file = common.memory_source(ctx, ref)
     info = MemoryFile(file, create=False).info()
     if as_json:
         present.echo_json(info)
         return
     present.out.print(present.memory_table(info, str(file)))
+
+
+@memory_group.command("ls")
+def memory_ls(ctx: typer.Context, as_json: bool = options.as_json("Print a JSON list.")) -> None:
+    """List the memories of the workspace's memories folder (use each as scout:NAME;
+    `scout serve` offers them)."""
+    from scoutsim.compose.resolve import MEMORY_SUFFIX
+    from scoutsim.store.memory_file import MemoryFile
+
+    folder = common.memories_folder(ctx)
+    rows = []
+    for path in sorted(folder.glob(f"*{MEMORY_SUFFIX}")) if folder.is_dir() else []:
+        try:
+            info = MemoryFile(path, create=False).info()
+        except ScoutError as exc:
+            rows.append({"name": path.name.removesuffix(MEMORY_SUFFIX), "error": str(exc)})
+            continue
+        goals = ", ".join(info["goals"]) or "-"
+        rows.append({"name": path.name.removesuffix(MEMORY_SUFFIX), "sars": info["sars"], "goals": goals})
+    if as_json:
+        present.echo_json({"folder": str(folder), "memories": rows})
+        return
+    present.out.print(present.memories_table(rows, str(folder)))
+
+
+@memory_group.command("add")
+def memory_add(
+    ctx: typer.Context,
+    file: Path = typer.Argument(..., help="A SCOUt memory file to copy into the workspace's memories folder."),
+    name: str | None = typer.Option(None, "--name", help="Its name there (default: the file's name)."),
+    force: bool = options.force("Replace a memory of the same name."),
+) -> None:
+    """Copy a memory file into the workspace's memories folder, checked first, so that
+    scout:NAME and `scout serve` find it."""
+    import shutil
+
+    from scoutsim.compose.resolve import MEMORY_SUFFIX
+    from scoutsim.errors import AlreadyExists
+    from scoutsim.store.memory_file import MemoryFile
+    from scoutsim.store.workspace import check_name
+
+    info = MemoryFile(file, create=False).info()  # refuses what is not a memory
+    key = check_name(name or file.name.removesuffix(MEMORY_SUFFIX).removesuffix(file.suffix))
+    target = common.memory_target(ctx, key)
+    if target.exists() and not force:
+        raise AlreadyExists(f"a memory named {key!r} exists in {target.parent}")
+    partial = target.with_name(f".{target.name}.partial")
+    shutil.copyfile(file, partial)
+    partial.replace(target)
+    typer.echo(f"memory {key!r} ({info['sars']} SARs) is {target}; use it as scout:{key}")

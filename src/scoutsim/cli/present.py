@@ -179,6 +179,20 @@ def iteration_line(row: Mapping[str, Any]) -> str:
     )
 
 
+def memories_table(rows: list[dict[str, Any]], folder: str) -> Table | str:
+    if not rows:
+        return f"no memories in {folder}: train one with scout train --goal find-human --memory NAME"
+    table = Table(title=f"memories in {folder}")
+    for column in ("name", "SARs", "goals"):
+        table.add_column(column)
+    for row in rows:
+        if "error" in row:
+            table.add_row(row["name"], "-", f"unreadable: {row['error']}")
+        else:
+            table.add_row(row["name"], str(row["sars"]), row["goals"])
+    return table
+
+
 def memory_table(info: Mapping[str, Any], title: str) -> Table:
     table = Table(show_header=False, title=title)
     table.add_row("format", f"{info['format']} version {info['version']}")

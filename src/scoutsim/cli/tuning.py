@@ -9,7 +9,7 @@ import typer
 
 from scoutsim.cli import common, options, present
 from scoutsim.compose import defaults
-from scoutsim.errors import Invalid, NotFound
+from scoutsim.errors import Invalid
 
 if TYPE_CHECKING:
     from scoutsim.experiments.specs import TuneSpec
@@ -22,7 +22,9 @@ def register(app: typer.Typer) -> None:
 def tune_command(
     ctx: typer.Context,
     goal: str = options.default(defaults.GOAL, "--goal", "-g", help=f"{options.GOALS}."),
-    memory: Path = typer.Option(..., "--memory", "-m", help="The SCOUt memory file whose weights are tuned."),
+    memory_ref: str = typer.Option(
+        ..., "--memory", "-m", help="The SCOUt memory whose weights are tuned: a NAME (memories folder) or a file."
+    ),
     output: Path | None = typer.Option(
         None, "--output", "-o", help="Weights file to write (default: beside the memory)."
     ),
@@ -65,8 +67,7 @@ def tune_command(
     from scoutsim.progress import ProgressReporter
 
     counts = operation_counts(operations)
-    if not memory.is_file():
-        raise NotFound(f"memory file {str(memory)!r} does not exist")
+    memory = common.memory_source(ctx, memory_ref)
     stem = memory.name.removesuffix(".scoutmem")
     target = output or memory.with_name(f"{stem}-{goal}.weights.json")
     data = {

@@ -36,6 +36,19 @@ def png(figure: Any) -> bytes:
     return buffer.getvalue()
 
 
+MARKERS = ("o", "s", "^", "D", "v", "P", "X")
+LINE_STYLES = ("-", "--", "-.", ":")
+"""Each series of a line chart gets its own marker and dash, so lines that lie on
+each other (or are printed in grey) stay apart."""
+
+
+def _integer_ticks(axis: Any) -> None:
+    """Whole numbers on the x axis (iterations and generations are counts)."""
+    from matplotlib.ticker import MaxNLocator
+
+    axis.xaxis.set_major_locator(MaxNLocator(integer=True))
+
+
 def _title(figure: Any, title: str, how: str) -> None:
     figure.suptitle(f"{title}\n{how}" if how else title, fontsize=11)
 
@@ -65,14 +78,16 @@ def difference_plot(series: Mapping[str, Mapping[int, Sequence[CurveRow]]], titl
     plt = _plt()
     figure, axes = plt.subplots(2, 2, figsize=(11, 7.4), sharex=True)
     for axis, measure in zip(axes.ravel(), MEASURES):
-        for label, curves in series.items():
+        for k, (label, curves) in enumerate(series.items()):
             iterations, means, lows, highs = curve_band(curves, measure)
-            (line,) = axis.plot(iterations, means, marker="o", ms=3, label=label)
+            style = {"marker": MARKERS[k % len(MARKERS)], "ls": LINE_STYLES[k % len(LINE_STYLES)]}
+            (line,) = axis.plot(iterations, means, ms=4, lw=1.4, label=label, **style)
             if len(curves) > 1:
-                axis.fill_between(iterations, lows, highs, color=line.get_color(), alpha=0.2, lw=0)
+                axis.fill_between(iterations, lows, highs, color=line.get_color(), alpha=0.15, lw=0)
         axis.axhline(0.0, color="grey", lw=0.6)
         axis.set_title(f"{LABELS[measure]}: SCOUt − Random")
         axis.grid(alpha=0.3)
+        _integer_ticks(axis)
     for axis in axes[1]:
         axis.set_xlabel("training iterations completed")
     axes[0, 0].legend(fontsize=8)
@@ -120,6 +135,7 @@ def ga_plot(history: Sequence[GAEntry], title: str, how: str = "") -> bytes:
     axis.plot(generations, [h.mean_fitness for h in history], marker="s", ms=3, label="mean")
     axis.set_xlabel("generation")
     axis.set_ylabel("fitness")
+    _integer_ticks(axis)
     axis.grid(alpha=0.3)
     axis.legend()
     _title(figure, title, how)

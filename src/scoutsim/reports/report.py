@@ -33,6 +33,8 @@ from scoutsim.experiments.batch import MEASURES, averages
 from scoutsim.experiments.claims import PUBLISHED_EXPERIMENT_1, PUBLISHED_SCOUT_MW_EASY_HEALTH, TEMPLATES
 from scoutsim.experiments.records import CurveRow, GAEntry, GAState, ResultRow
 from scoutsim.experiments.runner import replicate_curves
+from scoutsim.reports.page import noise_caveat as _noise_caveat
+from scoutsim.reports.page import page as _page
 from scoutsim.reports.plots import LABELS, TEMPLATE_ORDER, difference_plot, ga_plot, grouped_bars
 from scoutsim.stats import mean_interval
 from scoutsim.store.files import atomic_write_bytes, atomic_write_text
@@ -119,9 +121,13 @@ class _Report:
         self.sections.append(html_section)
         self.markdown.append(markdown)
 
-    def image(self, filename: str, data: bytes) -> str:
+    def image(self, filename: str, data: bytes, caption: str = "") -> str:
+        """The figure, saved as `filename` and inlined, with `caption` (what was run)
+        under it."""
         atomic_write_bytes(self.out / filename, data)
-        return f'<img alt="{html.escape(filename)}" src="data:image/png;base64,{base64.b64encode(data).decode()}">'
+        image = f'<img alt="{html.escape(filename)}" src="data:image/png;base64,{base64.b64encode(data).decode()}">'
+        text = f"{caption} — {filename}" if caption else filename
+        return f"<figure>{image}<figcaption>{html.escape(text)}</figcaption></figure>"
 
     def base(self, name: str) -> str:
         """The shipped spec's name of a stored experiment (its endings removed)."""
@@ -281,9 +287,9 @@ def _evaluation(
     both = table + overall(rows)
     experiment, goal = report.base(name), str(spec.get("goal", ""))
     atomic_write_text(report.out / f"{name}.csv", _csv(_csv_rows(both, experiment, goal), CSV_COLUMNS))
-    per = report.image(f"{name}-by-difficulty.png", grouped_bars(table, f"{name}: per difficulty", how))
+    per = report.image(f"{name}-by-difficulty.png", grouped_bars(table, f"{name}: per difficulty", how), how)
     summed = report.image(
-        f"{name}-overall.png", grouped_bars(overall(rows), f"{name}: averaged over difficulties", how)
+        f"{name}-overall.png", grouped_bars(overall(rows), f"{name}: averaged over difficulties", how), how
     )
     shown = _shown(both, experiment, goal)
     pairs = paired_differences(rows)
@@ -293,6 +299,7 @@ def _evaluation(
         + _html_table(shown, SHOWN_COLUMNS, "averages")
         + "<h3>Paired differences (identical operations, all difficulties)</h3>"
         + _html_table(pairs, pair_columns, "pairs")
+        + _noise_caveat(pairs)
         + per
         + summed,
         _markdown(shown, SHOWN_COLUMNS) + "\nPaired differences:\n\n" + _markdown(pairs, pair_columns),
@@ -304,7 +311,7 @@ def _training(report: _Report, name: str, heading: str, how: str, curves: Mappin
         report.sections.append(heading + "<p>No iterations.</p>")
         return
     image = report.image(
-        f"{name}-curves.png", difference_plot({name: curves}, f"{name}: iteration tests, SCOUt − Random", how)
+        f"{name}-curves.png", difference_plot({name: curves}, f"{name}: iteration tests, SCOUt − Random", how), how
     )
     rows = [{"replicate": k, **r.to_dict()} for k, rs in curves.items() for r in rs]
     atomic_write_text(report.out / f"{name}-curves.csv", _csv(rows, tuple(rows[0])))
@@ -333,7 +340,7 @@ def _training(report: _Report, name: str, heading: str, how: str, curves: Mappin
 
 
 def _tuning(report: _Report, name: str, heading: str, how: str, history: Sequence[GAEntry]) -> None:
-    image = report.image(f"{name}-fitness.png", ga_plot(history, f"{name}: GA fitness", how))
+    image = report.image(f"{name}-fitness.png", ga_plot(history, f"{name}: GA fitness", how), how)
     table = [
         {"generation": h.generation, "best fitness": h.best_fitness, "mean fitness": h.mean_fitness} for h in history
     ]
@@ -353,24 +360,10 @@ def _variations(report: _Report, suffix: str) -> None:
         found = {variant: report.trainings[key] for variant, key in keys.items() if report.trainings.get(key)}
         if len(found) == 3:
             heading = f"{label}: training variations (thesis 5.3.2){suffix and ' — ' + suffix.lstrip('-')}"
-            image = difference_plot(found, heading, "mean over the replicates, band: 95 % interval over them")
+            how = "mean over the replicates, band: 95 % interval over them"
+            image = difference_plot(found, heading, how)
             report.add(
-                f"<h2>{html.escape(heading)}</h2>" + report.image(f"training-variations-{short}{suffix}.png", image),
+                f"<h2>{html.escape(heading)}</h2>"
+                + report.image(f"training-variations-{short}{suffix}.png", image, how),
                 f"## {heading}\n\nSee training-variations-{short}{suffix}.png.\n",
             )
-
-
-def _page(title: str, sections: Sequence[str]) -> str:
-    style = (
-        "body{font-family:system-ui,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}"
-        "table{border-collapse:collapse;margin:1em 0;font-size:0.9em}td,th{border:1px solid #ccc;padding:3px 8px;"
-        "text-align:right}th{background:#f2f2f2}td:first-child,td:nth-child(2){text-align:left}"
-        "img{max-width:100%;display:block;margin:1em 0}h2{border-bottom:1px solid #ddd;padding-top:1em}"
-        ".how{color:#555;font-size:0.9em}.reproduced{background:#e3f4e3}.reversed{background:#f8dcdc}"
-        ".not-reproduced{background:#fbeed5}.inconclusive{background:#eee}.not-run{color:#888}"
-    )
-    body = "\n".join(f"<section>{s}</section>" for s in sections)
-    return (
-        f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
-        f"<style>{style}</style></head><body><h1>{html.escape(title)}</h1>{body}</body></html>\n"
-    )

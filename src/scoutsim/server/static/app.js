@@ -128,7 +128,7 @@ async function runPage() {
     reg.controllers.filter((c) => c.served).map((c) => h("option", { value: c.name, title: c.description }, c.name)));
   const memory = h("select", { id: "run-memory" }, memories.filter((m) => m.kind === "memory").map((m) => h("option", { value: m.name }, m.name)));
   const memoryRow = h("div", { class: "inline", hidden: true }, h("label", { for: "run-memory" }, "memory"), memory,
-    memories.some((m) => m.kind === "memory") ? null : h("span", { class: "muted" }, " no memory files: train one with scout train"));
+    memories.some((m) => m.kind === "memory") ? null : h("span", { class: "muted" }, " no memories yet: scout train --goal find-human --memory NAME (or scout memory add FILE) puts one where this server looks; then reload"));
   controller.addEventListener("change", () => { memoryRow.hidden = controller.value !== "scout"; });
   const sensors = reg.sensors.map((s) => {
     const box = h("input", { type: "checkbox", id: `run-sensor-${s.name}`, value: s.name });
