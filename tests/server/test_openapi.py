@@ -123,3 +123,22 @@ def test_every_call_the_web_ui_makes_is_in_the_document(document):
     declared = {(method, re.sub(r"\{[^}]*\}", "{}", path)) for path, method, _ in _operations(document)}
     assert sorted(calls - declared) == []
     assert ("get", "/api/operations/{}/knowledge") in calls and ("post", "/api/operations/run") in calls
+
+
+def test_the_api_reference_at_docs_is_served_offline_from_the_document(tmp_path):
+    """/docs is one self-contained page (no script, stylesheet or font from elsewhere)
+    with every operation of the document, every status it declares and every model."""
+    with make_client(tmp_path) as client:
+        document = client.get("/openapi.json").json()
+        page = client.get("/docs")
+    assert page.status_code == 200 and page.headers["content-type"].startswith("text/html")
+    text = page.text
+    assert not re.search(r"""(src|href)=['"]?https?://""", text)  # nothing from the network
+    for path, method, op in _operations(document):
+        assert f"id='op-{op['operationId']}'" in text, (method, path)
+        section = text.split(f"id='op-{op['operationId']}'", 1)[1].split("<section", 1)[0]
+        for status in op["responses"]:
+            assert f"<td>{status}</td>" in section, (method, path, status)
+    for model in document["components"]["schemas"]:
+        assert f"id='model-{model}'" in text, model
+    assert "<a href='#model-ErrorBody'>ErrorBody</a>" in text

@@ -230,6 +230,33 @@ def test_replay_an_operation_by_one_and_ten(server, page):
     assert page.errors == []
 
 
+def test_the_replay_says_how_the_operation_ended(server, page):
+    """An operation that ends with the agent drowned says so, where, and how deep."""
+    for seed in range(40):  # the first MEDIUM operation of the random controller that drowns
+        reply = httpx.post(
+            server.url + "/api/operations/run",
+            json={"template": "MEDIUM", "seed": seed, "controller": "random", "save": f"drowned-{seed}"},
+            timeout=60,
+        )
+        assert reply.status_code == 200, reply.text
+        log = reply.json()["log"]
+        last = log["events"][-1]
+        world = build_world(load_builtin_template("MEDIUM"), seed)
+        depth = float(world.layers["Water Depth"][last["row"], last["col"]])
+        if log["end"]["reason"] == "health" and depth > 0:
+            break
+    else:
+        pytest.fail("no drowning among 40 random MEDIUM operations")
+    page.goto(server.url + "/#/operations")
+    page.click(f"[data-open='drowned-{seed}']")
+    page.wait_for_selector("#operation-end")
+    actions = len(log["events"])
+    assert page.inner_text("#operation-end") == (
+        f"The agent drowned in {fmt(depth, 1)} ft of water at row {last['row']}, col {last['col']} after {actions} actions."
+    )
+    assert page.errors == []
+
+
 def test_run_an_operation_from_the_browser(server, page):
     page.goto(server.url + "/#/run")
     page.wait_for_selector("#run-button")

@@ -19,11 +19,13 @@ from pathlib import Path
 from typing import Any
 
 from fastapi import FastAPI
+from fastapi.responses import HTMLResponse
 from fastapi.routing import APIRoute
 from fastapi.staticfiles import StaticFiles
 
 from scoutsim import __version__
 from scoutsim.compose import Resolver
+from scoutsim.server.apidocs import render as render_reference
 from scoutsim.server.auth import Gate
 from scoutsim.server.errors import install_handlers
 from scoutsim.server.middleware import BodyLimit
@@ -58,7 +60,7 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
         version=__version__,
         description="Build worlds, run exploration operations and browse results (thesis 3.6). "
         'Errors are JSON: {"detail": message, "errors": [{"field", "message"}]}.',
-        docs_url=None,  # Swagger UI loads from a CDN; the UI and /openapi.json are served here
+        docs_url=None,  # Swagger UI loads from a CDN: /docs is our own page (scoutsim.server.apidocs)
         redoc_url=None,
         generate_unique_id_function=_operation_id,
     )
@@ -83,6 +85,12 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
         return document(app, settings)
 
     app.openapi = openapi  # type: ignore[method-assign]
+
+    @app.get("/docs", include_in_schema=False)
+    def api_reference() -> HTMLResponse:
+        """The API reference, rendered here from the document (docs/server.md)."""
+        return HTMLResponse(render_reference(app.openapi()))
+
     return app
 
 

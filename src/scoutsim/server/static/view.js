@@ -164,7 +164,30 @@ function mainMenu(current, rerender) {
       h("button", { type: "button", id: "menu-save-world", onclick: () => save("world") }, "Save world")));
 }
 
-function operationPanel(current, update) {
+// how the operation ended, in words: where, and why (the water that drowned the agent)
+export function endInWords(operation, world, layers) {
+  const summary = operation.summary;
+  const events = operation.events;
+  const e = events[events.length - 1];
+  const where = e ? ` at row ${e.row}, col ${e.col}` : "";
+  const actions = `${summary.actions} action${summary.actions === 1 ? "" : "s"}`;
+  switch (summary.end_reason) {
+    case "health": {
+      const water = e && layers["Water Depth"] ? layers["Water Depth"].values[e.row * world.width + e.col] : 0;
+      return water > 0
+        ? `The agent drowned in ${fmt(water, 1)} ft of water${where} after ${actions}.`
+        : `The agent lost the last of its health${where} after ${actions}.`;
+    }
+    case "energy": return `The agent ran out of energy${where} after ${actions}.`;
+    case "goal": return operation.goal === "find-human"
+      ? `The agent found the human${where} after ${actions}.`
+      : `The agent mapped all the water after ${actions}, ending${where}.`;
+    case "action-cap": return `The operation stopped at its cap of ${actions}${where}.`;
+    default: return `The operation ended (${summary.end_reason})${where} after ${actions}.`;
+  }
+}
+
+function operationPanel(current, update, layers) {
   const events = current.operation.events;
   const last = events.length - 1;
   const step = (delta) => { view.event = Math.max(0, Math.min(last, view.event + delta)); update(); };
@@ -179,8 +202,8 @@ function operationPanel(current, update) {
   return h("section", { class: "operation-log", id: "operation-log" },
     h("h3", {}, "Operation log"),
     h("p", { class: "muted" }, `${current.operation.goal} by ${current.operation.controller}, seed ${current.operation.seed}, `
-      + `sensors ${current.operation.sensors.join(", ")} · ended by ${summary.end_reason} after ${summary.actions} actions, `
-      + `goal completion ${fmt(summary.goal_completion, 1)} %`),
+      + `sensors ${current.operation.sensors.join(", ")} · goal completion ${fmt(summary.goal_completion, 1)} %`),
+    h("p", { id: "operation-end" }, endInWords(current.operation, current.world, layers)),
     h("div", { class: "buttons" }, button("event-back-10", "<<<", -10, "back 10 events"), button("event-back-1", "<", -1, "back 1 event"),
       button("event-forward-1", ">", 1, "forward 1 event"), button("event-forward-10", ">>>", 10, "forward 10 events"),
       h("label", { class: "choice" }, follow, " keep the agent in view")),
@@ -266,7 +289,7 @@ export async function viewPage(root) {
       if (e) view.cell = [e.row, e.col];
       if (e && view.follow) keepInView(display, [e.row, e.col]);
       redraw();
-    }));
+    }, layers));
     toolbarSlot.replaceChildren(toolbar(world, redraw));
   };
 
