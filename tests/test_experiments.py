@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 
 import pytest
@@ -204,6 +206,18 @@ def test_report_has_tables_plots_and_one_page(tmp_path):
     assert len(links) >= 2 and links == ids[: len(links)]
     figures = re.findall(r"<figure><img [^>]*><figcaption>([^<]+)</figcaption></figure>", html)
     assert len(figures) == 3 and all("operations" in c or "iteration" in c for c in figures), figures
+    # beside each PNG the same figure as an interactive plotly chart, plotly.js beside the page
+    assert "<script src='plotly.min.js'></script>" in html
+    assert (tmp_path / "report" / "plotly.min.js").stat().st_size > 1_000_000
+    charts = re.findall(r"Plotly\.newPlot\('chart-([^']+)', (\[.*?\]), \{", html)
+    assert sorted(key for key, _ in charts) == ["e-by-difficulty", "e-overall", "t-curves"]
+    bars = json.loads(dict(charts)["e-overall"])
+    first_panel = [t for t in bars if t["type"] == "bar" and t.get("yaxis", "y") == "y"]  # goal completion
+    by_controller = {t["name"]: t["y"][0] for t in first_panel}
+    overall_rows = [r for r in csv.DictReader(io.StringIO((tmp_path / "report" / "e.csv").read_text()))]
+    for row in overall_rows:
+        if row["template"] == "all":
+            assert by_controller[row["controller"]] == pytest.approx(float(row["goal_completion"]))
     with pytest.raises(ScoutError, match="no experiment"):
         build_report(ctx.workspace, ["nothing"], tmp_path / "r2")
 

@@ -333,6 +333,13 @@ def test_experiment_results_in_the_browser(server, page):
     report = httpx.get(server.url + "/api/experiments/tiny-eval/report", timeout=120)
     assert report.status_code == 200 and "tiny-eval" in report.text and "<img" in report.text
     assert page.errors == []
+    # the report page's interactive charts draw, from the plotly.js this server serves
+    page.goto(server.url + "/api/experiments/tiny-eval/report")
+    page.click("details.interactive summary")
+    page.wait_for_selector("#chart-tiny-eval-by-difficulty .main-svg")
+    names = page.evaluate("() => document.getElementById('chart-tiny-eval-by-difficulty').data.map(t => t.name)")
+    assert set(names) == {row["controller"] for row in table}
+    assert page.errors == []
 
 
 def test_a_newly_registered_modification_appears_in_the_forms(server, page):

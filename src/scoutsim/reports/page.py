@@ -55,7 +55,9 @@ def _contents(sections: Sequence[str]) -> tuple[list[str], str]:
     return named, f"<nav class='contents'><h2>Contents</h2><ol>{items}</ol></nav>"
 
 
-def page(title: str, sections: Sequence[str]) -> str:
+def page(title: str, sections: Sequence[str], scripts: Sequence[str] = ()) -> str:
+    """The report's HTML: `sections` after a contents list; `scripts` (files beside
+    the page) loaded in its head."""
     style = (
         "body{font-family:system-ui,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}"
         "table{border-collapse:collapse;margin:1em 0;font-size:0.9em}td,th{border:1px solid #ccc;padding:3px 8px;"
@@ -69,8 +71,9 @@ def page(title: str, sections: Sequence[str]) -> str:
         "nav.contents ol{columns:2;font-size:0.9em}"
     )
     named, contents = _contents(sections)
+    loaded = "".join(f"<script src='{html.escape(name)}'></script>" for name in scripts)
     body = "\n".join(f"<section>{s}</section>" for s in named)
     return (
         f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
-        f"<style>{style}</style></head><body><h1>{html.escape(title)}</h1>{contents}{body}</body></html>\n"
+        f"<style>{style}</style>{loaded}</head><body><h1>{html.escape(title)}</h1>{contents}{body}</body></html>\n"
     )

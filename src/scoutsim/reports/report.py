@@ -33,6 +33,7 @@ from scoutsim.experiments.batch import MEASURES, averages
 from scoutsim.experiments.claims import PUBLISHED_EXPERIMENT_1, PUBLISHED_SCOUT_MW_EASY_HEALTH, TEMPLATES
 from scoutsim.experiments.records import CurveRow, GAEntry, GAState, ResultRow
 from scoutsim.experiments.runner import replicate_curves
+from scoutsim.reports.interactive import PLOTLY_FILE, bars_chart, chart_html, copy_plotly, curves_chart, ga_chart
 from scoutsim.reports.page import noise_caveat as _noise_caveat
 from scoutsim.reports.page import page as _page
 from scoutsim.reports.plots import LABELS, TEMPLATE_ORDER, difference_plot, ga_plot, grouped_bars
@@ -121,13 +122,22 @@ class _Report:
         self.sections.append(html_section)
         self.markdown.append(markdown)
 
-    def image(self, filename: str, data: bytes, caption: str = "") -> str:
+    def image(self, filename: str, data: bytes, caption: str = "", chart: str | None = None) -> str:
         """The figure, saved as `filename` and inlined, with `caption` (what was run)
-        under it."""
+        under it, and `chart` (plotly JSON) drawn interactively after it."""
         atomic_write_bytes(self.out / filename, data)
         image = f'<img alt="{html.escape(filename)}" src="data:image/png;base64,{base64.b64encode(data).decode()}">'
         text = f"{caption} — {filename}" if caption else filename
-        return f"<figure>{image}<figcaption>{html.escape(text)}</figcaption></figure>"
+        figure = f"<figure>{image}<figcaption>{html.escape(text)}</figcaption></figure>"
+        if chart is None:
+            return figure
+        key = filename.rsplit(".", 1)[0]
+        return (
+            figure
+            + "<details class='interactive'><summary>interactive chart</summary>"
+            + chart_html(chart, key)
+            + "</details>"
+        )
 
     def base(self, name: str) -> str:
         """The shipped spec's name of a stored experiment (its endings removed)."""
@@ -190,7 +200,8 @@ def build_report(
         _variations(report, end)
     atomic_write_text(out / "tables.md", "\n".join(report.markdown))
     page = out / "index.html"
-    atomic_write_text(page, _page(title, report.sections))
+    copy_plotly(out)
+    atomic_write_text(page, _page(title, report.sections, scripts=(PLOTLY_FILE,)))
     return page
 
 
@@ -287,10 +298,11 @@ def _evaluation(
     both = table + overall(rows)
     experiment, goal = report.base(name), str(spec.get("goal", ""))
     atomic_write_text(report.out / f"{name}.csv", _csv(_csv_rows(both, experiment, goal), CSV_COLUMNS))
-    per = report.image(f"{name}-by-difficulty.png", grouped_bars(table, f"{name}: per difficulty", how), how)
-    summed = report.image(
-        f"{name}-overall.png", grouped_bars(overall(rows), f"{name}: averaged over difficulties", how), how
-    )
+    title = f"{name}: per difficulty"
+    per = report.image(f"{name}-by-difficulty.png", grouped_bars(table, title, how), how, bars_chart(table, title))
+    title = f"{name}: averaged over difficulties"
+    both_rows = overall(rows)
+    summed = report.image(f"{name}-overall.png", grouped_bars(both_rows, title, how), how, bars_chart(both_rows, title))
     shown = _shown(both, experiment, goal)
     pairs = paired_differences(rows)
     pair_columns = ("difference", "operations", *(LABELS[m] for m in MEASURES))
@@ -310,8 +322,9 @@ def _training(report: _Report, name: str, heading: str, how: str, curves: Mappin
     if not curves:
         report.sections.append(heading + "<p>No iterations.</p>")
         return
+    title = f"{name}: iteration tests, SCOUt − Random"
     image = report.image(
-        f"{name}-curves.png", difference_plot({name: curves}, f"{name}: iteration tests, SCOUt − Random", how), how
+        f"{name}-curves.png", difference_plot({name: curves}, title, how), how, curves_chart({name: curves}, title)
     )
     rows = [{"replicate": k, **r.to_dict()} for k, rs in curves.items() for r in rs]
     atomic_write_text(report.out / f"{name}-curves.csv", _csv(rows, tuple(rows[0])))
@@ -340,7 +353,8 @@ def _training(report: _Report, name: str, heading: str, how: str, curves: Mappin
 
 
 def _tuning(report: _Report, name: str, heading: str, how: str, history: Sequence[GAEntry]) -> None:
-    image = report.image(f"{name}-fitness.png", ga_plot(history, f"{name}: GA fitness", how), how)
+    title = f"{name}: GA fitness"
+    image = report.image(f"{name}-fitness.png", ga_plot(history, title, how), how, ga_chart(history, title))
     table = [
         {"generation": h.generation, "best fitness": h.best_fitness, "mean fitness": h.mean_fitness} for h in history
     ]
@@ -364,6 +378,6 @@ def _variations(report: _Report, suffix: str) -> None:
             image = difference_plot(found, heading, how)
             report.add(
                 f"<h2>{html.escape(heading)}</h2>"
-                + report.image(f"training-variations-{short}{suffix}.png", image, how),
+                + report.image(f"training-variations-{short}{suffix}.png", image, how, curves_chart(found, heading)),
                 f"## {heading}\n\nSee training-variations-{short}{suffix}.png.\n",
             )

@@ -78,6 +78,7 @@ def get_experiment(name: NamePath, workspace: WorkspaceDep) -> Response:
     responses=answers(400, 404, 409, 501),
 )
 def get_report(name: NamePath, workspace: WorkspaceDep) -> Response:
+    from scoutsim.reports.interactive import PLOTLY_FILE
     from scoutsim.reports.report import build_report
 
     entry = _experiment(workspace, name)
@@ -85,4 +86,6 @@ def get_report(name: NamePath, workspace: WorkspaceDep) -> Response:
         raise ApiError(409, f"experiment {name!r} has not finished; its report is made when it has")
     with tempfile.TemporaryDirectory(prefix="scout-report-") as folder:
         page = build_report(workspace, [entry["name"]], Path(folder), title=f"SCOUt: {entry['name']}")
-        return HTMLResponse(page.read_text(encoding="utf-8"))
+        text = page.read_text(encoding="utf-8")
+    # the report's plotly.js is the one this server already serves (routes/ui.py)
+    return HTMLResponse(text.replace(f"<script src='{PLOTLY_FILE}'>", "<script src='/vendor/plotly.min.js'>", 1))
