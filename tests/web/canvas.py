@@ -119,9 +119,30 @@ def grey(t: float) -> tuple[float, float, float]:
     return g, g, g
 
 
-def green(t: float, under: Sequence[float]) -> tuple[float, float, float]:
-    a = 0.10 + 0.75 * t
-    return (1 - a) * under[0], a * (110 + 40 * t) + (1 - a) * under[1], a * 40 + (1 - a) * under[2]
+# the page's colour scales (static/layers.js): viridis for a value layer, blues for water
+VIRIDIS = [(68, 1, 84), (71, 44, 122), (59, 81, 139), (44, 113, 142), (33, 144, 141)]
+VIRIDIS += [(39, 173, 129), (92, 200, 99), (170, 220, 50), (253, 231, 37)]
+WATER = [(198, 219, 239), (107, 174, 214), (49, 130, 189), (8, 81, 156), (8, 48, 107)]
+LAYER_ALPHA = 0.85
+
+
+def ramp(stops: Sequence[Sequence[float]], t: float) -> tuple[float, ...]:
+    x = min(max(t, 0.0), 1.0) * (len(stops) - 1)
+    i = min(int(np.floor(x)), len(stops) - 2)
+    f = x - i
+    return tuple(stops[i][k] + f * (stops[i + 1][k] - stops[i][k]) for k in range(3))
+
+
+def layer_colour(name: str, layer: np.ndarray, value: float, under: Sequence[float]) -> tuple[float, ...]:
+    """A layer's colour at `value` over `under`: a dry cell of Water Depth is `under`."""
+    if name == "Water Depth":
+        if not value > 0:
+            return tuple(under)
+        top = float(layer.max())
+        colour = ramp(WATER, value / top if top > 0 else 1.0)
+    else:
+        colour = ramp(VIRIDIS, _t(layer, value))
+    return tuple(LAYER_ALPHA * c + (1 - LAYER_ALPHA) * u for c, u in zip(colour, under))
 
 
 def world_colour(
@@ -132,7 +153,7 @@ def world_colour(
     if elevation and "Elevation" in world.layers:
         rgb = grey(_t(world.layers["Elevation"], world.layers["Elevation"][row, col]))
     if layer:
-        rgb = green(_t(world.layers[layer], world.layers[layer][row, col]), rgb)
+        rgb = layer_colour(layer, world.layers[layer], float(world.layers[layer][row, col]), rgb)
     if anomaly and any((row, col) in a.cells for a in world.anomalies if a.kind == anomaly):
         rgb = [0.9 * red + 0.1 * under for red, under in zip(RED, rgb)]
     return tuple(int(np.clip(np.round(v), 0, 255)) for v in rgb)  # type: ignore[return-value]
@@ -141,7 +162,8 @@ def world_colour(
 def known_colour(world: World, element: str, row: int, col: int, as_elevation: bool) -> Rgb:
     """The colour of a known cell of the internal map."""
     t = _t(world.layers[element], world.layers[element][row, col])
-    rgb = grey(t) if as_elevation else green(t, (255.0, 255.0, 255.0))
+    value = float(world.layers[element][row, col])
+    rgb = grey(t) if as_elevation else layer_colour(element, world.layers[element], value, (255.0, 255.0, 255.0))
     return tuple(int(np.clip(np.round(v), 0, 255)) for v in rgb)  # type: ignore[return-value]
 
 

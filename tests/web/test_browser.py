@@ -19,8 +19,11 @@ pytestmark = [pytest.mark.browser, pytest.mark.filterwarnings("ignore::Deprecati
 
 
 def fmt(value: float, digits: int = 2) -> str:
-    """The page's number format (api.js fmt)."""
-    return str(int(value)) if float(value).is_integer() else f"{value:.{digits}f}"
+    """The page's number format (api.js fmt): no "-0.00" for a value that rounds to zero."""
+    if float(value).is_integer():
+        return str(int(value))
+    text = f"{value:.{digits}f}"
+    return text[1:] if text.startswith("-") and float(text) == 0 else text
 
 
 def test_build_easy_switch_layers_and_read_a_cell(server, page):
@@ -254,6 +257,36 @@ def test_the_replay_says_how_the_operation_ended(server, page):
     assert page.inner_text("#operation-end") == (
         f"The agent drowned in {fmt(depth, 1)} ft of water at row {last['row']}, col {last['col']} after {actions} actions."
     )
+    assert page.errors == []
+
+
+@pytest.mark.parametrize("width", [390, 1400])
+def test_the_replay_fits_the_screen_and_shows_each_layer_in_its_scale(server, page, width):
+    """At phone and desktop width nothing overflows sideways and the true world fills
+    its column; Water Depth's legend is the blue scale, other layers' viridis."""
+    reply = httpx.post(
+        server.url + "/api/operations/run",
+        json={"template": "MEDIUM", "seed": 1, "controller": "random", "save": f"fit-{width}"},
+        timeout=60,
+    )
+    assert reply.status_code == 200, reply.text
+    page.set_viewport_size({"width": width, "height": 900})
+    page.goto(server.url + "/#/operations")
+    page.click(f"[data-open='fit-{width}']")
+    page.wait_for_selector("#event-panel")
+    wait_drawn(page)
+    overflow = page.evaluate("() => document.documentElement.scrollWidth - window.innerWidth")
+    assert overflow <= 0, f"{overflow} px wider than a {width} px screen"
+    if width < 640:
+        grid = page.evaluate("() => document.querySelector('#display').getBoundingClientRect().width")
+        assert grid >= 0.85 * width, grid
+    page.check("#layer-Water_Depth")
+    scale = (page.get_attribute("#legend-scale", "style") or "").replace(" ", "")
+    assert scale.startswith("background:linear-gradient(toright,rgb(198,219,239)"), scale
+    page.check("#layer-Temperature")
+    scale = (page.get_attribute("#legend-scale", "style") or "").replace(" ", "")
+    assert scale.startswith("background:linear-gradient(toright,rgb(68,1,84)"), scale
+    shot(page, f"replay-width-{width}")
     assert page.errors == []
 
 

@@ -81,5 +81,6 @@ export function fmt(value, digits = 2) {
   if (value === null || value === undefined) return "–";
   if (typeof value !== "number") return String(value);
   if (Number.isInteger(value)) return String(value);
-  return value.toFixed(digits);
+  const text = value.toFixed(digits);
+  return /^-0\.?0*$/.test(text) ? text.slice(1) : text; // no "-0.000" for a value that rounds to zero
 }

@@ -117,11 +117,41 @@ export function knownBy(events, k) {
 
 // elevation: grey from #3a3a3a (lowest) to #f2f2f2 (highest)
 export function grey(t) { const g = 58 + 184 * t; return [g, g, g]; }
-// an element layer: green, more opaque for higher values, over what lies beneath
-export function green(t, under) {
-  const a = 0.10 + 0.75 * t, g = 110 + 40 * t;
-  return [(1 - a) * under[0], a * g + (1 - a) * under[1], a * 40 + (1 - a) * under[2]];
+// a value layer: viridis (perceptually uniform, readable in grey and by most colour-blind
+// readers), nine stops from its lowest value to its highest
+export const VIRIDIS = [[68, 1, 84], [71, 44, 122], [59, 81, 139], [44, 113, 142], [33, 144, 141],
+  [39, 173, 129], [92, 200, 99], [170, 220, 50], [253, 231, 37]];
+// water depth: blues from the shallowest water to the deepest; a dry cell shows what lies beneath
+export const WATER = [[198, 219, 239], [107, 174, 214], [49, 130, 189], [8, 81, 156], [8, 48, 107]];
+export const WATER_LAYER = "Water Depth";
+export const LAYER_ALPHA = 0.85; // a layer's colour over the elevation beneath it
+
+// the colour at t in [0, 1] along evenly spaced stops
+export function ramp(stops, t) {
+  const x = Math.min(Math.max(t, 0), 1) * (stops.length - 1);
+  const i = Math.min(Math.floor(x), stops.length - 2), f = x - i;
+  return [0, 1, 2].map((k) => stops[i][k] + f * (stops[i + 1][k] - stops[i][k]));
 }
+
+// the colour of `value` of layer `name` (its {min, max}) over `under`
+export function layerColour(name, layer, value, under) {
+  let colour;
+  if (name === WATER_LAYER) {
+    if (!(value > 0)) return under;
+    colour = ramp(WATER, layer.max > 0 ? value / layer.max : 1);
+  } else {
+    const span = layer.max - layer.min;
+    colour = ramp(VIRIDIS, span > 0 ? (value - layer.min) / span : 0.5);
+  }
+  return [0, 1, 2].map((k) => LAYER_ALPHA * colour[k] + (1 - LAYER_ALPHA) * under[k]);
+}
+
+// a CSS gradient of a layer's scale, for its legend
+export function scaleGradient(name) {
+  const stops = name === WATER_LAYER ? WATER : VIRIDIS;
+  return `linear-gradient(to right, ${stops.map((c) => `rgb(${c.join(",")})`).join(", ")})`;
+}
+
 const RED = [220, 0, 0], RED_ALPHA = 0.9;
 export const WHITE = [255, 255, 255];
 export const UNKNOWN = [200, 200, 200]; // an unscanned cell of the internal map
@@ -137,8 +167,7 @@ export function put(data, i, rgb) {
 }
 
 // The true world at one pixel per cell: elevation in grey (or white), the chosen
-// layer in green over it (grey() and green() inlined: this runs over every cell),
-// the chosen anomaly's cells in red.
+// layer over it in its scale (layerColour), the chosen anomaly's cells in red.
 export function worldImage(world, layers, { elevation, layer, anomaly }) {
   const cells = world.height * world.width;
   const image = new ImageData(world.width, world.height);
@@ -146,15 +175,12 @@ export function worldImage(world, layers, { elevation, layer, anomaly }) {
   const base = elevation && layers.Elevation ? layers.Elevation : null;
   const over = layer && layers[layer] ? layers[layer] : null;
   const bv = base && base.values, bLo = base && base.min, bSpan = base ? base.max - base.min : 0;
-  const ov = over && over.values, oLo = over && over.min, oSpan = over ? over.max - over.min : 0;
+  const ov = over && over.values;
   for (let i = 0, o = 0; i < cells; i++, o += 4) {
-    let r = 255, g = 255, b = 255;
-    if (bv) { const t = bSpan > 0 ? (bv[i] - bLo) / bSpan : 0.5; r = g = b = 58 + 184 * t; }
-    if (ov) {
-      const t = oSpan > 0 ? (ov[i] - oLo) / oSpan : 0.5, a = 0.10 + 0.75 * t;
-      r = (1 - a) * r; g = a * (110 + 40 * t) + (1 - a) * g; b = a * 40 + (1 - a) * b;
-    }
-    data[o] = r; data[o + 1] = g; data[o + 2] = b; data[o + 3] = 255;
+    let rgb = WHITE;
+    if (bv) { const g = 58 + 184 * (bSpan > 0 ? (bv[i] - bLo) / bSpan : 0.5); rgb = [g, g, g]; }
+    if (ov) rgb = layerColour(layer, over, ov[i], rgb);
+    data[o] = rgb[0]; data[o + 1] = rgb[1]; data[o + 2] = rgb[2]; data[o + 3] = 255;
   }
   if (anomaly) {
     for (const a of world.anomalies) {
@@ -168,8 +194,8 @@ export function worldImage(world, layers, { elevation, layer, anomaly }) {
   return image;
 }
 
-// The colour of a known cell of the internal map (grey elevation, or a green layer over white).
-export function knownColour(layer, asElevation) {
+// The colour of a known cell of the internal map (grey elevation, or the layer's scale over white).
+export function knownColour(layer, asElevation, name) {
   const t = scaled(layer);
-  return asElevation ? (i) => grey(t(layer.values[i])) : (i) => green(t(layer.values[i]), WHITE);
+  return asElevation ? (i) => grey(t(layer.values[i])) : (i) => layerColour(name, layer, layer.values[i], WHITE);
 }

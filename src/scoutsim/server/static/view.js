@@ -1,6 +1,6 @@
 // Visualization page (thesis 3.6.3) and operation log (3.6.3.5).
 // The display is a canvas heatmap (grid.js) that pans and zooms over worlds up to
-// 2048 × 2048 cells: elevation in grey (toggle), one element layer in green over it,
+// 2048 × 2048 cells: elevation in grey (toggle), one element layer over it in its colour scale,
 // one anomaly type in red, the selected cell outlined; with an operation, the agent's
 // path so far and the agent, and beside the true world the agent's internal map at
 // the current event. Both views share one camera.
@@ -8,7 +8,7 @@
 import { api, components, fmt, h, session, showStatus, ApiError } from "./api.js";
 import { formFromTemplate } from "./forms.js";
 import { Camera, GridView } from "./grid.js";
-import { knowledgeIndex, knownBy, knownColour, put, UNKNOWN, worldImage, worldLayers } from "./layers.js";
+import { knowledgeIndex, knownBy, knownColour, put, scaleGradient, UNKNOWN, WATER_LAYER, worldImage, worldLayers } from "./layers.js";
 
 // display options survive moving between worlds and pages
 const view = { elevation: true, layer: null, anomaly: null, cell: null, event: 0, follow: false };
@@ -55,7 +55,7 @@ function internalMap(world, layers, knowledge) {
       const known = index[element];
       if (key !== `${element}|${asElevation}`) {
         key = `${element}|${asElevation}`;
-        colour = knownColour(layers[element], asElevation);
+        colour = knownColour(layers[element], asElevation, element);
         new Uint32Array(image.data.buffer).fill(packed(UNKNOWN));
         at = -1;
         ctx.putImageData(image, 0, 0);
@@ -88,7 +88,12 @@ function legendPanel(world, layers, reg) {
   if (view.layer && layers[view.layer]) {
     const { min, max } = layers[view.layer];
     const here = view.cell ? value(view.layer, view.cell) : null;
+    const scaleLabel = view.layer === WATER_LAYER ? "dry (no colour), then shallow → deep" : "lowest → highest";
     layerPart = h("section", { id: "legend-layer" }, h("h3", {}, `Layer: ${view.layer}`),
+      h("div", { class: "scale", id: "legend-scale", style: `background: ${scaleGradient(view.layer)}`,
+        title: scaleLabel, role: "img", "aria-label": `colour scale of ${view.layer}: ${scaleLabel}` }),
+      h("div", { class: "scale-ends" }, h("span", {}, `${fmt(view.layer === WATER_LAYER ? 0 : min)} ${unit[view.layer] || ""}`),
+        h("span", {}, scaleLabel), h("span", {}, `${fmt(max)} ${unit[view.layer] || ""}`)),
       h("dl", {}, h("dt", {}, "min"), h("dd", { id: "legend-layer-min" }, `${fmt(min)} ${unit[view.layer] || ""}`),
         h("dt", {}, "max"), h("dd", { id: "legend-layer-max" }, `${fmt(max)} ${unit[view.layer] || ""}`),
         h("dt", {}, "selected cell"), h("dd", { id: "legend-layer-value" }, here === null ? "no cell selected" : `${fmt(here, 3)} ${unit[view.layer] || ""}`)));
