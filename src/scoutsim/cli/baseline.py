@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
+from typing import Any
 
 import typer
 
 from scoutsim.baselines import BaselineSettings
 from scoutsim.cli import common, options, present
 from scoutsim.compose import defaults
+from scoutsim.errors import ScoutError
 
 group = typer.Typer(help="Deep-RL baselines (Stable-Baselines3, the rl extra).", no_args_is_help=True)
 
@@ -19,18 +22,23 @@ def register(app: typer.Typer) -> None:
 
 @group.command("train", cls=options.RegistryHelp)
 def baseline_train(
-    algo: str = options.field(BaselineSettings, "algo", "--algo", help="ppo or dqn."),
+    algo: str = options.field(BaselineSettings, "algo", "--algo", help="ppo or dqn (ppo only with --backend jax)."),
+    backend: str = typer.Option(
+        "sb3", "--backend", help="sb3 (Stable-Baselines3 on ScoutEnv) or jax (compiled PPO on the JAX env)."
+    ),
     goal: str = options.default(defaults.GOAL, "--goal", "-g", help=f"{options.GOALS}."),
     template: str = options.default(defaults.TEMPLATE, "--template", "-t", help="Template of the training worlds."),
     sensors: str = options.default(defaults.SENSORS, "--sensors", help="Comma-separated sensors."),
     timesteps: int = options.field(
-        BaselineSettings, "timesteps", "--timesteps", min=1, help="Environment steps to train for."
+        BaselineSettings, "timesteps", "--timesteps", "--steps", min=1, help="Environment steps to train for."
     ),
     seed: int = options.default(defaults.SEED, "--seed", "-s", min=0, help="Seed of the envs and the learner."),
     max_steps: int = options.field(
         BaselineSettings, "max_steps", "--max-steps", min=1, help="Episode step cap (truncation)."
     ),
-    envs: int = options.field(BaselineSettings, "envs", "--envs", min=1, help="Parallel envs for PPO."),
+    envs: int | None = typer.Option(
+        None, "--envs", min=1, help="Parallel envs for PPO (default 4 with sb3, 128 with jax)."
+    ),
     step_offset: float = options.field(
         BaselineSettings,
         "step_reward_offset",
@@ -40,9 +48,12 @@ def baseline_train(
     long_term_weight: float = options.field(
         BaselineSettings, "long_term_weight", "--long-term-weight", min=0, help="Weight of the final long-term reward."
     ),
-    output: Path = typer.Option(Path("policy.zip"), "--output", "-o", help="Where to save the policy."),
+    output: Path | None = typer.Option(
+        None, "--output", "-o", help="Where to save the policy (default policy.zip, or policy.npz with jax)."
+    ),
 ) -> None:
-    """Train a PPO or DQN policy on ScoutEnv; evaluate it with --controllers sb3:PATH."""
+    """Train a PPO or DQN policy on ScoutEnv (sb3), or a compiled PPO on the JAX env (jax);
+    evaluate it with --controllers sb3:PATH or jaxppo:PATH."""
     from scoutsim.agent.sensors import resolve_sensors
     from scoutsim.baselines import train_baseline
     from scoutsim.progress import ProgressReporter
@@ -50,6 +61,17 @@ def baseline_train(
 
     get_goal(goal)
     resolve_sensors(sensors)
+    backend = backend.lower()
+    if backend not in ("sb3", "jax"):
+        raise ScoutError(f"unknown backend {backend!r}; use sb3 or jax")
+    if backend == "jax":
+        if algo.lower() != "ppo":
+            raise ScoutError(f"the jax backend trains ppo, not {algo!r}")
+        common_settings = {"template": template, "goal": goal, "sensors": sensors, "timesteps": timesteps}
+        common_settings.update(seed=seed, max_steps=max_steps, step_reward_offset=step_offset)
+        _train_jax(envs, output or Path("policy.npz"), long_term_weight=long_term_weight, **common_settings)
+        return
+    output = output or Path("policy.zip")
     settings = BaselineSettings(
         algo=algo.lower(),
         goal=goal,
@@ -58,7 +80,7 @@ def baseline_train(
         timesteps=timesteps,
         seed=seed,
         max_steps=max_steps,
-        envs=envs,
+        envs=envs or BaselineSettings.envs,
         step_reward_offset=step_offset,
         long_term_weight=long_term_weight,
     )
@@ -73,3 +95,33 @@ def baseline_train(
 
         saved = train_baseline(settings, output, progress)
     typer.echo(f"policy {saved}; evaluate it with: scout evaluate --controllers random,heuristic,sb3:{saved}")
+
+
+def _train_jax(envs: int | None, output: Path, **values: Any) -> None:
+    """`--backend jax`: scoutsim.jax.ppo, with a progress line (steps/s) on stderr every tenth."""
+    try:
+        from scoutsim.jax import ppo
+    except ImportError:
+        raise ScoutError("the jax backend needs JAX and optax: pip install 'scoutsim[jax]'") from None
+    settings = ppo.PPOSettings(**values)
+    if envs:
+        settings = dataclasses.replace(settings, envs=envs)
+    every = max(1, settings.iterations // 10)
+    present.err.print(
+        f"ppo (jax) on {settings.template} {settings.goal}: {settings.iterations * settings.batch:,} steps, "
+        f"{settings.envs} envs x {settings.rollout}; the first iteration compiles"
+    )
+
+    def progress(done: int, total: int, stats: dict[str, float]) -> None:
+        if (done // settings.batch) % every == 0 or done >= total:
+            ret = f", mean episode return {stats['return']:.2f}" if stats["episodes"] else ""
+            present.err.print(f"{done:,}/{total:,} steps, {stats['steps_per_s']:,.0f} steps/s{ret}")
+
+    with common.interruptible():
+        policy, summary = ppo.train(settings, on_progress=progress)
+        saved = ppo.save(output, policy, settings, summary)
+    present.err.print(
+        f"trained {summary['steps']:,} steps in {summary['seconds']:.1f} s "
+        f"({summary['compile_seconds']:.1f} s compiling; {summary['steps_per_s']:,} steps/s after)"
+    )
+    typer.echo(f"policy {saved}; evaluate it with: scout evaluate --controllers random,heuristic,jaxppo:{saved}")

@@ -7,7 +7,8 @@
   action in action order (and counted in `invalid_choices`).
 - Specs: `policy:MODULE:NAME` (a callable with that signature) and `sb3:PATH` (a
   Stable-Baselines3 PPO or DQN policy saved by `scout baseline train`; needs the
-  `rl` extra).
+  `rl` extra) and `jaxppo:PATH` (a compiled PPO policy saved by `scout baseline
+  train --backend jax`, `scoutsim.controllers.npz_policy`; numpy only).
 - `ControllerAgent(controller)`: any controller acting in a `ScoutEnv`.
 """
 
@@ -131,3 +132,33 @@ def _make_sb3(argument: str | None, context: ControllerContext) -> ObservationPo
     if not argument:
         raise ScoutError("the sb3 controller needs a policy file: sb3:PATH")
     return ObservationPolicyController(load_sb3_policy(argument), f"sb3:{argument}")
+
+
+_JAXPPO: dict[str, tuple[int, Policy]] = {}
+
+
+def load_jaxppo_policy(path: str | Path) -> Policy:
+    """A saved compiled-PPO policy (`.npz`) as a deterministic numpy policy (cached)."""
+    from scoutsim.controllers.npz_policy import load_policy
+
+    path = Path(path)
+    key = str(path.resolve())
+    stamp = path.stat().st_mtime_ns if path.is_file() else -1
+    cached = _JAXPPO.get(key)
+    if cached is not None and cached[0] == stamp:
+        return cached[1]
+    policy = load_policy(path)
+    _JAXPPO[key] = (stamp, policy)
+    return policy
+
+
+@register_controller(
+    "jaxppo",
+    "a compiled PPO policy: jaxppo:PATH (scout baseline train --backend jax; numpy only)",
+    served=False,
+    argument="PATH",
+)
+def _make_jaxppo(argument: str | None, context: ControllerContext) -> ObservationPolicyController:
+    if not argument:
+        raise ScoutError("the jaxppo controller needs a policy file: jaxppo:PATH")
+    return ObservationPolicyController(load_jaxppo_policy(argument), f"jaxppo:{argument}")
