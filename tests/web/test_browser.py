@@ -352,6 +352,9 @@ def test_experiment_results_in_the_browser(server, page):
     page.wait_for_selector("#experiment-table")
     rows = page.locator("#experiment-table tbody tr")
     assert rows.count() == len(table) == 2
+    headers = page.locator("#experiment-table thead th").all_inner_texts()
+    assert headers[:4] == ["controller", "difficulty", "operations", "goal completion (%)"]
+    assert not any("_" in header for header in headers)  # words, not field names
     for i, row in enumerate(table):
         cells = rows.nth(i).locator("td").all_inner_texts()
         assert cells[:3] == [row["controller"], row["template"], str(row["operations"])]

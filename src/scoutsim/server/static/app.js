@@ -184,8 +184,14 @@ function cell(r, c) {
   return ci ? `${fmt(r[c])} [${fmt(ci[0])}, ${fmt(ci[1])}]` : fmt(r[c]);
 }
 
+// column headers in words, not field names
+const HEADERS = { ...LABELS, controller: "controller", template: "difficulty", operations: "operations",
+  iteration: "iteration", memory_sars: "SARs in memory", generation: "generation", best_fitness: "best fitness",
+  mean_fitness: "mean fitness",
+  ...Object.fromEntries(MEASURES.map((m) => [`difference_${m}`, `${LABELS[m]}: SCOUt − Random`])) };
+
 function table(rows, columns, id) {
-  return h("table", { class: "results", id }, h("thead", {}, h("tr", {}, columns.map((c) => h("th", {}, c)))),
+  return h("table", { class: "results", id }, h("thead", {}, h("tr", {}, columns.map((c) => h("th", { "data-field": c }, HEADERS[c] || c.replaceAll("_", " "))))),
     h("tbody", {}, rows.map((r) => h("tr", {}, columns.map((c) => h("td", {}, cell(r, c)))))));
 }
 
