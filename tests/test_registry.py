@@ -43,9 +43,10 @@ def test_lookups_accept_the_spellings_users_write():
 
 
 def test_builtin_controllers_are_listed_in_their_modules_order_whatever_was_imported_first():
-    assert CONTROLLERS.names() == ["random", "scout", "heuristic-fh", "heuristic-mw", "heuristic", "policy", "sb3"]
+    names = ["random", "scout", "heuristic-fh", "heuristic-mw", "heuristic", "policy", "sb3", "jaxppo"]
+    assert CONTROLLERS.names() == names
     served = {e.name: e.item.served for e in CONTROLLERS.entries()}
-    assert served["scout"] and not served["policy"] and not served["sb3"]
+    assert served["scout"] and not served["policy"] and not served["sb3"] and not served["jaxppo"]
 
 
 def test_a_duplicate_name_is_refused():
