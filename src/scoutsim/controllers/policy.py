@@ -96,11 +96,22 @@ def load_sb3_policy(path: str | Path) -> Policy:
     path = Path(path)
     if not path.is_file():
         raise ScoutError(f"policy file {str(path)!r} does not exist")
+    return _cached(_SB3, path, _load_sb3)
+
+
+def _cached(cache: dict[str, tuple[int, Policy]], path: Path, load: Callable[[Path], Policy]) -> Policy:
+    """`load(path)`, kept in `cache` until the file changes (its modification time)."""
     key = str(path.resolve())
-    stamp = path.stat().st_mtime_ns
-    cached = _SB3.get(key)
+    stamp = path.stat().st_mtime_ns if path.is_file() else -1
+    cached = cache.get(key)
     if cached is not None and cached[0] == stamp:
         return cached[1]
+    policy = load(path)
+    cache[key] = (stamp, policy)
+    return policy
+
+
+def _load_sb3(path: Path) -> Policy:
     try:
         import stable_baselines3
         import torch
@@ -121,7 +132,6 @@ def load_sb3_policy(path: str | Path) -> Policy:
         action, _ = model.predict(observation, deterministic=True)
         return int(action)
 
-    _SB3[key] = (stamp, policy)
     return policy
 
 
@@ -141,15 +151,7 @@ def load_jaxppo_policy(path: str | Path) -> Policy:
     """A saved compiled-PPO policy (`.npz`) as a deterministic numpy policy (cached)."""
     from scoutsim.controllers.npz_policy import load_policy
 
-    path = Path(path)
-    key = str(path.resolve())
-    stamp = path.stat().st_mtime_ns if path.is_file() else -1
-    cached = _JAXPPO.get(key)
-    if cached is not None and cached[0] == stamp:
-        return cached[1]
-    policy = load_policy(path)
-    _JAXPPO[key] = (stamp, policy)
-    return policy
+    return _cached(_JAXPPO, Path(path), load_policy)
 
 
 @register_controller(
