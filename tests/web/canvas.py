@@ -15,12 +15,37 @@ import numpy as np
 
 from scoutsim.world.world import World
 
+# the overlay's colours and sizes (static/grid.js MARKS, pathSize, agentSize, humanSize)
 AGENT = (16, 96, 255)
 PATH = (255, 140, 0)
+HUMAN = (230, 0, 126)
+RING = (255, 255, 255)
+OUTLINE = (29, 32, 36)
 UNKNOWN = (200, 200, 200)
 RED = (220, 0, 0)
 
 Rgb = tuple[int, int, int]
+
+
+def path_size(scale: float) -> dict[str, float]:
+    """The path's line width, its outline on each side and its dots' radius, in px."""
+    width = max(2.0, 0.16 * scale)
+    return {"width": width, "edge": max(1.5, 0.25 * width), "dot": max(2.5, 0.6 * width) if scale >= 8 else 0.0}
+
+
+def agent_size(scale: float) -> dict[str, float]:
+    """The agent's disc, its white ring and its dark edge, in px."""
+    return {"radius": max(5.0, 0.28 * scale), "ring": max(2.0, 0.05 * scale), "edge": max(1.0, 0.03 * scale)}
+
+
+def human_size(scale: float) -> dict[str, float]:
+    """The human's diamond (half its diagonal) and each of its rings (white, then dark), in px."""
+    return {"radius": max(7.0, 0.34 * scale), "ring": max(1.5, 0.05 * scale)}
+
+
+def human_cells(world: World) -> set[tuple[int, int]]:
+    """The cells the true world marks with the human."""
+    return {tuple(cell) for a in world.anomalies if a.kind == "Human" for cell in a.cells}  # type: ignore[misc]
 
 
 def wait_drawn(page, view: str = "display", timeout: float = 60_000) -> None:
@@ -100,9 +125,9 @@ def all_cells(world: World) -> list[tuple[int, int]]:
 
 
 def assert_display(page, world: World, **options) -> None:
-    """Every cell of the display has the colour of its values under `options`
-    (`world_colour`); for a world small enough to check whole."""
-    cells = all_cells(world)
+    """Every cell of the display but the human's (marked) has the colour of its values
+    under `options` (`world_colour`); for a world small enough to check whole."""
+    cells = [cell for cell in all_cells(world) if cell not in human_cells(world)]
     drawn = cell_pixels(page, cells)
     wrong = [(cell, rgb, world_colour(world, *cell, **options)) for cell, rgb in zip(cells, drawn)]
     wrong = [w for w in wrong if not close(w[1], w[2])]

@@ -77,6 +77,21 @@ export function h(tag, attrs = {}, ...children) {
   return node;
 }
 
+// a control under its label (style.css .pair: full width on a phone)
+export function labelled(id, text, control, ...more) {
+  return h("div", { class: "pair" }, h("label", { for: id }, text), control, ...more);
+}
+
+// each body cell of `table` carries its column's header (data-label), which a phone
+// shows beside the value when the rows stack (style.css)
+export function labelCells(table) {
+  const heads = [...table.querySelectorAll("thead th")].map((th) => th.textContent);
+  for (const row of table.querySelectorAll("tbody tr")) {
+    [...row.children].forEach((td, i) => { if (heads[i]) td.dataset.label = heads[i]; });
+  }
+  return table;
+}
+
 export function fmt(value, digits = 2) {
   if (value === null || value === undefined) return "–";
   if (typeof value !== "number") return String(value);

@@ -1,6 +1,6 @@
 // The SCOUt web UI: a hash-routed single page over the JSON API (no build step).
 
-import { api, components, fmt, h, session, showStatus, ApiError } from "./api.js";
+import { api, components, fmt, h, labelCells, labelled, session, showStatus, ApiError } from "./api.js";
 import { formFromTemplate, formsPage } from "./forms.js";
 import { resetEvent, viewPage } from "./view.js";
 
@@ -42,11 +42,11 @@ async function homePage() {
     h("h1", {}, "SCOUt environment builder"),
     h("div", { class: "cards" },
       card("card-random", "Random environment", "Give a name and a size; the server picks everything else.",
-        h("div", { class: "inline" }, h("label", { for: "random-name" }, "name"), name),
-        h("div", { class: "inline" }, h("label", { for: "random-height" }, "height"), height,
-          h("label", { for: "random-width" }, "width"), width),
-        h("div", { class: "inline" }, h("label", { for: "random-seed" }, "seed"), seed),
-        h("button", { type: "button", class: "primary", id: "build-random", onclick: random }, "Generate"), randomError),
+        h("div", { class: "row" }, labelled("random-name", "name", name)),
+        h("div", { class: "row" }, labelled("random-height", "height (cells)", height),
+          labelled("random-width", "width (cells)", width), labelled("random-seed", "seed", seed)),
+        h("div", { class: "row" }, h("button", { type: "button", class: "primary", id: "build-random", onclick: random }, "Generate")),
+        randomError),
       card("card-custom", "Custom environment", "Step through the template forms: elements, terrain, anomalies, seeds.",
         h("a", { class: "button primary", href: "#/custom", id: "open-custom" }, "Open the forms")),
       card("card-load", "Load", "A built-in or saved template, or a saved world.",
@@ -78,10 +78,11 @@ async function loadPage() {
     showStatus(`loading world ${name}…`);
     const world = await api(`/api/worlds/${encodeURIComponent(name)}`);
     session.current = { world, template: null, seed: world.seed, source: "saved", name };
+    showStatus("");
     location.hash = "#/view";
   });
   root.replaceChildren(h("section", { class: "page", id: "load" }, h("h1", {}, "Load"),
-    h("h2", {}, "Templates"), h("div", { class: "inline" }, h("label", { for: "load-seed" }, "world seed"), seedInput),
+    h("h2", {}, "Templates"), h("div", { class: "row" }, labelled("load-seed", "world seed (for Build)", seedInput)),
     h("table", { class: "list", id: "template-list" }, h("tbody", {}, templates.map((t) => h("tr", {},
       h("td", {}, t.name), h("td", { class: "muted" }, `${t.source}, ${t.summary.size || ""}`),
       h("td", {}, h("button", { type: "button", "data-build": t.name, onclick: () => buildFrom(t.name) }, "Build"),
@@ -101,18 +102,19 @@ async function openOperation(name) {
     api(`/api/operations/${encodeURIComponent(name)}/knowledge`)]);
   session.current = { world: log.world, template: null, seed: log.world.seed, source: "operation", name,
                       operation: log, knowledge };
+  showStatus("");
   resetEvent();
 }
 
 async function operationsPage() {
   const items = await api("/api/operations");
   root.replaceChildren(h("section", { class: "page", id: "operations" }, h("h1", {}, "Saved operations"),
-    items.length ? h("table", { class: "list", id: "operation-list" },
-      h("thead", {}, h("tr", {}, ["name", "template", "goal", "controller", "goal %", "actions", ""].map((c) => h("th", {}, c)))),
+    items.length ? labelCells(h("table", { class: "list", id: "operation-list" },
+      h("thead", {}, h("tr", {}, ["name", "template", "goal", "controller", "goal completion (%)", "actions", ""].map((c) => h("th", {}, c)))),
       h("tbody", {}, items.map((o) => h("tr", {}, h("td", {}, o.name), h("td", {}, o.summary.template ?? "–"),
         h("td", {}, o.summary.goal ?? ""), h("td", {}, o.summary.controller ?? ""),
         h("td", {}, fmt(o.summary.goal_completion, 1)), h("td", {}, fmt(o.summary.actions)),
-        h("td", {}, h("a", { class: "button", href: `#/operation/${encodeURIComponent(o.name)}`, "data-open": o.name }, "View"))))))
+        h("td", {}, h("a", { class: "button", href: `#/operation/${encodeURIComponent(o.name)}`, "data-open": o.name }, "View")))))))
       : h("p", { class: "muted" }, "No saved operations yet. ", h("a", { href: "#/run" }, "Run one"), " or save one with scout run --save NAME.")));
 }
 
@@ -127,8 +129,8 @@ async function runPage() {
   const controller = h("select", { id: "run-controller" },
     reg.controllers.filter((c) => c.served).map((c) => h("option", { value: c.name, title: c.description }, c.name)));
   const memory = h("select", { id: "run-memory" }, memories.filter((m) => m.kind === "memory").map((m) => h("option", { value: m.name }, m.name)));
-  const memoryRow = h("div", { class: "inline", hidden: true }, h("label", { for: "run-memory" }, "memory"), memory,
-    memories.some((m) => m.kind === "memory") ? null : h("span", { class: "muted" }, " no memories yet: scout train --goal find-human --memory NAME (or scout memory add FILE) puts one where this server looks; then reload"));
+  const memoryRow = h("div", { class: "row", hidden: true }, labelled("run-memory", "memory", memory,
+    memories.some((m) => m.kind === "memory") ? null : h("span", { class: "help" }, "no memories yet: scout train --goal find-human --memory NAME (or scout memory add FILE) puts one where this server looks; then reload")));
   controller.addEventListener("change", () => { memoryRow.hidden = controller.value !== "scout"; });
   const sensors = reg.sensors.map((s) => {
     const box = h("input", { type: "checkbox", id: `run-sensor-${s.name}`, value: s.name });
@@ -163,13 +165,12 @@ async function runPage() {
     } finally { button.disabled = false; }
   });
   root.replaceChildren(h("section", { class: "page", id: "run" }, h("h1", {}, "Run an operation"),
-    h("div", { class: "inline" }, h("label", { for: "run-source" }, "world"), source, h("label", { for: "run-seed" }, "seed"), seed),
-    h("div", { class: "inline" }, h("label", { for: "run-goal" }, "goal"), goal, h("label", { for: "run-controller" }, "controller"), controller),
-    memoryRow, h("div", { class: "inline" }, h("span", {}, "sensors"), sensors),
-    h("div", { class: "inline" }, h("label", { for: "run-max-actions" }, "max actions"), maxActions,
-      h("label", { for: "run-rules" }, "rules"), rules),
-    h("div", { class: "inline" }, h("label", { for: "run-save" }, "save as"), saveName),
-    h("button", { type: "button", class: "primary", id: "run-button", onclick: run }, "Run"), errors));
+    h("div", { class: "row" }, labelled("run-source", "world", source), labelled("run-seed", "seed", seed)),
+    h("div", { class: "row" }, labelled("run-goal", "goal", goal), labelled("run-controller", "controller", controller)),
+    memoryRow, h("fieldset", { class: "checks", id: "run-sensors" }, h("legend", {}, "sensors"), sensors),
+    h("div", { class: "row" }, labelled("run-max-actions", "max actions", maxActions), labelled("run-rules", "rules", rules)),
+    h("div", { class: "row" }, labelled("run-save", "save as", saveName)),
+    h("div", { class: "row" }, h("button", { type: "button", class: "primary", id: "run-button", onclick: run }, "Run")), errors));
 }
 
 // ---------- experiment results ----------
@@ -191,8 +192,13 @@ const HEADERS = { ...LABELS, controller: "controller", template: "difficulty", o
   ...Object.fromEntries(MEASURES.map((m) => [`difference_${m}`, `${LABELS[m]}: SCOUt − Random`])) };
 
 function table(rows, columns, id) {
-  return h("table", { class: "results", id }, h("thead", {}, h("tr", {}, columns.map((c) => h("th", { "data-field": c }, HEADERS[c] || c.replaceAll("_", " "))))),
-    h("tbody", {}, rows.map((r) => h("tr", {}, columns.map((c) => h("td", {}, cell(r, c)))))));
+  return labelCells(h("table", { class: "results", id }, h("thead", {}, h("tr", {}, columns.map((c) => h("th", { "data-field": c }, HEADERS[c] || c.replaceAll("_", " "))))),
+    h("tbody", {}, rows.map((r) => h("tr", {}, columns.map((c) => h("td", {}, cell(r, c))))))));
+}
+
+// an axis of iterations or generations: whole-number ticks, at most about ten of them
+function wholeTicks(count) {
+  return { tickmode: "linear", tick0: 0, dtick: Math.max(1, Math.ceil(count / 10)) };
 }
 
 function plotGrid(id) {
@@ -202,11 +208,11 @@ function plotGrid(id) {
 async function experimentsPage() {
   const items = await api("/api/experiments");
   root.replaceChildren(h("section", { class: "page", id: "experiments" }, h("h1", {}, "Experiment results"),
-    items.length ? h("table", { class: "list", id: "experiment-list" },
+    items.length ? labelCells(h("table", { class: "list", id: "experiment-list" },
       h("thead", {}, h("tr", {}, ["name", "kind", "status", "description", ""].map((c) => h("th", {}, c)))),
       h("tbody", {}, items.map((e) => h("tr", {}, h("td", {}, e.name), h("td", {}, e.kind), h("td", {}, e.status),
         h("td", { class: "muted" }, e.description),
-        h("td", {}, h("a", { class: "button", href: `#/experiments/${encodeURIComponent(e.name)}`, "data-open": e.name }, "View"))))))
+        h("td", {}, h("a", { class: "button", href: `#/experiments/${encodeURIComponent(e.name)}`, "data-open": e.name }, "View")))))))
       : h("p", { class: "muted" }, "No experiments yet: scout experiment run NAME, scout evaluate or scout train fill the results store.")));
 }
 
@@ -242,7 +248,7 @@ async function experimentPage(name) {
           Plotly.newPlot(`experiment-curves-${m}`, [{ type: "scatter", mode: "lines+markers", x: e.curves.map((c) => c.iteration),
             y: e.curves.map((c) => c[`difference_${m}`]), name: "SCOUt − Random" }],
             { title: { text: `${LABELS[m]}: SCOUt − Random`, font: { size: 13 } }, margin: { t: 30, l: 40, r: 10, b: 30 },
-              xaxis: { title: { text: "iterations" } } }, { displayModeBar: false, responsive: true });
+              xaxis: { title: { text: "iterations" }, ...wholeTicks(e.curves.length) } }, { displayModeBar: false, responsive: true });
         }
       });
     } else parts.push(h("p", {}, "No iterations stored yet."));
@@ -252,7 +258,8 @@ async function experimentPage(name) {
       table(history, ["generation", "best_fitness", "mean_fitness"], "experiment-table"));
     draw.push(() => Plotly.newPlot("experiment-fitness", ["best_fitness", "mean_fitness"].map((k) => ({ type: "scatter",
       mode: "lines+markers", name: k.replace("_", " "), x: history.map((g) => g.generation), y: history.map((g) => g[k]) })),
-      { margin: { t: 20, l: 40, r: 10, b: 30 }, xaxis: { title: { text: "generation" } } }, { displayModeBar: false, responsive: true }));
+      { margin: { t: 20, l: 40, r: 10, b: 30 }, xaxis: { title: { text: "generation" }, ...wholeTicks(history.length) } },
+      { displayModeBar: false, responsive: true }));
   }
   if (e.status === "done") {
     parts.push(h("p", {}, h("a", { href: `/api/experiments/${encodeURIComponent(e.name)}/report`, target: "_blank",

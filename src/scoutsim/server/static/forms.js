@@ -3,7 +3,7 @@
 // The form state lives in `form` (and sessionStorage), so it survives moving between
 // pages, visiting the visualization and reloading the page.
 
-import { api, components, h, schema, session, showStatus, ApiError } from "./api.js";
+import { api, components, h, labelled, schema, session, showStatus, ApiError } from "./api.js";
 
 const STORE_KEY = "scout.form.v1";
 const REQUIRED_ELEMENTS = ["Elevation"]; // thesis 3.6.2: always present (movement reads it)
@@ -375,9 +375,10 @@ async function reviewPanel(all) {
   return h("div", {},
     h("table", { class: "review", id: "review-table" }, h("thead", {}, h("tr", {}, h("th", {}, "page"), h("th", {}, "field"), h("th", {}, "value"))), h("tbody", {}, rows)),
     invalid.length ? h("p", { class: "field-error", id: "review-invalid" }, `Fix these pages first: ${invalid.join(", ")}`) : null,
-    h("div", { class: "inline" }, h("label", { for: "review-seed" }, "World seed "), seedInput,
+    h("div", { class: "row" }, labelled("review-seed", "world seed", seedInput),
       h("button", { type: "button", class: "primary", id: "build-world", disabled: invalid.length > 0, onclick: build }, "Build world")),
-    h("div", { class: "inline" }, nameInput, h("button", { type: "button", id: "save-template", onclick: save }, "Save template")),
+    h("div", { class: "row" }, labelled("review-save-name", "save the template as", nameInput),
+      h("button", { type: "button", id: "save-template", onclick: save }, "Save template")),
     errors);
 }
 

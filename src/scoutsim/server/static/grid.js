@@ -17,6 +17,22 @@ const PAN_SHARE = 0.1; // an arrow key pans by this share of the view
 const CLICK_SLOP = 4; // px a press may move and still be a click
 const GRID_LINES_FROM = 24; // px per cell from which cell borders are drawn
 
+// the overlay's colours (tests/web/canvas.py mirrors them and the sizes below)
+export const MARKS = { path: "#ff8c00", agent: "#1060ff", human: "#e6007e", ring: "#ffffff", outline: "#1d2024" };
+// in px, at `scale` px per cell: the path's line and its outline (each side), its dots' radius (0: none)
+export function pathSize(scale) {
+  const width = Math.max(2, 0.16 * scale);
+  return { width, edge: Math.max(1.5, 0.25 * width), dot: scale >= 8 ? Math.max(2.5, 0.6 * width) : 0 };
+}
+// the agent's disc, its white ring and dark edge
+export function agentSize(scale) {
+  return { radius: Math.max(5, 0.28 * scale), ring: Math.max(2, 0.05 * scale), edge: Math.max(1, 0.03 * scale) };
+}
+// the human's diamond (half its diagonal) and each of its two rings, white then dark
+export function humanSize(scale) {
+  return { radius: Math.max(7, 0.34 * scale), ring: Math.max(1.5, 0.05 * scale) };
+}
+
 export class Camera {
   // the centre of the view in cells (column, row: x, y) and px per cell
   constructor(height, width) {
@@ -80,8 +96,9 @@ export class GridView {
       button("zoom-out", "−", "zoom out", () => camera.zoom(this, 1 / ZOOM_STEP)),
       button("fit", "fit", "show the whole world", () => camera.fit(this)),
       ...buttons.map((b) => button(b.id, b.label, b.title, b.action)));
-    this.box = h("div", { class: "grid-box" }, this.canvas, this.controls);
-    this.element = h("div", { class: "plot grid-view", id }, this.title, this.box, this.readout, this.hover);
+    this.box = h("div", { class: "grid-box" }, this.canvas);
+    this.element = h("div", { class: "plot grid-view", id }, h("div", { class: "grid-head" }, this.title, this.controls),
+      this.box, this.readout, this.hover); // the buttons above the grid, so that they hide none of it
     this.pending = false;
     camera.views.add(this);
     this.listen();
@@ -232,38 +249,65 @@ export class GridView {
     ctx.stroke();
   }
 
+  // Markers scale with the cell (a share of it, never under a floor in px) and each has
+  // a dark outline, so that it reads over any layer's colour: the human a magenta diamond
+  // in a white and a dark ring, the path an orange line (a dot on each cell from 8 px per
+  // cell), the agent a blue disc in a white and a dark ring, drawn last.
   drawOverlay(ctx) {
-    const { path, position, cell } = this.overlay;
+    const { path, position, cell, humans } = this.overlay;
     const scale = this.camera.scale;
     const centre = ([r, c]) => this.toScreen(c + 0.5, r + 0.5);
-    if (path && path.length) {
-      ctx.strokeStyle = "#ff8c00";
-      ctx.lineWidth = Math.max(2, Math.min(4, scale * 0.12));
-      ctx.lineJoin = "round";
-      ctx.beginPath();
-      path.forEach((p, i) => { const [x, y] = centre(p); if (i) ctx.lineTo(x, y); else ctx.moveTo(x, y); });
-      ctx.stroke();
-      if (scale >= 8) {
-        ctx.fillStyle = "#ff8c00";
-        for (const p of path) { const [x, y] = centre(p); ctx.beginPath(); ctx.arc(x, y, 2.5, 0, 2 * Math.PI); ctx.fill(); }
-      }
-    }
+    for (const human of humans || []) this.drawHuman(ctx, centre(human), scale);
+    if (path && path.length) this.drawPath(ctx, path.map(centre), scale);
     if (cell) {
       const [x, y] = this.toScreen(cell[1], cell[0]);
       const size = Math.max(scale, 10), pad = (size - scale) / 2;
-      ctx.strokeStyle = "#1060ff";
+      ctx.strokeStyle = MARKS.agent;
       ctx.lineWidth = 3;
       ctx.strokeRect(x - pad, y - pad, size, size);
     }
     if (position) {
       const [x, y] = centre(position);
+      const { radius, ring, edge } = agentSize(scale);
+      for (const [colour, r] of [[MARKS.outline, radius + ring + edge], [MARKS.ring, radius + ring], [MARKS.agent, radius]]) {
+        ctx.beginPath();
+        ctx.arc(x, y, r, 0, 2 * Math.PI);
+        ctx.fillStyle = colour;
+        ctx.fill();
+      }
+    }
+  }
+
+  drawPath(ctx, points, scale) {
+    const { width, edge, dot } = pathSize(scale);
+    const stroke = (colour, lineWidth) => {
+      ctx.strokeStyle = colour;
+      ctx.lineWidth = lineWidth;
+      ctx.lineJoin = "round";
+      ctx.lineCap = "round";
       ctx.beginPath();
-      ctx.arc(x, y, Math.max(5, Math.min(14, scale * 0.35)), 0, 2 * Math.PI);
-      ctx.fillStyle = "#1060ff";
-      ctx.fill();
-      ctx.strokeStyle = "#ffffff";
-      ctx.lineWidth = 2;
+      points.forEach(([x, y], i) => { if (i) ctx.lineTo(x, y); else ctx.moveTo(x, y); });
       ctx.stroke();
+    };
+    const dots = (colour, r) => {
+      if (!dot) return;
+      ctx.fillStyle = colour;
+      for (const [x, y] of points) { ctx.beginPath(); ctx.arc(x, y, r, 0, 2 * Math.PI); ctx.fill(); }
+    };
+    stroke(MARKS.outline, width + 2 * edge); // every outline first, so none crosses the line
+    dots(MARKS.outline, dot + edge);
+    stroke(MARKS.path, width);
+    dots(MARKS.path, dot);
+  }
+
+  drawHuman(ctx, [x, y], scale) {
+    const { radius, ring } = humanSize(scale);
+    for (const [colour, r] of [[MARKS.outline, radius + 2 * ring], [MARKS.ring, radius + ring], [MARKS.human, radius]]) {
+      ctx.beginPath();
+      ctx.moveTo(x, y - r); ctx.lineTo(x + r, y); ctx.lineTo(x, y + r); ctx.lineTo(x - r, y);
+      ctx.closePath();
+      ctx.fillStyle = colour;
+      ctx.fill();
     }
   }
 

@@ -2,7 +2,7 @@
 // The display is a canvas heatmap (grid.js) that pans and zooms over worlds up to
 // 2048 × 2048 cells: elevation in grey (toggle), one element layer over it in its colour scale,
 // one anomaly type in red, the selected cell outlined; with an operation, the agent's
-// path so far and the agent, and beside the true world the agent's internal map at
+// path so far and the agent (the human marked on the true world), and beside the true world the agent's internal map at
 // the current event. Both views share one camera.
 
 import { api, components, fmt, h, session, showStatus, ApiError } from "./api.js";
@@ -74,7 +74,16 @@ function internalMap(world, layers, knowledge) {
   };
 }
 
-function legendPanel(world, layers, reg) {
+// what the marks over the grid mean, drawn as the canvas draws them (style.css .mark)
+function marksPart(world, operation) {
+  const item = (kind, text) => h("li", {}, h("span", { class: `mark ${kind}`, "aria-hidden": "true" }), text);
+  return h("section", { id: "legend-marks" }, h("h3", {}, "Marks"), h("ul", { class: "marks" },
+    world.anomalies.some((a) => a.anomaly === "Human") ? item("human", "the human (on the true world)") : null,
+    operation ? [item("path", "the agent's path so far"), item("agent", "the agent at this event")] : null,
+    item("cell", "the selected cell")));
+}
+
+function legendPanel(world, layers, reg, operation) {
   const unit = units(reg);
   const elevation = layers.Elevation;
   const value = (name, [r, c]) => layers[name].values[r * world.width + c];
@@ -112,7 +121,7 @@ function legendPanel(world, layers, reg) {
   } else {
     cellPart = h("section", { id: "legend-cell" }, h("h3", {}, "Cell"), h("p", { class: "muted" }, "click a cell to select it"));
   }
-  return h("aside", { class: "legend", id: "legend" }, worldPart, layerPart, cellPart);
+  return h("aside", { class: "legend", id: "legend" }, worldPart, marksPart(world, operation), layerPart, cellPart);
 }
 
 function toolbar(world, redraw) {
@@ -164,7 +173,7 @@ function mainMenu(current, rerender) {
     h("button", { type: "button", id: "menu-home", onclick: () => { location.hash = "#/"; } }, "Home"),
     h("button", { type: "button", id: "menu-regenerate", disabled: !current.template, onclick: regenerate }, "Regenerate"),
     h("button", { type: "button", id: "menu-edit", disabled: !current.template, onclick: edit }, "Edit template"),
-    h("span", { class: "save-group" }, nameInput, h("label", { class: "choice" }, force, " replace"),
+    h("span", { class: "save-group" }, h("label", { for: "save-name" }, "save as"), nameInput, h("label", { class: "choice" }, force, " replace"),
       h("button", { type: "button", id: "menu-save-template", disabled: !current.template, onclick: () => save("template") }, "Save template"),
       h("button", { type: "button", id: "menu-save-world", onclick: () => save("world") }, "Save world")));
 }
@@ -207,7 +216,7 @@ function operationPanel(current, update, layers) {
   return h("section", { class: "operation-log", id: "operation-log" },
     h("h3", {}, "Operation log"),
     h("p", { class: "muted" }, `${current.operation.goal} by ${current.operation.controller}, seed ${current.operation.seed}, `
-      + `sensors ${current.operation.sensors.join(", ")} · goal completion ${fmt(summary.goal_completion, 1)} %`),
+      + `sensors ${current.operation.sensors.join(", ")} · goal completion ${fmt(summary.goal_completion, 1)}\u00a0%`),
     h("p", { id: "operation-end" }, endInWords(current.operation, current.world, layers)),
     h("div", { class: "buttons" }, button("event-back-10", "<<<", -10, "back 10 events"), button("event-back-1", "<", -1, "back 1 event"),
       button("event-forward-1", ">", 1, "forward 1 event"), button("event-forward-10", ">>>", 10, "forward 10 events"),
@@ -270,6 +279,7 @@ export async function viewPage(root) {
   if (!camera || camera.world !== world) { camera = new Camera(world.height, world.width); camera.world = world; }
   camera.views.clear();
 
+  const humans = world.anomalies.filter((a) => a.anomaly === "Human").flatMap((a) => a.cells); // marked on the true world
   const select = (cell) => { view.cell = cell; redraw(); };
   const centreOnAgent = () => { const { position } = agentPath(operation); if (position) camera.centreOn(...position, Math.max(camera.scale, 8)); };
   const replay = operation && current.knowledge ? replayMap(world, layers, current.knowledge) : null;
@@ -286,9 +296,9 @@ export async function viewPage(root) {
   const redraw = () => {
     const { path, position } = agentPath(operation);
     display.setImage(displayImage(world, layers, display.element));
-    display.setOverlay({ path, position, cell: view.cell });
+    display.setOverlay({ path, position, cell: view.cell, humans });
     if (internal) replay.draw(internal, path, position);
-    legendSlot.replaceChildren(legendPanel(world, layers, reg));
+    legendSlot.replaceChildren(legendPanel(world, layers, reg, operation));
     if (operation) logSlot.replaceChildren(operationPanel(current, () => {
       const e = operation.events[view.event];
       if (e) view.cell = [e.row, e.col];
