@@ -4,10 +4,16 @@ installed). The random policy samples the action space (invalid actions included
 as a library's random agent would). The JAX env (`scoutsim.jax`, when JAX is
 installed) is measured the same way at several batch sizes: one jitted call runs a
 `lax.scan` of steps over a `vmap`ped batch, random actions and `auto_reset` included,
-on the default device (CPU here).
+on the default device (CPU here). With JAX and optax, the compiled baselines'
+training throughput is measured too: environment steps per second of a whole
+training run (rollouts and updates) of PPO (`scoutsim.jax.ppo`, its default
+settings) on FindHuman-EASY, after the first iteration's compile, and the compile
+time; and of DQN (`scoutsim.jax.dqn`) where it is there.
 
-Prints a table; the last line is a JSON object with the same figures.
-Usage: python3 benchmarks/gym_sps.py [--steps 20000] [--envs 8] [--repeats 3] [--jax-batches 1,64,1024,4096]
+Prints a table; the last line is a JSON object with the same figures
+(`jax_steps_per_s` keyed by batch size, `training` keyed by algorithm).
+Usage: python3 benchmarks/gym_sps.py [--steps 20000] [--envs 8] [--repeats 3]
+       [--jax-batches 1,64,1024,4096] [--train-steps 1000000]
 """
 
 from __future__ import annotations
@@ -101,12 +107,38 @@ def jax_figures(batches: list[int], steps: int, repeats: int) -> dict[str, float
     return {str(batch): jax_batched("EASY", "find-human", batch, max(steps, 50 * batch), repeats) for batch in batches}
 
 
+def training_figures(steps: int) -> dict[str, dict[str, float]]:
+    """Training throughput of each compiled baseline there is, `steps` env steps each."""
+    if steps <= 0:
+        return {}
+    try:
+        import importlib
+
+        import optax  # noqa: F401
+    except ImportError:
+        print("(optax is not installed: pip install -e '.[jax]' to measure the compiled baselines)")
+        return {}
+    out = {}
+    for algo in ("ppo", "dqn"):
+        try:
+            module = importlib.import_module(f"scoutsim.jax.{algo}")
+        except ImportError:
+            continue
+        settings = getattr(module, f"{algo.upper()}Settings")(template="EASY", goal="find-human", timesteps=steps)
+        _, summary = module.train(settings)
+        out[algo] = {key: float(summary[key]) for key in ("steps", "seconds", "compile_seconds", "steps_per_s")}
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=20000)
     parser.add_argument("--envs", type=int, default=8)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--jax-batches", default="1,64,1024,4096", help="batch sizes of the JAX env ('' to skip it)")
+    parser.add_argument(
+        "--train-steps", type=int, default=1_000_000, help="env steps of each compiled baseline's training (0: skip)"
+    )
     args = parser.parse_args()
     figures = {}
     for env_id in ("SCOUt/FindHuman-EASY-v0", "SCOUt/FindHuman-HARD-v0", "SCOUt/MapWater-HARD-v0"):
@@ -139,7 +171,12 @@ def main() -> None:
         for batch, sps in jax_sps.items():
             print(f"{batch:<28}{sps:>12.0f}{sps / single_easy:>14.1f}")
         figures["jax_to_single_easy"] = max(jax_sps.values()) / single_easy
-    print(json.dumps({"benchmark": "gym_sps", **figures, "jax_steps_per_s": jax_sps}))
+    training = training_figures(args.train_steps)
+    if training:
+        print(f"{'compiled training, EASY FH':<28}{'steps/s':>12}{'compile s':>14}")
+        for algo, row in training.items():
+            print(f"{algo:<28}{row['steps_per_s']:>12.0f}{row['compile_seconds']:>14.1f}")
+    print(json.dumps({"benchmark": "gym_sps", **figures, "training": training, "jax_steps_per_s": jax_sps}))
 
 
 if __name__ == "__main__":

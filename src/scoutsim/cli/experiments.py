@@ -243,12 +243,13 @@ def reproduce_command(
         None,
         "--rule-sets",
         help="Comma-separated rule sets to run the study under (scout rules list); "
-        "default: thesis,scout-2018 for the thesis's study, thesis for scout2.",
+        "default: thesis,scout-2018 for the thesis's study, thesis for scout2 and rl.",
     ),
     study_name: str = typer.Option(
         "thesis",
         "--study",
-        help="thesis (the thesis's study) or scout2 (SCOUt-2 against every baseline, docs/scout2.md).",
+        help="thesis (the thesis's study), scout2 (SCOUt-2 against every baseline, docs/scout2.md) "
+        "or rl (the compiled PPO against SCOUt and the heuristics, docs/gym.md).",
     ),
     backend: str = options.backend(),
     workers: int | None = options.workers(),

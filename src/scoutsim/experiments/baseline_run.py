@@ -1,20 +1,23 @@
 """A deep-RL baseline trained from a baseline spec: its replicates, each its own
-seed and policy file (`<policy>.zip`, `<policy>-r2.zip`, ...), one after another or
-side by side as whole jobs on the backend's workers (`scoutsim.baselines` does the
-training: Stable-Baselines3, the `rl` extra). The results store records each
-finished replicate (its file's fingerprint and training time), so an interrupted
-run keeps the replicates it finished and a re-run of a finished one is served."""
+seed and policy file (`<policy>.zip`, `<policy>-r2.zip`, ...; `.npz` with the jax
+backend), one after another or side by side as whole jobs on the backend's workers.
+`scoutsim.baselines` trains the sb3 backend's (Stable-Baselines3, the `rl` extra),
+`scoutsim.jax.ppo` / `scoutsim.jax.dqn` the jax backend's (compiled, the `jax`
+extra). The results store records each finished replicate (its file's fingerprint
+and training time), so an interrupted run keeps the replicates it finished and a
+re-run of a finished one is served."""
 
 from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from scoutsim.baselines import BaselineSettings, train_baseline
 from scoutsim.experiments.runner import RunContext, _fingerprint
-from scoutsim.experiments.specs import BaselineSpec
+from scoutsim.experiments.specs import POLICY_SUFFIX, BaselineSpec
 
 
 def run_baseline(spec: BaselineSpec, ctx: RunContext) -> dict[str, Any]:
@@ -24,7 +27,7 @@ def run_baseline(spec: BaselineSpec, ctx: RunContext) -> dict[str, Any]:
     identity = json.dumps({"spec": spec.identity()}, sort_keys=True)
     status = store.begin_experiment(spec.name, "baseline", spec.model_dump(mode="json"), identity, ctx.force)
     replicates = spec.replicate_policies()
-    paths = {k: ctx.policy_path(name) for k, name, _ in replicates}
+    paths = {k: ctx.policy_path(name, POLICY_SUFFIX[spec.runner]) for k, name, _ in replicates}
     record: dict[str, Any] = dict(store.data(spec.name).get("policies", {})) if status != "new" else {}
 
     def finished(k: int) -> bool:
@@ -50,7 +53,12 @@ def run_baseline(spec: BaselineSpec, ctx: RunContext) -> dict[str, Any]:
 
     for path in paths.values():
         path.parent.mkdir(parents=True, exist_ok=True)
-    calls = [(train_policy, (settings(spec, seed), paths[k])) for k, seed in todo]
+    calls: list[tuple[Callable[..., float], tuple[Any, Path]]] = [
+        (train_jax_policy, (jax_settings(spec, seed), paths[k]))
+        if spec.backend == "jax"
+        else (train_policy, (settings(spec, seed), paths[k]))
+        for k, seed in todo
+    ]
     try:
         ctx.backend.call_all(calls, done)
     finally:
@@ -60,6 +68,7 @@ def run_baseline(spec: BaselineSpec, ctx: RunContext) -> dict[str, Any]:
         spec.name,
         {
             "algo": spec.algo,
+            "backend": spec.backend,
             "timesteps": spec.timesteps,
             "replicates": spec.replicates,
             "policy": str(paths[1]),
@@ -90,4 +99,39 @@ def train_policy(settings: BaselineSettings, path: Path) -> float:
     """Train one policy into `path` (a job a worker runs); its training time in s."""
     start = time.perf_counter()
     train_baseline(settings, path)
+    return time.perf_counter() - start
+
+
+def jax_settings(spec: BaselineSpec, seed: int) -> dict[str, Any]:
+    """The jax backend's training settings of one replicate (the fields its PPO and
+    DQN settings share; the rest keep their documented defaults)."""
+    return {
+        "algo": spec.algo,
+        "template": spec.templates[0],
+        "goal": spec.goal,
+        "sensors": spec.sensors,
+        "timesteps": spec.timesteps,
+        "seed": seed,
+        "max_steps": spec.max_steps,
+        "envs": spec.envs,
+        "step_reward_offset": spec.step_reward_offset,
+        "long_term_weight": spec.long_term_weight,
+    }
+
+
+def train_jax_policy(values: dict[str, Any], path: Path) -> float:
+    """Train one compiled policy into `path` (a job a worker runs): `scoutsim.jax.ppo`
+    or `scoutsim.jax.dqn`, by the settings' algo; its training time in s."""
+    import importlib
+
+    from scoutsim.errors import ScoutError
+
+    values = dict(values)
+    algo = values.pop("algo")
+    try:
+        module = importlib.import_module(f"scoutsim.jax.{algo}")
+    except ImportError as exc:
+        raise ScoutError(f"the jax backend needs JAX and optax (pip install 'scoutsim[jax]'): {exc}") from None
+    start = time.perf_counter()
+    module.train_to_file(getattr(module, f"{algo.upper()}Settings")(**values), path)
     return time.perf_counter() - start

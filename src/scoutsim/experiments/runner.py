@@ -22,7 +22,16 @@ from scoutsim.experiments.backends import Backend
 from scoutsim.experiments.batch import OperationSpec, averages, configured, plan_operations
 from scoutsim.experiments.records import ResultRow
 from scoutsim.experiments.reuse import Known, RowCache
-from scoutsim.experiments.specs import AnySpec, BaselineSpec, EvaluateSpec, TrainSpec, TuneSpec, replicate_name
+from scoutsim.experiments.specs import (
+    POLICY_SUFFIX,
+    AnySpec,
+    BaselineSpec,
+    ControllerEntry,
+    EvaluateSpec,
+    TrainSpec,
+    TuneSpec,
+    replicate_name,
+)
 from scoutsim.experiments.training import Tester
 from scoutsim.experiments.units import ControllerSpec, MemoryRef, WorkUnit, split
 from scoutsim.progress import ProgressReporter
@@ -50,8 +59,8 @@ class RunContext:
     def weights_path(self, name: str) -> Path:
         return _named_path(self.memories, name, ".weights.json")
 
-    def policy_path(self, name: str) -> Path:
-        return _named_path(self.memories, name, ".zip")
+    def policy_path(self, name: str, suffix: str = ".zip") -> Path:
+        return _named_path(self.memories, name, suffix)
 
     def log(self, text: str) -> None:
         if self.progress is not None:
@@ -66,7 +75,7 @@ class RunContext:
 
 
 def _named_path(folder: Path, name: str, suffix: str) -> Path:
-    if "/" in name or name.endswith(suffix) or name.endswith(".json") or name.endswith(".zip"):
+    if "/" in name or name.endswith((suffix, ".json", ".zip", ".npz")):
         return Path(name)
     return folder / f"{name}{suffix}"
 
@@ -213,11 +222,12 @@ def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[Controll
                 variant = memory_variant(path, entry.features)
                 memories.append((k if spec.replicates > 1 else 0, MemoryRef.from_path(path)))
                 inputs[f"memory:{name}"] = _memory_fingerprint(path)
-        if entry.spec.startswith("sb3:"):
-            inputs[f"policy:{entry.label}"] = _fingerprint(Path(entry.spec[4:]))
+        runner, _, argument = entry.spec.partition(":")
+        if runner in POLICY_SUFFIX and argument:
+            inputs[f"policy:{entry.label}"] = _fingerprint(Path(argument))
         specs = {0: entry.spec}
         if entry.policy is not None:
-            specs = policy_specs(entry.label, entry.policy, spec.replicates, ctx, inputs)
+            specs = policy_specs(entry, spec.replicates, ctx, inputs)
             memories = [(k, None) for k in specs]
         if entry.weights:
             path = ctx.weights_path(entry.weights)
@@ -240,13 +250,15 @@ def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[Controll
     return controllers, inputs
 
 
-def policy_specs(label: str, policy: str, replicates: int, ctx: RunContext, inputs: dict[str, str]) -> dict[int, str]:
-    """The `sb3:PATH` spec of each replicate of the trained policy `policy` (by
-    replicate; 0 alone when there is one), with each file's fingerprint in `inputs`."""
+def policy_specs(entry: ControllerEntry, replicates: int, ctx: RunContext, inputs: dict[str, str]) -> dict[int, str]:
+    """The `sb3:PATH` (or `jaxppo:PATH`, ...) spec of each replicate of the entry's
+    trained policy (by replicate; 0 alone when there is one), with each file's
+    fingerprint in `inputs`."""
     found = {}
+    label, policy = entry.label, str(entry.policy)
     for k in range(1, replicates + 1):
         name = replicate_name(policy, k)
-        path = ctx.policy_path(name)
+        path = ctx.policy_path(name, POLICY_SUFFIX[entry.spec])
         if not path.is_file():
             raise ScoutError(
                 f"controller {label!r}: policy {str(path)!r} does not exist "
@@ -254,7 +266,7 @@ def policy_specs(label: str, policy: str, replicates: int, ctx: RunContext, inpu
                 + "train it first, e.g. with its baseline spec)"
             )
         inputs[f"policy:{name}"] = _fingerprint(path)
-        found[k if replicates > 1 else 0] = f"sb3:{path.resolve()}"
+        found[k if replicates > 1 else 0] = f"{entry.spec}:{path.resolve()}"
     return found
 
 

@@ -8,13 +8,15 @@ Four kinds, told apart by `kind`:
   templates, worlds per template, operations per world, controllers (each with a
   label, a registry spec, and for SCOUt a memory and optional weights and sensors).
 - `tune`: GA weight tuning (thesis 4.2; SPEC) of a SCOUt memory's weights.
-- `baseline`: train a deep-RL policy (PPO or DQN, `scoutsim.baselines`) in
-  replicates, each its own seed, for evaluations to run as `spec = "sb3"` with
-  `policy = NAME` beside the other controllers.
+- `baseline`: train a deep-RL policy in replicates, each its own seed: PPO or DQN
+  on Stable-Baselines3 (`backend = "sb3"`, `scoutsim.baselines`) or compiled on the
+  JAX env (`backend = "jax"`, `scoutsim.jax`), for evaluations to run as
+  `spec = "sb3"` (or `"jaxppo"`, `"jaxdqn"`) with `policy = NAME` beside the other
+  controllers.
 
 Memories and weights are named; a name resolves to `<memories>/<name>.scoutmem`,
-`<memories>/<name>.weights.json` or (a policy) `<memories>/<name>.zip` in the run's
-memory folder, a path with a `/` or a
+`<memories>/<name>.weights.json` or (a policy) `<memories>/<name>.zip` (sb3) or
+`<memories>/<name>.npz` (jax) in the run's memory folder, a path with a `/` or a
 suffix is used as it is.
 """
 
@@ -27,7 +29,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import (
-    AfterValidator,
     BaseModel,
     ConfigDict,
     Field,
@@ -41,7 +42,7 @@ from pydantic import (
 from scoutsim.compose import defaults
 from scoutsim.compose.config import Behaviours, GoalName, RuleSet
 from scoutsim.errors import ScoutError
-from scoutsim.experiments.goals import HYBRID, training_goals
+from scoutsim.experiments.spec_fields import ControllerName, Features, SensorList, TrainingGoal, VariantName
 from scoutsim.files import parse_json, parse_toml, read_text
 from scoutsim.rules import THESIS_RULES, Rules
 
@@ -52,6 +53,10 @@ NAME = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"
 REPLICATES = 5
 """Training replicates of a training spec (each its own seeded memory)."""
 MAX_REPLICATES = 50
+MAX_SB3_ENVS = 64
+MAX_JAX_ENVS = 4096
+"""Parallel envs of a baseline training: Stable-Baselines3 steps each in Python, the
+jax backend steps them all in one compiled call."""
 
 
 def replicate_name(memory: str, replicate: int) -> str:
@@ -59,7 +64,7 @@ def replicate_name(memory: str, replicate: int) -> str:
     `memory` itself, replicate k is `<memory>-r<k>` (before a file suffix)."""
     if replicate <= 1:
         return memory
-    for ending in (".scoutmem", ".zip"):
+    for ending in (".scoutmem", ".zip", ".npz"):
         if memory.endswith(ending):
             return f"{memory.removesuffix(ending)}-r{replicate}{ending}"
     return f"{memory}-r{replicate}"
@@ -74,63 +79,7 @@ def replicate_seed(seed: int, replicate: int) -> int:
     return derive_seed(seed, "replicate", replicate)
 
 
-def _known_sensors(value: str) -> str:
-    from scoutsim.agent.sensors import resolve_sensors
-
-    try:
-        resolve_sensors(list(defaults.parse_sensors(value)))
-    except ScoutError as exc:
-        raise ValueError(str(exc)) from None
-    return value
-
-
-def _training_goal(value: str) -> str:
-    try:
-        goals = training_goals(value)
-    except ScoutError as exc:
-        raise ValueError(str(exc)) from None
-    return value if value == HYBRID else goals[0]
-
-
-def _features(value: str | None) -> str | None:
-    from scoutsim.controllers.scout.variant import THESIS_VARIANT, apply_features
-
-    if value is None:
-        return None
-    try:
-        apply_features(THESIS_VARIANT, value)
-    except ScoutError as exc:
-        raise ValueError(str(exc)) from None
-    return ",".join(v.strip().lower() for v in value.split(",") if v.strip())
-
-
-def _variant(value: str) -> str:
-    from scoutsim.controllers.scout.variant import VARIANTS
-
-    key = value.strip().lower()
-    if key not in VARIANTS:
-        raise ValueError(f"unknown SCOUt variant {value!r}; known: {', '.join(VARIANTS)}")
-    return key
-
-
-Features = Annotated[str | None, AfterValidator(_features)]
-"""SCOUt-2 features, comma-separated (rules, cluster, goal-state, ann; all, none), or
-changes to a memory's own ("-ann" off, "+rules" on)."""
-
-
-def _controller_spec(value: str) -> str:
-    from scoutsim.controllers.base import CONTROLLERS
-
-    if value.partition(":")[0] not in CONTROLLERS:
-        raise ValueError(f"unknown controller {value!r}; known: {', '.join(CONTROLLERS.names())}")
-    return value
-
-
 _RULES: TypeAdapter[Rules] = TypeAdapter(RuleSet)
-SensorList = Annotated[str, AfterValidator(_known_sensors)]
-"""Comma-separated registered sensor names, kept as written (the spec's identity)."""
-TrainingGoal = Annotated[str, AfterValidator(_training_goal)]
-"""A registered goal, or "both" (SCOUt-H: find-human and map-water alternately)."""
 DEFAULT_SENSORS = ",".join(defaults.SENSORS)
 
 
@@ -199,9 +148,7 @@ class TrainSpec(_Spec):
         le=MAX_REPLICATES,
         description="Training replicates: each its own memory (memory, memory-r2, ...) from its own seed",
     )
-    variant: Annotated[str, AfterValidator(_variant)] = Field(
-        "scout", description="SCOUt variant trained: scout (the thesis's) or scout2"
-    )
+    variant: VariantName = Field("scout", description="SCOUt variant trained: scout (the thesis's) or scout2")
     features: Features = Field(None, description="SCOUt-2 features one by one (replace the variant's)")
 
     def scout_variant(self) -> ScoutVariant:
@@ -230,24 +177,26 @@ class ControllerEntry(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     label: str = Field(min_length=1, max_length=512)
-    spec: Annotated[str, AfterValidator(_controller_spec)] = Field(
-        description="A registered controller: name or name:argument (scout takes a memory)"
-    )
+    spec: ControllerName = Field(description="A registered controller: name or name:argument (scout takes a memory)")
     memory: str | None = Field(None, description="For scout: the memory name or path")
     weights: str | None = Field(None, description="For scout: a weights name or path")
     sensors: SensorList | None = Field(None, description="Sensors for this controller only (sensor-set change)")
     behaviour: Behaviours = Field((), description="Behaviour rules for this controller (thesis 6.1.1)")
     features: Features = Field(None, description="For scout: run with these SCOUt-2 features, not the memory's")
     policy: str | None = Field(
-        None, description="For sb3: the name of a policy a baseline spec trained (replicated like a memory)"
+        None,
+        description="For sb3, jaxppo and jaxdqn: the name of a policy a baseline spec trained (replicated like a memory)",
     )
 
     @model_validator(mode="after")
     def _policy(self) -> ControllerEntry:
-        if self.policy is not None and self.spec != "sb3":
-            raise ValueError(f'controller {self.label!r}: a policy is run by spec = "sb3", not {self.spec!r}')
-        if self.spec == "sb3" and self.policy is None:
-            raise ValueError(f"controller {self.label!r}: sb3 needs a policy name, or a file as sb3:PATH")
+        if self.policy is not None and self.spec not in POLICY_SUFFIX:
+            runners = ", ".join(f'"{name}"' for name in POLICY_SUFFIX)
+            raise ValueError(f"controller {self.label!r}: a policy is run by spec = {runners}, not {self.spec!r}")
+        if self.spec in POLICY_SUFFIX and self.policy is None:
+            raise ValueError(
+                f"controller {self.label!r}: {self.spec} needs a policy name, or a file as {self.spec}:PATH"
+            )
         return self
 
 
@@ -310,13 +259,44 @@ class BaselineSpec(_Spec):
     kind: Literal["baseline"] = "baseline"
     goal: GoalName
     algo: Literal["ppo", "dqn"] = "ppo"
-    policy: str = Field(pattern=NAME, description="Name of the policy this training writes (<policy>.zip)")
+    backend: Literal["sb3", "jax"] = Field(
+        "sb3", description="sb3: Stable-Baselines3 on ScoutEnv (the rl extra); jax: compiled on the JAX env (jax extra)"
+    )
+    policy: str = Field(
+        pattern=NAME, description="Name of the policy this training writes (<policy>.zip, or .npz with jax)"
+    )
     timesteps: int = Field(200_000, ge=64, le=100_000_000, description="Environment steps of each replicate")
     replicates: int = Field(REPLICATES, ge=1, le=MAX_REPLICATES, description="Training replicates, each its own seed")
-    envs: int = Field(6, ge=1, le=64, description="Parallel envs (PPO); env i trains on template i mod templates")
+    envs: int = Field(
+        6,
+        ge=1,
+        le=MAX_JAX_ENVS,
+        description="Parallel envs (sb3: at most 64, env i on template i mod templates; jax: one template, at most 4096)",
+    )
     max_steps: int = Field(300, ge=1, description="Steps before an episode is truncated")
     step_reward_offset: float = Field(0.0, description="Subtracted from every step's short-term reward")
     long_term_weight: float = Field(1.0, ge=0, description="Weight of the long-term reward at the end")
+
+    @model_validator(mode="after")
+    def _backend(self) -> BaselineSpec:
+        if self.backend == "sb3" and self.envs > MAX_SB3_ENVS:
+            raise ValueError(f"envs: at most {MAX_SB3_ENVS} with the sb3 backend")
+        if self.backend == "jax" and len(self.templates) != 1:
+            raise ValueError("templates: the jax backend trains on one template (its world bank is one template's)")
+        if self.backend == "jax" and not self.rules.is_thesis:
+            raise ValueError("rules: the jax env runs the thesis's rules only (scoutsim.jax refuses the 2018 switches)")
+        return self
+
+    @property
+    def runner(self) -> str:
+        """The controller spec that runs this baseline's policies."""
+        return "sb3" if self.backend == "sb3" else f"jax{self.algo}"
+
+    def identity(self) -> str:
+        data = json.loads(super().identity())
+        if self.backend == "sb3":  # as it was before the jax backend
+            data.pop("backend")
+        return json.dumps(data, sort_keys=True)
 
     def replicate_policies(self) -> list[tuple[int, str, int]]:
         """(replicate, policy name, seed) of each replicate, named and seeded as a
@@ -325,6 +305,9 @@ class BaselineSpec(_Spec):
             (k, replicate_name(self.policy, k), replicate_seed(self.seed, k)) for k in range(1, self.replicates + 1)
         ]
 
+
+POLICY_SUFFIX = {"sb3": ".zip", "jaxppo": ".npz", "jaxdqn": ".npz"}
+"""The controllers that run a baseline's named policy, and its file's suffix."""
 
 AnySpec = TrainSpec | EvaluateSpec | TuneSpec | BaselineSpec
 Spec = Annotated[AnySpec, Field(discriminator="kind")]

@@ -96,16 +96,29 @@ def _overall(rows: Sequence[Row], label: str) -> dict[int, float]:
     return {k: sum(v) / len(v) for k, v in sorted(groups.items())}
 
 
-def replicates_section(workspace: Workspace, suffix: str) -> tuple[str, str]:
-    """The report section: replicate spread of SCOUt-2 and the thesis's SCOUt on
-    Experiment 1, and the per-replicate sensor check."""
+SCOUT2_TABLES: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("scout2-experiment-1-find-human", ("SCOUt-FH", "SCOUt2-FH")),
+    ("scout2-experiment-1-map-water", ("SCOUt-MW", "SCOUt2-MW")),
+)
+"""The scout2 study's spread tables: (experiment, its replicated controllers)."""
+RL_TABLES: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("rl-experiment-find-human", ("SCOUt-FH", "SCOUt2-FH", "PPO-thesis-reward", "PPO-step-cost")),
+)
+"""The rl study's."""
+
+
+def replicates_section(
+    workspace: Workspace, suffix: str, tables: tuple[tuple[str, tuple[str, ...]], ...] = SCOUT2_TABLES
+) -> tuple[str, str]:
+    """The report section: the replicate spread of each table's learners (SCOUt-2 and
+    the thesis's SCOUt on Experiment 1, by default), and the per-replicate sensor check."""
     html_parts = ["<h2 id='replicates'>Training replicates, one by one</h2>"]
     md = ["## Training replicates, one by one\n"]
-    for goal, short in (("find-human", "FH"), ("map-water", "MW")):
-        name = f"scout2-experiment-1-{goal}{suffix}"
+    for experiment, learners in tables:
+        name = f"{experiment}{suffix}"
         if name not in {e["name"] for e in workspace.experiments()}:
             continue
-        table = spread_rows(workspace, name, [f"SCOUt-{short}", f"SCOUt2-{short}"])
+        table = spread_rows(workspace, name, list(learners))
         head = "<tr><th>template</th><th>controller</th><th>replicate means (goal completion %)</th><th>sd</th><th>range</th></tr>"
         body = "".join(
             f"<tr><td>{r['template']}</td><td>{html.escape(r['controller'])}</td>"

@@ -134,14 +134,20 @@ def build_study_report(
     findings = decide_all(workspace, dict(suffixes), load_claims(study_files(study)[1]))
     atomic_write_text(out / "findings.json", json.dumps(findings_json(findings, how), indent=1) + "\n")
     how_text = ", ".join(f"{k}: {v}" for k, v in how.items())
-    heading = "Findings: which of the thesis's claims hold" if study == "thesis" else "Findings: SCOUt-2's targets"
+    heading = {
+        "thesis": "Findings: which of the thesis's claims hold",
+        "scout2": "Findings: SCOUt-2's targets",
+    }.get(study, "Findings: the compiled deep-RL baselines against the platform's controllers")
     preamble = [findings_section(findings, list(suffixes), how_text, heading)]
+    if study != "thesis":
+        from scoutsim.reports.replicates import RL_TABLES, SCOUT2_TABLES, replicates_section
+
+        tables = SCOUT2_TABLES if study == "scout2" else RL_TABLES
+        preamble += [replicates_section(workspace, suffix, tables) for suffix in suffixes.values()]
     if study == "scout2":
         from scoutsim.reports.features import features_section
-        from scoutsim.reports.replicates import replicates_section
 
-        preamble.append(features_section(findings))
-        preamble += [replicates_section(workspace, suffix) for suffix in suffixes.values()]
+        preamble.insert(1, features_section(findings))
     if ablation:
         preamble.append(ablation_section(ablation, out))
     return build_report(workspace, names, out, title, list(suffixes.values()), preamble)
