@@ -19,7 +19,7 @@ pytestmark = [pytest.mark.browser, pytest.mark.filterwarnings("ignore::Deprecati
 WIDTHS = [390, 400, 1400]
 PHONE = 640  # style.css: the phone layout from this width down
 # pages the server renders itself (scoutsim.server.apidocs, scoutsim.reports.page), not the
-# UI's: they have no form and no phone layout yet, so they are only photographed here
+# UI's: they have no form, so only their sideways overflow is checked
 SERVED = ("api-reference", "report")
 
 # what a page holds once drawn: a selector to wait for (and, for a grid, its view)
@@ -167,7 +167,7 @@ def test_every_page_fits_and_labels_its_inputs(filled, page, width):
         page.screenshot(path=str(folder / f"{name}-{width}.png"), full_page=True)
         found = page.evaluate(LAYOUT, width <= PHONE)
         if name in SERVED:
-            continue
+            found = {"overflow": found["overflow"]}
         wrong = {k: v for k, v in found.items() if v and (k != "overflow" or v > 0)}
         if wrong:
             problems[name] = wrong

@@ -69,11 +69,16 @@ def page(title: str, sections: Sequence[str], scripts: Sequence[str] = ()) -> st
     style += (
         "figure{margin:1em 0}figcaption{color:#555;font-size:0.85em}.caveat{background:#fbeed5;padding:4px 8px}"
         "nav.contents ol{columns:2;font-size:0.9em}"
+        # a phone: wide tables scroll inside themselves, the page does not scroll sideways
+        "table{display:block;max-width:100%;overflow-x:auto}.chart{max-width:100%}"
+        "@media (max-width:640px){body{margin:1em auto}nav.contents ol{columns:1}}"
     )
     named, contents = _contents(sections)
     loaded = "".join(f"<script src='{html.escape(name)}'></script>" for name in scripts)
     body = "\n".join(f"<section>{s}</section>" for s in named)
     return (
-        f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+        f"<!doctype html><html><head><meta charset='utf-8'>"
+        "<meta name='viewport' content='width=device-width, initial-scale=1'>"
+        f"<title>{html.escape(title)}</title>"
         f"<style>{style}</style>{loaded}</head><body><h1>{html.escape(title)}</h1>{contents}{body}</body></html>\n"
     )

@@ -126,10 +126,15 @@ def render(document: Mapping[str, Any]) -> str:
         "text-align:left;vertical-align:top}th{background:#f2f2f2}.method{font-family:monospace;padding:1px 6px;"
         "border-radius:3px;color:#fff}.get{background:#2b6cb0}.post{background:#2f855a}.delete{background:#c53030}"
         "section.operation,section.model{border-bottom:1px solid #eee;padding-bottom:.5em}"
+        # a phone: wide tables and long paths scroll or wrap inside themselves, not the page
+        "table{display:block;max-width:100%;overflow-x:auto}code,h3{overflow-wrap:anywhere}"
+        "@media (max-width:640px){body{margin:1em auto}}"
     )
     title = html.escape(f"{info.get('title', 'API')} {info.get('version', '')} — API reference")
     return (
-        f"<!doctype html><html><head><meta charset='utf-8'><title>{title}</title><style>{style}</style></head>"
+        "<!doctype html><html><head><meta charset='utf-8'>"
+        "<meta name='viewport' content='width=device-width, initial-scale=1'>"
+        f"<title>{title}</title><style>{style}</style></head>"
         f"<body><h1>{title}</h1><p>{html.escape(str(info.get('description', '')))}</p>"
         "<p>The machine-readable document is <a href='/openapi.json'>/openapi.json</a>.</p>"
         f"<nav><ol>{contents}<li><a href='#models'>models</a></li></ol></nav>{sections}"
