@@ -222,3 +222,24 @@ def test_scoutsim_imports_without_jax() -> None:
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert "pip install 'scoutsim[jax]'" in result.stdout
+
+
+WORLD_RULES = {"profile": "thesis", **{code: "on" for code in ("W1", "W2", "W3", "W4", "W5", "W6")}}
+"""The thesis's rules with every scout-2018 world switch on (the JAX env runs these)."""
+
+
+@pytest.mark.parametrize("template", ["EASY", "HARD"])
+def test_under_the_world_switches_the_jax_env_matches_the_gym_env(template: str) -> None:
+    record = numpy_operations(template, "find-human", 60, seed=21, rules=WORLD_RULES)
+    thesis_world = build_world(Resolver().template(template), 21 * 10_000)
+    assert not np.array_equal(record["worlds"][0].layers["Decibel"], thesis_world.layers["Decibel"])  # W3 made it
+    params = make_params(record["worlds"], record["agent"], "find-human", record["rewards"])
+    first, steps = jax_operations(params, record["starts"], record["action"])
+    assert_same_operations(record, first, steps, x64=False)
+    bank = make_params_for(template, "find-human", world_seeds=[21 * 10_000], rules=WORLD_RULES)
+    np.testing.assert_allclose(np.asarray(bank.bank.truth)[0], np.asarray(params.bank.truth)[0], rtol=1e-6)
+
+
+def test_a_switch_that_changes_a_step_is_refused_by_name() -> None:
+    with pytest.raises(ScoutError, match=r"switches A3 are not in it yet"):
+        make_params_for("EASY", "find-human", worlds=1, rules={"profile": "thesis", "A3": "on"})

@@ -33,12 +33,20 @@ def _float(values: object) -> jax.Array:
     return jnp.asarray(values, dtype=jax.dtypes.canonicalize_dtype(jnp.float64))
 
 
+WORLD_SWITCHES = frozenset({"W1", "W2", "W3", "W4", "W5", "W6"})
+"""The scout-2018 switches the JAX env runs: those that only change how the builder
+makes a world (the bank holds the builder's worlds, so their layers are the numpy
+kernel's). The others change a step, the state or a reward, and are refused."""
+
+
 def check_supported(agent: AgentSpec, goal: str, rules: Rules | None) -> None:
-    """Raise a clear error for what this first JAX env does not model."""
-    if rules is not None and rules.enabled:
+    """Raise a clear error for what this JAX env does not model."""
+    unsupported = sorted(set(rules.enabled) - WORLD_SWITCHES) if rules is not None else []
+    if unsupported:
         raise ScoutError(
-            "the JAX env implements the thesis rules only; the scout-2018 switches "
-            f"({', '.join(sorted(rules.enabled))}) are not in it yet — use the Gymnasium env (scoutsim.gym)"
+            "the JAX env implements the thesis rules and the world switches "
+            f"({', '.join(sorted(WORLD_SWITCHES))}) only; the scout-2018 switches "
+            f"{', '.join(unsupported)} are not in it yet — use the Gymnasium env (scoutsim.gym)"
         )
     if goal not in GOALS:
         raise ScoutError(f"the JAX env has the goals {', '.join(GOALS)}, not {goal!r}")
