@@ -284,7 +284,7 @@ class BaselineSpec(_Spec):
         if self.backend == "jax" and len(self.templates) != 1:
             raise ValueError("templates: the jax backend trains on one template (its world bank is one template's)")
         if self.backend == "jax" and not self.rules.is_thesis:
-            raise ValueError("rules: the jax env runs the thesis's rules only (scoutsim.jax refuses the 2018 switches)")
+            raise ValueError("rules: the compiled baselines train under the thesis's rules only")
         return self
 
     @property

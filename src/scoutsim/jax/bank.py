@@ -16,6 +16,7 @@ from scoutsim.agent.geometry import disc_radius_cells
 from scoutsim.errors import ScoutError
 from scoutsim.jax.types import Bank, Params
 from scoutsim.rules import Rules
+from scoutsim.rules.switches import WORLD_ONLY
 from scoutsim.sim.goals import FindHuman, MapWater
 from scoutsim.sim.moves import moves_from
 from scoutsim.sim.observation import SCALES, SLOT_ELEMENTS, SLOTS
@@ -33,10 +34,10 @@ def _float(values: object) -> jax.Array:
     return jnp.asarray(values, dtype=jax.dtypes.canonicalize_dtype(jnp.float64))
 
 
-WORLD_SWITCHES = frozenset({"W1", "W2", "W3", "W4", "W5", "W6"})
-"""The scout-2018 switches the JAX env runs: those that only change how the builder
-makes a world (the bank holds the builder's worlds, so their layers are the numpy
-kernel's). The others change a step, the state or a reward, and are refused."""
+WORLD_SWITCHES = WORLD_ONLY
+"""The scout-2018 switches the JAX env runs: the bank holds the builder's worlds, so
+their layers are the numpy kernel's. The others change a step, the state or a
+reward, and are refused."""
 
 
 def check_supported(agent: AgentSpec, goal: str, rules: Rules | None) -> None:

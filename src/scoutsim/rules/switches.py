@@ -106,3 +106,9 @@ _switch(
     "C6", "2018 best-score choice", "a repeated scan scores 0, a repeated move ×0.1; fallbacks drawn by A1", built=True
 )
 _switch("C7", "2018 goal weight", "long-term reward with goal weight 1.0, goal term zeroed on death", built=True)
+
+
+WORLD_ONLY = frozenset({"W1", "W2", "W3", "W4", "W5", "W6"})
+"""The switches that only change how the builder makes a world (W7, the start cells,
+changes the operation too): an env that takes the builder's worlds runs them as it
+runs the thesis's rules (the JAX env does)."""
