@@ -125,14 +125,14 @@ def test_the_cli_trains_with_jax_and_evaluate_runs_the_policy(tmp_path):
     assert evaluated.returncode == 0, evaluated.stderr
     rows = json.loads(evaluated.stdout)
     assert len(rows) == 2 and any("jaxppo" in json.dumps(row) for row in rows)
-    bad = scout("baseline", "train", "--backend", "jax", "--algo", "dqn", env=env)
+    bad = scout("baseline", "train", "--backend", "jax", "--algo", "a2c", env=env)
     assert bad.returncode == 2 and "trains ppo" in bad.stderr
 
 
 def test_a_file_that_is_not_a_jaxppo_policy_is_refused(tmp_path):
     other = tmp_path / "other.npz"
     np.savez(other, x=np.zeros(3))
-    with pytest.raises(ScoutError, match="not a jaxppo policy"):
+    with pytest.raises(ScoutError, match="not a jaxppo"):
         load_policy(other)
     with pytest.raises(ScoutError, match="does not exist"):
         make_controller(f"jaxppo:{tmp_path / 'missing.npz'}")

@@ -43,10 +43,12 @@ def test_lookups_accept_the_spellings_users_write():
 
 
 def test_builtin_controllers_are_listed_in_their_modules_order_whatever_was_imported_first():
-    names = ["random", "scout", "heuristic-fh", "heuristic-mw", "heuristic", "policy", "sb3", "jaxppo"]
+    names = ["random", "scout", "heuristic-fh", "heuristic-mw", "heuristic", "policy", "sb3", "jaxppo", "jaxdqn"]
     assert CONTROLLERS.names() == names
     served = {e.name: e.item.served for e in CONTROLLERS.entries()}
-    assert served["scout"] and not served["policy"] and not served["sb3"] and not served["jaxppo"]
+    assert (
+        served["scout"] and not served["policy"] and not served["sb3"] and not served["jaxppo"] and not served["jaxdqn"]
+    )
 
 
 def test_a_duplicate_name_is_refused():

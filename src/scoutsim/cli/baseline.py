@@ -1,8 +1,10 @@
-"""`scout baseline`: deep-RL baselines (Stable-Baselines3, the rl extra)."""
+"""`scout baseline`: deep-RL baselines (Stable-Baselines3, the rl extra; or compiled
+PPO and DQN on the JAX env, the jax extra)."""
 
 from __future__ import annotations
 
 import dataclasses
+import importlib
 from pathlib import Path
 from typing import Any
 
@@ -22,9 +24,9 @@ def register(app: typer.Typer) -> None:
 
 @group.command("train", cls=options.RegistryHelp)
 def baseline_train(
-    algo: str = options.field(BaselineSettings, "algo", "--algo", help="ppo or dqn (ppo only with --backend jax)."),
+    algo: str = options.field(BaselineSettings, "algo", "--algo", help="ppo or dqn."),
     backend: str = typer.Option(
-        "sb3", "--backend", help="sb3 (Stable-Baselines3 on ScoutEnv) or jax (compiled PPO on the JAX env)."
+        "sb3", "--backend", help="sb3 (Stable-Baselines3 on ScoutEnv) or jax (compiled PPO or DQN on the JAX env)."
     ),
     goal: str = options.default(defaults.GOAL, "--goal", "-g", help=f"{options.GOALS}."),
     template: str = options.default(defaults.TEMPLATE, "--template", "-t", help="Template of the training worlds."),
@@ -37,7 +39,7 @@ def baseline_train(
         BaselineSettings, "max_steps", "--max-steps", min=1, help="Episode step cap (truncation)."
     ),
     envs: int | None = typer.Option(
-        None, "--envs", min=1, help="Parallel envs for PPO (default 4 with sb3, 128 with jax)."
+        None, "--envs", min=1, help="Parallel envs (sb3: PPO's, default 4; jax: default 128)."
     ),
     step_offset: float = options.field(
         BaselineSettings,
@@ -52,8 +54,8 @@ def baseline_train(
         None, "--output", "-o", help="Where to save the policy (default policy.zip, or policy.npz with jax)."
     ),
 ) -> None:
-    """Train a PPO or DQN policy on ScoutEnv (sb3), or a compiled PPO on the JAX env (jax);
-    evaluate it with --controllers sb3:PATH or jaxppo:PATH."""
+    """Train a PPO or DQN policy on ScoutEnv (sb3), or a compiled PPO or DQN on the JAX env
+    (jax); evaluate it with --controllers sb3:PATH, jaxppo:PATH or jaxdqn:PATH."""
     from scoutsim.agent.sensors import resolve_sensors
     from scoutsim.baselines import train_baseline
     from scoutsim.progress import ProgressReporter
@@ -65,11 +67,12 @@ def baseline_train(
     if backend not in ("sb3", "jax"):
         raise ScoutError(f"unknown backend {backend!r}; use sb3 or jax")
     if backend == "jax":
-        if algo.lower() != "ppo":
-            raise ScoutError(f"the jax backend trains ppo, not {algo!r}")
+        if algo.lower() not in ("ppo", "dqn"):
+            raise ScoutError(f"the jax backend trains ppo or dqn, not {algo!r}")
         common_settings = {"template": template, "goal": goal, "sensors": sensors, "timesteps": timesteps}
         common_settings.update(seed=seed, max_steps=max_steps, step_reward_offset=step_offset)
-        _train_jax(envs, output or Path("policy.npz"), long_term_weight=long_term_weight, **common_settings)
+        train = _train_jax if algo.lower() == "ppo" else _train_jax_dqn
+        train(envs, output or Path("policy.npz"), long_term_weight=long_term_weight, **common_settings)
         return
     output = output or Path("policy.zip")
     settings = BaselineSettings(
@@ -97,12 +100,16 @@ def baseline_train(
     typer.echo(f"policy {saved}; evaluate it with: scout evaluate --controllers random,heuristic,sb3:{saved}")
 
 
-def _train_jax(envs: int | None, output: Path, **values: Any) -> None:
-    """`--backend jax`: scoutsim.jax.ppo, with a progress line (steps/s) on stderr every tenth."""
+def _import_jax(name: str) -> Any:
     try:
-        from scoutsim.jax import ppo
+        return importlib.import_module(f"scoutsim.jax.{name}")
     except ImportError:
         raise ScoutError("the jax backend needs JAX and optax: pip install 'scoutsim[jax]'") from None
+
+
+def _train_jax(envs: int | None, output: Path, **values: Any) -> None:
+    """`--algo ppo --backend jax`: scoutsim.jax.ppo, with a progress line (steps/s) on stderr every tenth."""
+    ppo = _import_jax("ppo")
     settings = ppo.PPOSettings(**values)
     if envs:
         settings = dataclasses.replace(settings, envs=envs)
@@ -125,3 +132,30 @@ def _train_jax(envs: int | None, output: Path, **values: Any) -> None:
         f"({summary['compile_seconds']:.1f} s compiling; {summary['steps_per_s']:,} steps/s after)"
     )
     typer.echo(f"policy {saved}; evaluate it with: scout evaluate --controllers random,heuristic,jaxppo:{saved}")
+
+
+def _train_jax_dqn(envs: int | None, output: Path, **values: Any) -> None:
+    """`--algo dqn --backend jax`: scoutsim.jax.dqn, with a progress line on stderr every tenth."""
+    dqn = _import_jax("dqn")
+    settings = dqn.DQNSettings(**values, **({"envs": envs} if envs else {}))
+    every = max(1, settings.chunks // 10)
+    present.err.print(
+        f"dqn (jax) on {settings.template} {settings.goal}: {settings.chunks * settings.batch:,} steps, "
+        f"{settings.envs} envs x {settings.chunk} per chunk; the first chunk compiles"
+    )
+
+    def progress(done: int, total: int, stats: dict[str, float]) -> None:
+        if (done // settings.batch) % every == 0 or done >= total:
+            ret = f", mean episode return {stats['return']:.2f}" if stats["episodes"] else ""
+            present.err.print(
+                f"{done:,}/{total:,} steps, {stats['steps_per_s']:,.0f} steps/s, epsilon {stats['epsilon']:.2f}{ret}"
+            )
+
+    with common.interruptible():
+        network, summary = dqn.train(settings, on_progress=progress)
+        saved = dqn.save(output, network, settings, summary)
+    present.err.print(
+        f"trained {summary['steps']:,} steps in {summary['seconds']:.1f} s "
+        f"({summary['compile_seconds']:.1f} s compiling; {summary['steps_per_s']:,} steps/s after)"
+    )
+    typer.echo(f"policy {saved}; evaluate it with: scout evaluate --controllers random,heuristic,jaxdqn:{saved}")

@@ -1,7 +1,7 @@
 """Controllers: the protocol of appendix B-8, a registry, and the built-in controllers.
 
 The registry loads the built-in controllers (random, the heuristics, scout, policy,
-sb3, jaxppo) the first time it is read; importing this package registers nothing by itself.
+sb3, jaxppo, jaxdqn) the first time it is read; importing this package registers nothing by itself.
 """
 
 from scoutsim.controllers.base import (

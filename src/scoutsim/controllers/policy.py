@@ -7,8 +7,9 @@
   action in action order (and counted in `invalid_choices`).
 - Specs: `policy:MODULE:NAME` (a callable with that signature) and `sb3:PATH` (a
   Stable-Baselines3 PPO or DQN policy saved by `scout baseline train`; needs the
-  `rl` extra) and `jaxppo:PATH` (a compiled PPO policy saved by `scout baseline
-  train --backend jax`, `scoutsim.controllers.npz_policy`; numpy only).
+  `rl` extra), `jaxppo:PATH` and `jaxdqn:PATH` (a compiled PPO or DQN policy saved
+  by `scout baseline train --backend jax`, `scoutsim.controllers.npz_policy`; numpy
+  only; both the argmax of the masked network outputs).
 - `ControllerAgent(controller)`: any controller acting in a `ScoutEnv`.
 """
 
@@ -149,9 +150,9 @@ _JAXPPO: dict[str, tuple[int, Policy]] = {}
 
 def load_jaxppo_policy(path: str | Path) -> Policy:
     """A saved compiled-PPO policy (`.npz`) as a deterministic numpy policy (cached)."""
-    from scoutsim.controllers.npz_policy import load_policy
+    from scoutsim.controllers.npz_policy import FORMAT, load_policy
 
-    return _cached(_JAXPPO, Path(path), load_policy)
+    return _cached(_JAXPPO, Path(path), lambda p: load_policy(p, FORMAT))
 
 
 @register_controller(
@@ -164,3 +165,25 @@ def _make_jaxppo(argument: str | None, context: ControllerContext) -> Observatio
     if not argument:
         raise ScoutError("the jaxppo controller needs a policy file: jaxppo:PATH")
     return ObservationPolicyController(load_jaxppo_policy(argument), f"jaxppo:{argument}")
+
+
+_JAXDQN: dict[str, tuple[int, Policy]] = {}
+
+
+def load_jaxdqn_policy(path: str | Path) -> Policy:
+    """A saved compiled-DQN Q-network (`.npz`) as the greedy numpy policy (cached)."""
+    from scoutsim.controllers.npz_policy import DQN_FORMAT, load_policy
+
+    return _cached(_JAXDQN, Path(path), lambda p: load_policy(p, DQN_FORMAT))
+
+
+@register_controller(
+    "jaxdqn",
+    "a compiled DQN policy: jaxdqn:PATH (scout baseline train --algo dqn --backend jax; numpy only)",
+    served=False,
+    argument="PATH",
+)
+def _make_jaxdqn(argument: str | None, context: ControllerContext) -> ObservationPolicyController:
+    if not argument:
+        raise ScoutError("the jaxdqn controller needs a policy file: jaxdqn:PATH")
+    return ObservationPolicyController(load_jaxdqn_policy(argument), f"jaxdqn:{argument}")

@@ -1,12 +1,13 @@
-"""The compiled PPO baseline's networks: small tanh MLPs kept as plain pytrees of
-arrays (a list of `(weight, bias)` per network), written with `jax.nn` alone so the
-RL stack is jax + optax (no flax; see docs/gym.md, "Compiled PPO"). The forward pass
-is the one `scoutsim.controllers.npz_policy` runs in numpy."""
+"""The compiled baselines' networks: small MLPs (tanh for PPO's actor and critic, ReLU
+for DQN's Q-network) kept as plain pytrees of arrays (a list of `(weight, bias)` per
+network), written with `jax.nn` alone so the RL stack is jax + optax (no flax; see
+docs/gym.md, "Compiled PPO"). The forward pass is the one
+`scoutsim.controllers.npz_policy` runs in numpy."""
 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import jax
@@ -41,20 +42,29 @@ def init_policy(key: Array, inputs: int, hidden: Sequence[int], actions: int) ->
     }
 
 
-def forward(layers: Layers, x: Array) -> Array:
+ACTIVATIONS: dict[str, Callable[[Array], Array]] = {"tanh": jnp.tanh, "relu": jax.nn.relu}
+"""Between layers (none after the last); the names are the saved files' `activation`."""
+
+
+def forward(layers: Layers, x: Array, activation: str = "tanh") -> Array:
+    act = ACTIVATIONS[activation]
     for i, (weight, bias) in enumerate(layers):
         x = x @ weight + bias
         if i < len(layers) - 1:
-            x = jnp.tanh(x)
+            x = act(x)
     return x
 
 
-def masked_logits(policy: Policy, observation: Array, mask: Array) -> Array:
-    """The actor's logits with invalid actions at `MASKED` (an all-False mask, an
-    ended operation's, masks nothing)."""
-    logits = forward(policy["actor"], observation)
+def masked(scores: Array, mask: Array) -> Array:
+    """`scores` with invalid actions at `MASKED` (an all-False mask, an ended
+    operation's, masks nothing)."""
     mask = mask | ~mask.any(axis=-1, keepdims=True)
-    return jnp.where(mask, logits, MASKED)
+    return jnp.where(mask, scores, MASKED)
+
+
+def masked_logits(policy: Policy, observation: Array, mask: Array) -> Array:
+    """The actor's logits with invalid actions at `MASKED`."""
+    return masked(forward(policy["actor"], observation), mask)
 
 
 def value(policy: Policy, observation: Array) -> Array:
@@ -66,5 +76,7 @@ def to_numpy(policy: Policy) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
     return {name: [(np.asarray(w), np.asarray(b)) for w, b in layers] for name, layers in policy.items()}
 
 
-def architecture(inputs: int, hidden: Sequence[int], actions: int) -> dict[str, Any]:
-    return {"inputs": inputs, "hidden": list(hidden), "actions": actions, "activation": "tanh", "critic": "separate"}
+def architecture(inputs: int, hidden: Sequence[int], actions: int, **extra: Any) -> dict[str, Any]:
+    """The saved file's `architecture` (PPO's: tanh, a separate critic; `extra` overrides)."""
+    base = {"inputs": inputs, "hidden": list(hidden), "actions": actions, "activation": "tanh", "critic": "separate"}
+    return {**base, **extra}

@@ -3,34 +3,51 @@
 with a value loss and an entropy bonus — is one jitted call (docs/gym.md, "Compiled
 PPO"). Invalid actions are masked out of the logits with the env's action mask, so
 the policy never picks one. jax + optax only; the networks are `scoutsim.jax.network`'s
-pytrees, and the policy is saved for `scoutsim.controllers.npz_policy` (numpy).
+pytrees, the host loop and the bank are `scoutsim.jax.training`'s, and the policy is
+saved for `scoutsim.controllers.npz_policy` (numpy).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import time
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 import optax
 
 from scoutsim.compose import defaults
 from scoutsim.controllers.npz_policy import save_policy
-from scoutsim.jax.env import auto_reset, reset, reset_at, step
-from scoutsim.jax.make import make_params_for
+from scoutsim.jax.env import auto_reset, step
 from scoutsim.jax.network import Policy, architecture, init_policy, masked_logits, to_numpy, value
+from scoutsim.jax.training import (
+    ACTIONS,
+    OBSERVATION,
+    TRAIN_WORLD_SEED,
+    Progress,
+    env_params_for,
+    fixed_operations,
+    greedy_returns_of,
+    resets,
+    run_chunks,
+)
 from scoutsim.jax.types import Array, Params, State, TimeStep
 
-OBSERVATION, ACTIONS = 102, 8
-TRAIN_WORLD_SEED = 1_000_000
-"""The bank's world seeds start at `TRAIN_WORLD_SEED + seed * worlds` (away from the
-hashed seeds of `scout evaluate`'s worlds)."""
+__all__ = [
+    "ACTIONS",
+    "OBSERVATION",
+    "TRAIN_WORLD_SEED",
+    "PPOSettings",
+    "Progress",
+    "env_params_for",
+    "fixed_operations",
+    "greedy_returns",
+    "save",
+    "train",
+    "train_to_file",
+]
 
 
 @dataclass(frozen=True)
@@ -102,23 +119,6 @@ class Batch(NamedTuple):
     target: Array
 
 
-_resets = jax.jit(jax.vmap(reset, in_axes=(0, None)))
-"""A batch of resets, one per key (jitted: eager `vmap` dispatches op by op)."""
-
-
-def env_params_for(settings: PPOSettings) -> Params:
-    return make_params_for(
-        settings.template,
-        settings.goal,
-        worlds=settings.worlds,
-        seed=TRAIN_WORLD_SEED + settings.seed * settings.worlds,
-        sensors=settings.sensors,
-        max_steps=settings.max_steps,
-        step_reward_offset=settings.step_reward_offset,
-        long_term_weight=settings.long_term_weight,
-    )
-
-
 def optimizer_for(settings: PPOSettings) -> optax.GradientTransformation:
     steps = settings.iterations * settings.epochs * settings.minibatches
     rate = optax.linear_schedule(settings.learning_rate, 0.0, steps) if settings.anneal_lr else settings.learning_rate
@@ -128,7 +128,7 @@ def optimizer_for(settings: PPOSettings) -> optax.GradientTransformation:
 def init_state(settings: PPOSettings, params: Params, optimizer: optax.GradientTransformation) -> TrainState:
     key, policy_key, reset_key = jax.random.split(jax.random.key(settings.seed), 3)
     policy = init_policy(policy_key, OBSERVATION, settings.hidden, ACTIONS)
-    state, timestep = _resets(jax.random.split(reset_key, settings.envs), params)
+    state, timestep = resets(jax.random.split(reset_key, settings.envs), params)
     runner = Runner(state, timestep, jnp.zeros(settings.envs, dtype=timestep.reward.dtype))
     return TrainState(policy, optimizer.init(policy), runner, key)
 
@@ -223,10 +223,6 @@ def iteration(settings: PPOSettings, optimizer: optax.GradientTransformation, pa
     return TrainState(policy, opt_state, runner, key), {**stats, **info}
 
 
-Progress = Callable[[int, int, dict[str, float]], None]
-"""`on_progress(steps done, steps in all, last iteration's stats and steps/s)`."""
-
-
 def train(
     settings: PPOSettings, params: Params | None = None, on_progress: Progress | None = None
 ) -> tuple[Policy, dict[str, Any]]:
@@ -236,31 +232,9 @@ def train(
     optimizer = optimizer_for(settings)
     run = jax.jit(lambda p, t: iteration(settings, optimizer, p, t))
     train_state = init_state(settings, params, optimizer)
-    started = time.perf_counter()
-    compiled_at, returns = started, []
-    total = settings.iterations * settings.batch
-    for i in range(settings.iterations):
-        train_state, stats = run(params, train_state)
-        host = {name: float(x) for name, x in stats.items()}
-        now = time.perf_counter()
-        if i == 0:
-            compiled_at = now
-        done = (i + 1) * settings.batch
-        host["steps_per_s"] = i * settings.batch / (now - compiled_at) if i else done / (now - started)
-        if host["episodes"]:
-            returns.append(host["return"])
-        if on_progress is not None:
-            on_progress(done, total, host)
-    elapsed = time.perf_counter() - started
-    measured = max(settings.iterations - 1, 1) * settings.batch
-    tail = returns[-max(1, len(returns) // 10) :]
-    summary = {
-        "steps": total,
-        "seconds": round(elapsed, 2),
-        "compile_seconds": round(compiled_at - started, 2),
-        "steps_per_s": round(measured / max(time.perf_counter() - compiled_at, 1e-9)),
-        "final_mean_return": float(np.mean(tail)) if tail else None,
-    }
+    train_state, summary = run_chunks(
+        lambda t: run(params, t), train_state, settings.iterations, settings.batch, on_progress
+    )
     return train_state.policy, summary
 
 
@@ -280,26 +254,7 @@ def save(path: str | Path, policy: Policy, settings: PPOSettings, summary: dict[
 def greedy_returns(policy: Policy, params: Params, worlds: Array, positions: Array, max_steps: int) -> Array:
     """Each operation's return under the deterministic policy (argmax of the masked
     logits) from the given bank worlds and start cells, over at most `max_steps` steps."""
-
-    def operation(world: Array, position: Array) -> Array:
-        state, timestep = reset_at(params, world, position)
-
-        def one(carry: tuple[State, TimeStep], _: None):
-            state, timestep = carry
-            action = jnp.argmax(masked_logits(policy, timestep.observation, timestep.action_mask))
-            state, timestep = step(state, action, params)
-            return (state, timestep), timestep.reward
-
-        _, rewards = jax.lax.scan(one, (state, timestep), None, length=max_steps)
-        return rewards.sum()
-
-    return jax.jit(jax.vmap(operation))(jnp.asarray(worlds), jnp.asarray(positions))
-
-
-def fixed_operations(params: Params, count: int, seed: int) -> tuple[Array, Array]:
-    """(worlds, start cells) of `count` operations drawn by the env's reset from `seed`."""
-    states, _ = _resets(jax.random.split(jax.random.key(seed), count), params)
-    return states.world, states.position
+    return greedy_returns_of(masked_logits, policy, params, worlds, positions, max_steps=max_steps)
 
 
 def train_to_file(settings: PPOSettings, output: str | Path, on_progress: Progress | None = None) -> Path:
