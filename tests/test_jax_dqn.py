@@ -75,9 +75,10 @@ def test_neither_greedy_nor_exploratory_actions_are_ever_masked(tmp_path):
     network = _scan_loving()
     observations, masks = _observations(count=128)
     masks = masks.at[:, 4:].set(False).at[:, 0].set(True)  # the preferred scans are masked
+    chooser = jax.jit(jax.vmap(lambda k, e: choose(network, observations, masks, e, k), in_axes=(0, None)))
     for eps in (0.0, 0.5, 1.0):
         keys = jax.random.split(jax.random.key(int(eps * 10)), 64)
-        chosen = np.asarray(jax.jit(jax.vmap(lambda k, e=eps: choose(network, observations, masks, e, k)))(keys))
+        chosen = np.asarray(chooser(keys, jnp.float32(eps)))  # one compile for the three epsilons
         assert np.asarray(masks)[np.arange(chosen.shape[1])[None, :], chosen].all(), eps
     explored = np.asarray(choose(network, observations, masks, jnp.float32(1.0), jax.random.key(1)))
     assert len(set(explored.tolist())) > 1  # exploration does pick among the valid moves
