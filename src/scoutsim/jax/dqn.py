@@ -10,6 +10,8 @@ Q-network is a `scoutsim.jax.network` pytree, saved for `scoutsim.controllers.np
 from __future__ import annotations
 
 import dataclasses
+import functools
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -301,14 +303,22 @@ def chunk(settings: DQNSettings, optimizer: optax.GradientTransformation, params
     }
 
 
+@functools.lru_cache(maxsize=4)
+def _compiled(settings: DQNSettings) -> tuple[optax.GradientTransformation, Callable[[Params, Learner], Any]]:
+    """The optimizer and the jitted chunk of `settings`, kept so that another training
+    with the same settings but another seed (a replicate) reuses the compiled code:
+    call it with the seed at 0 (only the start state reads the seed)."""
+    optimizer = optimizer_for(settings)
+    return optimizer, jax.jit(lambda p, lr: chunk(settings, optimizer, p, lr))
+
+
 def train(
     settings: DQNSettings, params: Params | None = None, on_progress: Progress | None = None
 ) -> tuple[Layers, dict[str, Any]]:
     """Train a Q-network; returns it and a summary (steps, seconds, compile seconds,
     steps/s after the first chunk's compile, the last chunks' mean episode return)."""
     params = params if params is not None else env_params_for(settings)
-    optimizer = optimizer_for(settings)
-    run = jax.jit(lambda p, lr: chunk(settings, optimizer, p, lr))
+    optimizer, run = _compiled(dataclasses.replace(settings, seed=0))
     learner = init_learner(settings, params, optimizer)
     learner, summary = run_chunks(lambda lr: run(params, lr), learner, settings.chunks, settings.batch, on_progress)
     summary["updates"] = int(learner.updates)

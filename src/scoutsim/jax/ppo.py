@@ -10,6 +10,8 @@ saved for `scoutsim.controllers.npz_policy` (numpy).
 from __future__ import annotations
 
 import dataclasses
+import functools
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -223,14 +225,22 @@ def iteration(settings: PPOSettings, optimizer: optax.GradientTransformation, pa
     return TrainState(policy, opt_state, runner, key), {**stats, **info}
 
 
+@functools.lru_cache(maxsize=4)
+def _compiled(settings: PPOSettings) -> tuple[optax.GradientTransformation, Callable[[Params, TrainState], Any]]:
+    """The optimizer and the jitted iteration of `settings`, kept so that another training
+    with the same settings but another seed (a replicate) reuses the compiled code:
+    call it with the seed at 0 (only the start state reads the seed)."""
+    optimizer = optimizer_for(settings)
+    return optimizer, jax.jit(lambda p, t: iteration(settings, optimizer, p, t))
+
+
 def train(
     settings: PPOSettings, params: Params | None = None, on_progress: Progress | None = None
 ) -> tuple[Policy, dict[str, Any]]:
     """Train a policy; returns it and a summary (steps, seconds, steps/s after the first
     iteration's compile, the last iterations' mean episode return)."""
     params = params if params is not None else env_params_for(settings)
-    optimizer = optimizer_for(settings)
-    run = jax.jit(lambda p, t: iteration(settings, optimizer, p, t))
+    optimizer, run = _compiled(dataclasses.replace(settings, seed=0))
     train_state = init_state(settings, params, optimizer)
     train_state, summary = run_chunks(
         lambda t: run(params, t), train_state, settings.iterations, settings.batch, on_progress
