@@ -42,9 +42,14 @@ from scout_client.models import (
     ExperimentItem,
     Health,
     Knowledge,
+    LogEvent,
+    OperationEnd,
     OperationLog,
     OperationRun,
+    OperationSummary,
     RunOperationRequest,
+    RunOperationRequestController,
+    RunOperationRequestGoal,
     Saved,
     SavedKind,
     SaveTemplateRequest,
@@ -140,7 +145,12 @@ def session(url: str) -> dict[str, Any]:
         run_operation_route.sync_detailed(
             client=client,
             body=RunOperationRequest(
-                world=WORLD, seed=5, goal="find-human", controller="heuristic", max_actions=60, save=OPERATION
+                world=WORLD,
+                seed=5,
+                goal=RunOperationRequestGoal.FIND_HUMAN,  # enums: the registered goals, the served controllers
+                controller=RunOperationRequestController.HEURISTIC,
+                max_actions=60,
+                save=OPERATION,
             ),
         ),
         HTTPStatus.OK,
@@ -150,9 +160,12 @@ def session(url: str) -> dict[str, Any]:
     assert isinstance(run.log, OperationLog) and isinstance(run.knowledge, Knowledge)
     assert run.log.format_ == "scoutsim.operation" and isinstance(run.log.world, World)
     assert run.log.world.layers.to_dict() == layers
-    events = run.log["events"]
-    summary = run.summary.to_dict()
-    assert summary["actions"] == len(events) == run.knowledge.events > 0, (summary, len(events))
+    events = run.log.events
+    assert isinstance(run.summary, OperationSummary) and isinstance(run.log.summary, OperationSummary)
+    assert isinstance(run.summary.goal_completion, float) and isinstance(run.summary.end_reason, str)
+    assert all(isinstance(event, LogEvent) and isinstance(event.success, bool) for event in events)
+    assert isinstance(run.log.end, OperationEnd) and run.log.end.actions == run.summary.actions
+    assert run.summary.actions == len(events) == run.knowledge.events > 0, (run.summary, len(events))
     assert run.log["controller"] == "heuristic" and run.log["goal"] == "find-human", run.log["controller"]
     log = expect("get operation", get_operation.sync_detailed(OPERATION, client=client), HTTPStatus.OK, OperationLog)
     assert log.to_dict() == run.log.to_dict()

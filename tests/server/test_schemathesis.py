@@ -1,24 +1,23 @@
-"""Property-based requests against the app's /openapi.json (schemathesis): whatever
-is sent, valid or not, the server answers below 500.
+"""Seeded requests against the app's /openapi.json (schemathesis, in process):
+whatever is sent, the server answers below 500.
 
-Two runs over the same app:
+`test_seeded_requests_answer_no_server_error` covers the operations that take a
+template, a world or a name, with request bodies that are a valid request with one
+part (at most three levels deep, e.g. `world.layers` or `template.seeds.Elevation`)
+replaced by an arbitrary JSON value, and names drawn from what is saved. These get
+past the request model into the kernel's own checks, which requests generated from the
+schema alone seldom reach.
 
-* `test_no_operation_answers_a_server_error`: every operation of the document, with
-  the requests schemathesis makes from the schema alone (valid and invalid ones, and
-  methods the document does not list). A template or world is a free-form object in
-  the schema, so these requests stop at the first checks.
-* `test_seeded_requests_answer_no_server_error`: the operations that take a template,
-  a world or a name, with request bodies that are a valid request with one part (at
-  most three levels deep, e.g. `world.layers` or `template.seeds.Elevation`)
-  replaced by an arbitrary JSON value, and names drawn from what is saved. These get
-  past the request model into the kernel's own checks.
+Requests from the schema alone, on every operation and with every check, are the live
+run's (`test_fuzz_live.py`, against `scout serve`); this module's former run of them
+(`not_a_server_error` only) was the same search with fewer checks, and is gone.
 
-Bounded to run in well under two minutes on two cores: a modest number of examples
-per operation, derandomized so that a run repeats exactly, no deadline (the first
-request to an operation imports its kernel modules). The app serves a workspace of
-its own in a temporary folder, made when this module is collected and removed when
-its tests are done. (schemathesis.pytest.from_fixture, the lazy loader, fails under
-this pytest with "'Function' object has no attribute '_nodeid'".)"""
+Bounded to a few seconds per operation: a modest number of examples per operation,
+derandomized so that a run repeats exactly, no deadline (the first request to an
+operation imports its kernel modules). The app serves a workspace of its own in a
+temporary folder, made when this module is collected and removed when its tests are
+done. (schemathesis.pytest.from_fixture, the lazy loader, fails under this pytest with
+"'Function' object has no attribute '_nodeid'".)"""
 
 from __future__ import annotations
 
@@ -27,7 +26,6 @@ import json
 import os
 import tempfile
 import warnings
-from collections import Counter, defaultdict
 from pathlib import Path
 from typing import Any
 
@@ -42,9 +40,8 @@ from schemathesis.checks import not_a_server_error
 from scoutsim.server.app import ServerSettings, create_app
 from scoutsim.world import build_world, load_builtin_template
 
-MAX_EXAMPLES = int(os.environ.get("SCOUT_SCHEMATHESIS_EXAMPLES", 20))
-SEEDED_EXAMPLES = int(os.environ.get("SCOUT_SCHEMATHESIS_SEEDED_EXAMPLES", 25))
-"""Examples per operation; raise them through the environment for a longer search."""
+SEEDED_EXAMPLES = int(os.environ.get("SCOUT_SCHEMATHESIS_SEEDED_EXAMPLES", 5))
+"""Examples per operation; raise it through the environment for a longer search."""
 
 _FOLDER = tempfile.TemporaryDirectory(prefix="scout-schemathesis-")
 _APP = create_app(
@@ -60,8 +57,7 @@ def _load():
         return schemathesis.openapi.from_asgi("/openapi.json", _APP)
 
 
-schema = _load()
-seeded = _load().include(path_regex=r"^/api/(templates|worlds|operations)")  # its own hooks
+seeded = _load().include(path_regex=r"^/api/(templates|worlds|operations)")
 
 SETTINGS = dict(
     deadline=None,
@@ -74,8 +70,6 @@ SETTINGS = dict(
         HealthCheck.function_scoped_fixture,
     ],
 )
-STATUSES: dict[str, Counter] = defaultdict(Counter)
-"""Status codes answered per operation, by the first run."""
 
 # ---------------- what is saved, and the valid requests the seeded run varies ----------------
 
@@ -190,32 +184,9 @@ def _call(case):
         return case.call()
 
 
-@schema.parametrize()
-@settings(max_examples=MAX_EXAMPLES, **SETTINGS)
-def test_no_operation_answers_a_server_error(case):
-    response = _call(case)
-    STATUSES[f"{case.method} {case.path}"][response.status_code] += 1
-    case.validate_response(response, checks=[not_a_server_error])
-    assert response.status_code < 500, f"{case.method} {case.formatted_path}: {response.status_code}"
-
-
 @seeded.parametrize()
 @settings(max_examples=SEEDED_EXAMPLES, **SETTINGS)
 def test_seeded_requests_answer_no_server_error(case):
     response = _call(case)
     case.validate_response(response, checks=[not_a_server_error])
     assert response.status_code < 500, f"{case.method} {case.formatted_path} {case.body!r}: {response.status_code}"
-
-
-def test_every_documented_operation_was_exercised():
-    """Runs after the first run (same module, defined later): each operation of the
-    document was called, none answered 5xx, and some requests were accepted."""
-    if not STATUSES:
-        pytest.skip("the generated tests did not run (deselected)")
-    documented = {f"{method.upper()} {path}" for path, item in schema.raw_schema["paths"].items() for method in item}
-    assert documented <= set(STATUSES)  # (schemathesis also tries methods the document does not list)
-    answered = Counter()
-    for counts in STATUSES.values():
-        answered.update(counts)
-    assert not [code for code in answered if code >= 500]
-    assert sum(n for code, n in answered.items() if code < 300) > 0

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 from fastapi.openapi.utils import get_openapi
 
 from scoutsim.compose.config import MAX_SEED
+from scoutsim.server.rules_schema import state_rules
 from scoutsim.server.schemas import TEMPLATE_MARK, TEMPLATE_REF, ErrorBody
 
 if TYPE_CHECKING:
@@ -161,6 +162,7 @@ def document(app: FastAPI, settings: ServerSettings) -> dict[str, Any]:
         _errors_as_json(doc)
         doc["components"]["schemas"].update(template_schemas())
         _element_names(doc["components"]["schemas"])
+        state_rules(doc["components"]["schemas"], settings)
         _add_links(doc)
         if settings.token is not None:
             _add_token(doc)

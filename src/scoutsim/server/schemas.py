@@ -120,10 +120,51 @@ class Entry(BaseModel):
     summary: dict[str, Any]
 
 
+class OperationSummary(BaseModel):
+    """The thesis's four measures of an operation, and how it ended."""
+
+    goal_completion: float = Field(description="Goal completion (%)")
+    actions: int
+    remaining_health: float
+    remaining_energy: float
+    end_reason: str
+    long_term_reward: float
+
+
+class LogEvent(_Open):
+    """One action of an operation (thesis 3.4), with the agent's state after it."""
+
+    index: int
+    action: str
+    success: bool
+    healthChange: float
+    energyChange: float
+    shortTermReward: float
+    longTermReward: float | None
+    row: int
+    col: int
+    state: dict[str, Any] = Field(description="The agent's state (sensor readings, health, energy)")
+
+
+class OperationEnd(BaseModel):
+    """How an operation ended, and the long-term rewards of its actions."""
+
+    reason: str
+    actions: int
+    goalCompletion: float
+    remainingHealth: float
+    remainingEnergy: float
+    longTermReward: float
+    actionLongTermRewards: list[float]
+
+
 class OperationLog(_Open):
     """An operation log (format scoutsim.operation, docs/operations.md), with its world."""
 
     format: Literal["scoutsim.operation"]
+    summary: OperationSummary
+    events: list[LogEvent]
+    end: OperationEnd
     world: World
 
 
@@ -137,7 +178,7 @@ class Knowledge(_Open):
 
 class OperationRun(BaseModel):
     name: str | None
-    summary: dict[str, Any]
+    summary: OperationSummary
     log: OperationLog
     knowledge: Knowledge
 

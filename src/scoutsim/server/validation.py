@@ -100,3 +100,10 @@ def built_world(template: TemplateBase, seed: int, rules: object = None) -> Worl
         return build_world(template, seed, rule_set)
     except TemplateError as exc:
         raise ApiError.of(exc, "cannot build the world: ") from None
+    except (OverflowError, ValueError, MemoryError) as exc:
+        # a scale so small that a feature's feet are more cells than numpy holds (a kernel
+        # limit the template format does not state): refused, not a server error
+        message = f"the template's features are too many cells at its scale ({type(exc).__name__}: {exc})"
+        raise ApiError(
+            422, f"cannot build the world: {message}", [{"field": "template.scale", "message": message}]
+        ) from None
