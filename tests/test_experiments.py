@@ -362,3 +362,20 @@ def _ppo_evaluation():
 def test_an_evaluation_without_policies_keeps_its_identity():
     spec = resolve_spec("experiment-1-find-human")
     assert "policy" not in spec.identity()
+
+
+def test_error_bars_never_go_below_zero_when_a_mean_sits_outside_its_interval():
+    from scoutsim.reports.plots import error_bars, grouped_bars
+
+    constant = 508.0 + 1e-13  # every operation alike: the interval's ends a rounding error away
+    cells = [
+        {"actions": 508.0, "actions_ci95": (constant, constant)},
+        {"actions": 10.0, "actions_ci95": (8.0, 13.0)},
+        None,
+    ]
+    below, above = error_bars(cells, "actions")
+    assert below == [0.0, 2.0, 0.0] and above[0] == pytest.approx(1e-13) and above[1:] == [3.0, 0.0]
+    row = {"controller": "PPO", "template": "EASY"}
+    for measure in ("goal_completion", "actions", "remaining_health", "remaining_energy"):
+        row.update({measure: 508.0, f"{measure}_ci95": (constant, constant)})
+    assert grouped_bars([row], "constant").startswith(b"\x89PNG")  # matplotlib refused a negative yerr

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from scoutsim.experiments.batch import MEASURES
-from scoutsim.reports.plots import LABELS, TEMPLATE_ORDER, curve_band
+from scoutsim.reports.plots import LABELS, TEMPLATE_ORDER, curve_band, error_bars
 
 PLOTLY_FILE = "plotly.min.js"
 
@@ -41,8 +41,7 @@ def bars_chart(table: Sequence[Mapping[str, Any]], title: str) -> str:
                 next((r for r in table if r["controller"] == controller and r["template"] == g), None) for g in groups
             ]
             values = [c[measure] if c else None for c in cells]
-            low = [c[measure] - c[f"{measure}_ci95"][0] if c and f"{measure}_ci95" in c else 0.0 for c in cells]
-            high = [c[f"{measure}_ci95"][1] - c[measure] if c and f"{measure}_ci95" in c else 0.0 for c in cells]
+            low, high = error_bars(cells, measure)
             bar = go.Bar(
                 name=controller,
                 x=groups,

@@ -96,6 +96,16 @@ def difference_plot(series: Mapping[str, Mapping[int, Sequence[CurveRow]]], titl
     return png(figure)
 
 
+def error_bars(cells: Sequence[Mapping[str, Any] | None], measure: str) -> tuple[list[float], list[float]]:
+    """Each cell's distance from its mean down and up to its 95 % interval (0 for a
+    missing cell). Never below 0: the mean can sit a rounding error outside its
+    interval (every operation alike), or outside a bootstrap interval over replicates."""
+    key = f"{measure}_ci95"
+    below = [max(c[measure] - c[key][0], 0.0) if c and key in c else 0.0 for c in cells]
+    above = [max(c[key][1] - c[measure], 0.0) if c and key in c else 0.0 for c in cells]
+    return below, above
+
+
 def grouped_bars(table: Sequence[dict[str, Any]], title: str, how: str = "") -> bytes:
     """The four averages as bars with 95 % error bars: groups are the table's
     templates (difficulties, or "all"), one bar per controller."""
@@ -110,8 +120,7 @@ def grouped_bars(table: Sequence[dict[str, Any]], title: str, how: str = "") -> 
                 next((r for r in table if r["controller"] == controller and r["template"] == g), None) for g in groups
             ]
             values = [c[measure] if c else 0.0 for c in cells]
-            below = [c[measure] - c[f"{measure}_ci95"][0] if c and f"{measure}_ci95" in c else 0.0 for c in cells]
-            above = [c[f"{measure}_ci95"][1] - c[measure] if c and f"{measure}_ci95" in c else 0.0 for c in cells]
+            below, above = error_bars(cells, measure)
             positions = [g + (k - (len(controllers) - 1) / 2) * width for g in range(len(groups))]
             bars = axis.bar(
                 positions, values, width=width * 0.95, label=controller, yerr=[below, above], capsize=2, ecolor="#333"
