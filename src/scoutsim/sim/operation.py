@@ -47,6 +47,12 @@ class OperationResult:
             "long_term_reward": self.end.long_term_reward,
         }
 
+    def _repr_html_(self) -> str:
+        """In a notebook: the four measures and how the operation ended."""
+        from scoutsim.notebook import result_html
+
+        return result_html(self)
+
     def state_action_rewards(self) -> list[StateActionReward]:
         return [StateActionReward(e.state, e.action, e.short_term_reward, e.long_term_reward) for e in self.events]
 

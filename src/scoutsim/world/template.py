@@ -54,6 +54,12 @@ class TemplateBase(BaseModel):
         terrain_modifications: list[TerrainModification]
         anomalies: list[AnomalySpec]
 
+    def _repr_html_(self) -> str:
+        """In a notebook: the template's fields, elements, modifications and anomalies."""
+        from scoutsim.notebook import template_html
+
+        return template_html(self)
+
     @field_validator("height", "width", mode="before")
     @classmethod
     def _integer_size(cls, value: Any) -> Any:

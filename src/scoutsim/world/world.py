@@ -103,6 +103,12 @@ class World:
         state.pop("_derived", None)
         return state
 
+    def _repr_html_(self) -> str:
+        """In a notebook: the world's size, elements, anomalies and its elevation."""
+        from scoutsim.notebook import world_html
+
+        return world_html(self)
+
     def layer(self, element: str) -> np.ndarray:
         try:
             return self.layers[element]
