@@ -618,7 +618,7 @@ def test_plugins_wait_until_scoutsim_modules_are_imported(tmp_path):
     assert done.returncode == 0, done.stderr
     seen = json.loads(done.stdout)
     assert len(seen["elements"]) == 6 and seen["sensors"] == ["elevation", "water", "temperature", "decibel"]
-    assert seen["goals"] == ["find-human", "map-water"]
+    assert seen["goals"] == ["find-human", "map-water", "coverage"]
 
 
 # ---------------- docs/controllers.md ----------------

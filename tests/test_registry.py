@@ -27,7 +27,7 @@ def test_a_miss_names_the_kind_and_lists_every_known_name():
         GOALS.get("find-cat")
     assert isinstance(caught.value, Invalid)
     assert "unknown goal 'find-cat'" in str(caught.value)
-    assert caught.value.known == ["find-human", "map-water"]
+    assert caught.value.known == ["find-human", "map-water", "coverage"]
     with pytest.raises(UnknownName, match="known: random, scout, heuristic-fh"):
         CONTROLLERS.get("wizard")
     with pytest.raises(UnknownName, match="unknown backend 'slurm'; known: local, ray"):

@@ -17,6 +17,10 @@ from scoutsim.world.layers import neighbours8
 
 if TYPE_CHECKING:
     from scoutsim.sim.simulation import Simulation
+    from scoutsim.sim.team import TeamSimulation
+
+COVERAGE_SHARE = 0.8
+"""The `coverage` goal's target: the share of the map's cells to explore (no thesis value)."""
 
 
 class Goal:
@@ -40,6 +44,11 @@ class Goal:
     @hook
     def completion(self, sim: Simulation) -> float:
         raise NotImplementedError
+
+    def team_completion(self, team: TeamSimulation) -> float:
+        """A team's completion (docs/teams.md): by default the best of its agents'
+        (Find Human: complete when any agent reaches the human)."""
+        return max(sim.goal_completion() for sim in team.sims)
 
 
 class FindHuman(Goal):
@@ -83,6 +92,43 @@ class MapWater(Goal):
     def completion(self, sim: Simulation) -> float:
         return sim.known_fraction(self.element)
 
+    def team_completion(self, team: TeamSimulation) -> float:
+        """The share of cells whose water depth any agent of the team scanned."""
+        return team.known_count(self.element) / team.cells
+
+
+class Coverage(Goal):
+    """Exploration: the share of the map's cells known in at least one element,
+    against a target share (`COVERAGE_SHARE`); complete at the target."""
+
+    name = "coverage"
+    indicators = ("Elevation", "Water Depth", "Temperature", "Decibel")
+    goal_type = "exploration"
+    share = COVERAGE_SHARE
+
+    def attach(self, sim: Simulation) -> None:
+        self._explored = np.zeros(sim.cells, dtype=bool)
+        self._count = 0
+        self._read = 0
+
+    def completion(self, sim: Simulation) -> float:
+        added = sim.revealed()
+        if len(added) < self._read or (not added and self._count):  # the simulation was reset
+            self._explored[:] = False
+            self._count = self._read = 0
+        explored = self._explored
+        for _, cells in added[self._read :]:
+            fresh = cells[~explored[cells]]
+            if fresh.size:
+                fresh = np.unique(fresh)
+                explored[fresh] = True
+                self._count += int(fresh.size)
+        self._read = len(added)
+        return min(1.0, self._count / (self.share * sim.cells))
+
+    def team_completion(self, team: TeamSimulation) -> float:
+        return min(1.0, team.explored_count() / (self.share * team.cells))
+
 
 def _goal_key(name: str) -> str:
     return name.strip().lower().replace("_", "-").replace(" ", "-")
@@ -113,6 +159,7 @@ def register_goal(cls: type[Goal]) -> type[Goal]:
 
 register_goal(FindHuman)
 register_goal(MapWater)
+register_goal(Coverage)
 
 
 def goal_descriptor(name: str) -> tuple[str, str]:

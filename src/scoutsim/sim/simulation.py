@@ -15,6 +15,7 @@ operation does costs time or memory proportional to the world's area.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from collections.abc import Set as AbstractSet
 
 import numpy as np
 
@@ -69,6 +70,8 @@ class Simulation:
         self._start_rng, _ = operation_streams(seed)  # reset() makes the controller's stream
         self._prepare_tables()
         goal.attach(self)
+        self.blocked: AbstractSet[int] = frozenset()
+        """Cells a move may not enter: a team's other agents (`scoutsim.sim.team`); empty alone."""
         self._start = start if start is not None else self._draw_start()
         self.reset()
 
@@ -167,12 +170,25 @@ class Simulation:
             hazard_cells |= self.world.layers["Water Depth"].ravel() > 0
         return damage, hazard_cells, shallow_rate, lethal
 
-    def _draw_start(self) -> tuple[int, int]:
+    def start_candidates(self) -> tuple[np.ndarray | None, list[np.ndarray]]:
+        """The cells this agent may start on in this world (`start.start_candidates`), kept with the world."""
         key = ("start", self._agent_key, "W7" in self._switches)
-        candidates = self.world.cached(
+        return self.world.cached(
             key, lambda: start_candidates(self.world, self.hazard_cells, self._cell_damage, "W7" in self._switches)
         )
-        return draw_start(self.world, candidates, self._start_rng)
+
+    def place(self, start: tuple[int, int]) -> AgentState:
+        """Move the start cell to `start` and reset the operation there."""
+        self._start = (int(start[0]), int(start[1]))
+        return self.reset()
+
+    @property
+    def start_rng(self) -> np.random.Generator:
+        """The stream the start cell was drawn from (a team draws a taken start again from it)."""
+        return self._start_rng
+
+    def _draw_start(self) -> tuple[int, int]:
+        return draw_start(self.world, self.start_candidates(), self._start_rng)
 
     # ---------- operation ----------
 
@@ -297,7 +313,7 @@ class Simulation:
             cost = moves[1][slot]
             if cost > self.energy and not self._a4:
                 raise ScoutError(f"action {action!r} costs {cost:.3f} energy; the agent has {self.energy:.3f}")
-            if moves[2][slot]:
+            if moves[2][slot] or dest in self.blocked:  # too steep, or a teammate's cell
                 success, damage, action_share = False, 0.0, 0.0
             else:
                 success = True
@@ -383,6 +399,28 @@ class Simulation:
         self.end = LongTermEvent(
             reason, len(self.events), self._completion, self.health, self.energy, long_term, per_action
         )
+
+    def receive(self, element: str, cells: np.ndarray) -> int:
+        """Knowledge from a teammate: `cells` (flat indices) of `element` become known
+        with their true values, as if scanned, without an action. Returns how many
+        were new; an element this agent has no sensor for is ignored."""
+        e = self._element_row.get(element)
+        if e is None or not cells.size:
+            return 0
+        fresh = cells[~self._known[e, cells]]
+        if fresh.size:
+            self._tally.add(e, fresh, self._truth[e, fresh])
+            self._known_count[e] += int(fresh.size)
+            self._state = None
+        return int(fresh.size)
+
+    def settle(self, reason: str, completion: float) -> LongTermEvent:
+        """End (or end again) with `reason` and the team's goal `completion`: the
+        long-term rewards of a team operation rest on the team's outcome."""
+        self._completion = completion
+        self._finish(reason)
+        assert self.end is not None
+        return self.end
 
     def stop(self, reason: str = "stopped") -> LongTermEvent:
         """End the operation now (a face's own limit); rewards are assigned as usual."""
