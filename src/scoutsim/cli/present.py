@@ -98,6 +98,28 @@ def operation_table(summary: Mapping[str, Any], world_name: str, seed: int, cont
     return table
 
 
+def team_table(summary: Mapping[str, Any], world_name: str, seed: int, controller: str) -> Table:
+    """A team operation: the team's measures, then one row per agent."""
+    team = summary["team"]
+    title = f"{summary['goal']} on {world_name} (seed {seed}): {team['agents']} agents, {team['communication']}"
+    table = Table("agent", "actions", "health", "energy", "ended by", "cells explored first", title=title)
+    for agent in summary["agents"]:
+        table.add_row(
+            str(agent["agent"]),
+            str(agent["actions"]),
+            f"{agent['remaining_health']:.2f}",
+            f"{agent['remaining_energy']:.2f}",
+            str(agent["end_reason"]),
+            str(agent["explored_cells"]),
+        )
+    found = "" if summary.get("found_by") is None else f", found by agent {summary['found_by']}"
+    table.caption = (
+        f"team ({controller}): goal completion {summary['goal_completion']:.1f} %{found}, {summary['steps']} steps, "
+        f"{summary['actions']} actions, coverage {summary['coverage']:.1f} %, ended by {summary['end_reason']}"
+    )
+    return table
+
+
 # ---------------- rule sets ----------------
 
 

@@ -5,12 +5,19 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
+from pydantic import ValidationError
 
 from scoutsim import defaults
 from scoutsim.cli import common, options, present
-from scoutsim.compose import OperationConfig, build_operation
+from scoutsim.compose import OperationConfig, TeamConfig, build_operation, build_team_operation
+from scoutsim.errors import Invalid
+from scoutsim.sim.team import MAX_AGENTS
+
+if TYPE_CHECKING:
+    from scoutsim.world.world import World
 
 
 def register(app: typer.Typer) -> None:
@@ -59,9 +66,30 @@ def run(
     save: str | None = typer.Option(None, "--save", help="Save the operation log in the workspace under this name."),
     force: bool = options.force("Replace a saved operation of the same name."),
     as_json: bool = options.as_json("Print one JSON object instead of a table."),
+    agents: int | None = typer.Option(
+        None,
+        "--agents",
+        "-n",
+        min=1,
+        max=MAX_AGENTS,
+        help=f"Run a team of this many agents (1-{MAX_AGENTS}, docs/teams.md); the JSON gains a per-agent list.",
+    ),
+    communication: str | None = typer.Option(
+        None, "--communication", help="How a team shares its maps: none (default), full, or range:R (R cells)."
+    ),
+    message_budget: int | None = typer.Option(
+        None, "--message-budget", min=1, help="Cells each agent may pass each teammate a step (default: no limit)."
+    ),
 ) -> None:
-    """Run one operation and print goal completion (%), actions, remaining health and energy."""
+    """Run one operation and print goal completion (%), actions, remaining health and energy.
+
+    With --agents (or --communication), a team operation: one controller for every
+    agent, or a comma-separated one per agent in --controller."""
     rule_set = common.parse_rules(rules, rule)
+    team = None
+    if agents is not None or communication is not None or message_budget is not None:
+        team = _team(agents or 1, communication or "none", message_budget, controller)
+        controller = team.controllers[0]
     config = OperationConfig.of(
         goal=goal,
         sensors=sensors,
@@ -74,10 +102,14 @@ def run(
         rules=rule_set,
         any_memory_rules=any_memory_rules,
         behaviour=behaviour,
+        team=team,
     )
     if template is None and world_file is None and saved_world is None:
         template = defaults.TEMPLATE
     world = common.load_world(ctx, world_file, template, seed, saved_world, rule_set)
+    if team is not None:
+        _run_team(ctx, config, world, seed, rule_set.label(), log, save, force, as_json)
+        return
     result = build_operation(config, common.resolver(ctx), world=world).run()
     if log is not None or save is not None:
         body = result.to_log(world)
@@ -92,3 +124,50 @@ def run(
         present.echo_json(summary)
         return
     present.out.print(present.operation_table(summary, world.name, seed, controller))
+
+
+TEAM_OPTIONS = {"agents": "--agents", "communication": "--communication", "budget": "--message-budget"}
+
+
+def _team(agents: int, communication: str, budget: int | None, controllers: str) -> TeamConfig:
+    """The team the options describe; a bad one is refused naming its option."""
+    try:
+        return TeamConfig(agents=agents, communication=communication, budget=budget, controllers=controllers)
+    except ValidationError as exc:
+        error = exc.errors()[0]
+        field = str(error["loc"][0]) if error["loc"] else "controllers"
+        message = str(error["msg"]).removeprefix("Value error, ").removeprefix("controllers: ")
+        raise Invalid(f"{TEAM_OPTIONS.get(field, '--controller')}: {message}") from None
+
+
+def _run_team(
+    ctx: typer.Context,
+    config: OperationConfig,
+    world: World,
+    seed: int,
+    rules: str,
+    log: Path | None,
+    save: str | None,
+    force: bool,
+    as_json: bool,
+) -> None:
+    """`scout run` of a team: the team's summary with its per-agent list."""
+    operation = build_team_operation(config, common.resolver(ctx), world=world)
+    result = operation.run()
+    metadata = result.metadata
+    if log is not None or save is not None:
+        body = result.to_log(world)
+        if log is not None:
+            common.write_file(log, json.dumps(body, separators=(",", ":")) + "\n")
+        if save is not None:
+            entry = {k: metadata[k] for k in ("template", "seed", "goal", "controller")}
+            summary = {k: v for k, v in result.summary.items() if k != "agents"}
+            common.workspace(ctx).save("operation", save, body, {**entry, **summary}, overwrite=force)
+    summary = {**result.summary, **{k: metadata[k] for k in ("template", "seed", "goal", "controller", "sensors")}}
+    summary["controllers"] = metadata["controllers"]
+    summary["team"] = metadata["team"]
+    summary["rules"] = rules
+    if as_json:
+        present.echo_json(summary)
+        return
+    present.out.print(present.team_table(summary, world.name, seed, metadata["controller"]))

@@ -5,8 +5,10 @@ templates, worlds and memories (every default is in `scoutsim.defaults`)."""
 from scoutsim.compose.config import (
     AgentConfig,
     BatchConfig,
+    MemberConfig,
     Operation,
     OperationConfig,
+    TeamConfig,
     agent_for,
     build_operation,
     build_world,
@@ -17,18 +19,23 @@ from scoutsim.compose.config import (
     simulation,
 )
 from scoutsim.compose.resolve import MEMORY_SUFFIX, WEIGHTS_SUFFIX, Resolver, TemplateRef
+from scoutsim.compose.team import TeamOperation, build_team_operation
 
 __all__ = [
     "MEMORY_SUFFIX",
     "WEIGHTS_SUFFIX",
     "AgentConfig",
     "BatchConfig",
+    "MemberConfig",
     "Operation",
     "OperationConfig",
     "Resolver",
+    "TeamConfig",
+    "TeamOperation",
     "TemplateRef",
     "agent_for",
     "build_operation",
+    "build_team_operation",
     "build_world",
     "controller_context",
     "record_operation",

@@ -27,6 +27,7 @@ from scoutsim.sim.operation import run_operation
 from scoutsim.sim.rewards import ORIGINAL_GOAL_WEIGHT
 from scoutsim.sim.rewards import variation as reward_variation
 from scoutsim.sim.simulation import Simulation
+from scoutsim.sim.team import MAX_AGENTS, Communication
 from scoutsim.world.builder import build_world as build
 
 if TYPE_CHECKING:
@@ -177,6 +178,84 @@ class AgentConfig(_Config):
         return config
 
 
+def _known(spec: str) -> str:
+    name = spec.partition(":")[0].strip().lower()
+    if name not in CONTROLLERS:
+        raise ValueError(f"unknown controller {spec!r}; known: {', '.join(CONTROLLERS.names())}")
+    return spec
+
+
+class MemberConfig(_Config):
+    """One agent of a heterogeneous team: what differs from the operation's agent."""
+
+    controller: str | None = Field(None, min_length=1, description="This agent's controller spec")
+    sensors: Sensors | None = Field(None, description="This agent's sensors (default: the operation's)")
+    energy: float | None = Field(None, gt=0, le=MAX_RESERVE, description="This agent's starting energy")
+    health: float | None = Field(None, gt=0, le=MAX_RESERVE, description="This agent's starting health")
+    start: tuple[int, int] | None = Field(None, description="This agent's start cell (default: drawn)")
+
+    @field_validator("controller")
+    @classmethod
+    def _controller(cls, value: str | None) -> str | None:
+        return None if value is None else _known(value)
+
+
+class TeamConfig(_Config):
+    """A team: how many agents, how they communicate, and per agent (optionally) its
+    controller, sensors, reserves and start."""
+
+    agents: int = Field(1, ge=1, le=MAX_AGENTS, description=f"Agents in the operation (1-{MAX_AGENTS})")
+    communication: str = Field("none", description="none, full (one shared map) or range:R (R cells, at least 1)")
+    budget: int | None = Field(None, ge=1, description="Cells each agent may pass each teammate a step (no limit)")
+    controllers: tuple[str, ...] = Field((), description="One controller spec for every agent, or one per agent")
+    members: tuple[MemberConfig, ...] = Field((), description="Per agent: controller, sensors, energy, health, start")
+
+    @field_validator("communication")
+    @classmethod
+    def _communication(cls, value: str) -> str:
+        try:
+            return Communication.parse(value).label()
+        except ScoutError as exc:
+            raise ValueError(str(exc)) from None
+
+    @field_validator("controllers", mode="before")
+    @classmethod
+    def _split(cls, value: Any) -> Any:
+        if isinstance(value, str):
+            return tuple(part.strip() for part in value.split(",") if part.strip())
+        return value
+
+    @field_validator("controllers")
+    @classmethod
+    def _controllers(cls, value: tuple[str, ...]) -> tuple[str, ...]:
+        return tuple(_known(spec) for spec in value)
+
+    @model_validator(mode="after")
+    def _pairs(self) -> TeamConfig:
+        if len(self.controllers) not in (0, 1, self.agents):
+            raise ValueError(
+                f"controllers: {len(self.controllers)} controllers for {self.agents} agents; "
+                "give one for every agent or one per agent"
+            )
+        if self.members and len(self.members) != self.agents:
+            raise ValueError(f"members: {len(self.members)} members for {self.agents} agents; give one per agent")
+        return self
+
+    def model(self) -> Communication:
+        return Communication.parse(self.communication, self.budget)
+
+    def controller_for(self, k: int, default: str) -> str:
+        if self.members and self.members[k].controller:
+            return str(self.members[k].controller)
+        if self.controllers:
+            return self.controllers[k if len(self.controllers) > 1 else 0]
+        return default
+
+    def describe(self) -> dict[str, Any]:
+        """What a log and a summary record of the team."""
+        return {"agents": self.agents, "communication": self.communication, "budget": self.budget}
+
+
 class OperationConfig(AgentConfig):
     """One operation: where (a template and a world seed, or a saved world), with
     what agent and goal, from which seed, and under which controller."""
@@ -189,6 +268,7 @@ class OperationConfig(AgentConfig):
     label: str | None = Field(None, description="How logs and results name the controller (default: its spec)")
     start: tuple[int, int] | None = Field(None, description="Start cell (default: drawn from the seed)")
     any_memory_rules: bool = Field(False, description="Run a SCOUt memory trained under other rules")
+    team: TeamConfig | None = Field(None, description="A team of agents (docs/teams.md); none: one agent")
 
     @field_validator("controller")
     @classmethod

@@ -243,7 +243,7 @@ class TeamSimulation:
                 rules=rules,
             )
             if given is None and sim.start in taken:
-                sim.place(self._free_start(sim, taken))
+                sim.place(self._free_start(sim, taken, count))
             taken.add(sim.start)
             self.sims.append(sim)
         self._occupied: set[int] = set()
@@ -251,7 +251,7 @@ class TeamSimulation:
             sim.blocked = self._occupied if count > 1 else frozenset()
         self.reset()
 
-    def _free_start(self, sim: Simulation, taken: set[tuple[int, int]]) -> tuple[int, int]:
+    def _free_start(self, sim: Simulation, taken: set[tuple[int, int]], count: int) -> tuple[int, int]:
         """Draw again from the agent's start stream until the cell is free; after
         `START_DRAWS` draws, the first free candidate cell."""
         candidates = sim.start_candidates()
@@ -266,7 +266,7 @@ class TeamSimulation:
                     return cell
         free = int(candidates[1][0].size) if candidates[1] else 0
         raise Invalid(
-            f"more agents ({len(taken) + 1}) than free start cells ({free}) in world {self.world.name!r}: "
+            f"more agents ({count}) than free start cells ({free}) in world {self.world.name!r}: "
             "use fewer agents or give the starts"
         )
 
@@ -542,6 +542,7 @@ class TeamResult:
             "remaining_energy": sum(a["remaining_energy"] for a in self.agents) / count,
             "coverage": self.coverage * 100.0,
             "end_reason": self.end.reason,
+            "long_term_reward": sum(end.long_term_reward for end in self.end.agents) / count,
             "found_by": self.found_by,
             "agents": [
                 {k: a[k] for k in ("agent", "actions", "remaining_health", "remaining_energy", "end_reason")}
@@ -563,7 +564,7 @@ class TeamResult:
         log: dict[str, Any] = {
             "format": LOG_FORMAT,
             "version": TEAM_LOG_VERSION,
-            "team": len(self.events),
+            "team": {"agents": len(self.events)},
             **self.metadata,
             "summary": self.summary,
             "agents": [
