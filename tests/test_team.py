@@ -12,7 +12,7 @@ import pytest
 
 from scoutsim.agent import default_agent
 from scoutsim.controllers import make_controller
-from scoutsim.errors import Invalid
+from scoutsim.errors import Invalid, ScoutError
 from scoutsim.rules import Rules
 from scoutsim.sim import Simulation, get_goal, run_operation
 from scoutsim.sim.team import Communication, TeamSimulation, agent_seed, run_team_operation
@@ -359,3 +359,55 @@ def test_find_human_completes_when_any_agent_reaches_the_human_and_names_it():
             # every agent's long-term reward rests on the team's completion
             assert all(end.goal_completion == 1.0 for end in result.end.agents)
     assert found >= 3
+
+
+class FakeView:
+    """A TeamView stand-in: a known mask, a position, teammates and their claims."""
+
+    def __init__(self, known, position, claims=None, teammates=()):
+        self._known, self.position, self._claims, self._teammates = known, position, dict(claims or {}), list(teammates)
+        self.claimed = None
+
+    def known(self, element=None):
+        return self._known
+
+    def values(self, element):
+        return None
+
+    def teammates(self):
+        return self._teammates
+
+    def claims(self):
+        return self._claims
+
+    def claim(self, cell):
+        self.claimed = cell
+
+
+def test_the_frontier_heuristic_takes_the_frontier_away_from_a_teammates_claim():
+    from scoutsim.controllers.frontier import FrontierController
+
+    known = np.zeros((20, 20), dtype=bool)
+    known[8:13, 8:13] = True  # a known square around the agent: frontiers on its rim
+    controller = FrontierController("map-water")
+    controller.setup(20, 20, np.random.default_rng(0))
+    alone = controller._target(FakeView(known, (10, 10)))  # type: ignore[arg-type]
+    assert alone is not None and known[alone]
+    claimed = controller._target(FakeView(known, (10, 10), claims={1: alone}))  # type: ignore[arg-type]
+    assert claimed is not None and max(abs(claimed[0] - alone[0]), abs(claimed[1] - alone[1])) > 3
+    blocked = controller._target(FakeView(known, (10, 10), teammates=[(1, *alone)]))  # type: ignore[arg-type]
+    assert blocked != alone
+
+
+def test_the_frontier_heuristic_runs_in_teams_and_refuses_to_run_without_a_map():
+    from scoutsim.controllers.frontier import FrontierController
+
+    with pytest.raises(ScoutError, match="team operation"):
+        run_operation(Simulation(world(), AGENT, get_goal("map-water"), seed=1), FrontierController("map-water"))
+    results = []
+    for _ in range(2):
+        team = TeamSimulation(world("HARD", 3), [AGENT] * 3, get_goal("map-water"), seed=3, communication="full")
+        results.append(run_team_operation(team, [make_controller("frontier") for _ in range(3)]))
+        assert team.claims == {}  # every claim is withdrawn at the end
+    assert [[e.action for e in ev] for ev in results[0].events] == [[e.action for e in ev] for ev in results[1].events]
+    assert results[0].end.goal_completion > 0

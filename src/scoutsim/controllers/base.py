@@ -84,6 +84,7 @@ CONTROLLERS: Registry[ControllerType] = Registry(
         "scoutsim.controllers.scout",
         "scoutsim.controllers.heuristic",
         "scoutsim.controllers.policy",
+        "scoutsim.controllers.frontier",
     ),
     module_of=lambda kind: kind.factory.__module__,
     normalize=lambda name: name.strip().lower(),

@@ -369,10 +369,14 @@ def _map_water(argument: str | None, context: ControllerContext) -> Controller:
 _BY_GOAL: dict[str, Callable[[str | None, ControllerContext], Controller]] = {
     "find-human": _find_human,
     "map-water": _map_water,
+    "coverage": lambda argument, context: make_heuristic_mw(argument, context.sensors),
 }
+"""The heuristic of each goal; coverage (exploration) takes HeuristicMW's preference for unknown quadrants."""
 
 
-@register_controller("heuristic", "the heuristic for the goal: HeuristicFH for find-human, HeuristicMW for map-water")
+@register_controller(
+    "heuristic", "the heuristic for the goal: HeuristicFH for find-human, HeuristicMW for map-water and coverage"
+)
 def _make_for_goal(argument: str | None, context: ControllerContext) -> Controller:
     goal = context.goal.strip().lower().replace("_", "-").replace(" ", "-")
     factory = _BY_GOAL.get(goal)

@@ -170,6 +170,13 @@ class TeamView:
             return np.asarray(mask.any(axis=0))
         return np.asarray(mask[self.sim.element_types.index(element)])
 
+    def values(self, element: str) -> np.ndarray | None:
+        """(height, width): the values of `element` this agent knows, NaN where unknown
+        (None when it carries no sensor for it)."""
+        if element not in self.sim.element_types:
+            return None
+        return self.sim.internal_map[element]
+
     @property
     def position(self) -> tuple[int, int]:
         return self.sim.row_col
