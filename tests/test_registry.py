@@ -43,7 +43,18 @@ def test_lookups_accept_the_spellings_users_write():
 
 
 def test_builtin_controllers_are_listed_in_their_modules_order_whatever_was_imported_first():
-    names = ["random", "scout", "heuristic-fh", "heuristic-mw", "heuristic", "policy", "sb3", "jaxppo", "jaxdqn"]
+    names = [
+        "random",
+        "scout",
+        "heuristic-fh",
+        "heuristic-mw",
+        "heuristic",
+        "policy",
+        "sb3",
+        "jaxppo",
+        "jaxdqn",
+        "frontier",
+    ]
     assert CONTROLLERS.names() == names
     served = {e.name: e.item.served for e in CONTROLLERS.entries()}
     assert (

@@ -12,7 +12,7 @@ import pytest
 
 from scoutsim.agent import default_agent
 from scoutsim.controllers import make_controller
-from scoutsim.errors import Invalid, ScoutError
+from scoutsim.errors import Invalid
 from scoutsim.rules import Rules
 from scoutsim.sim import Simulation, get_goal, run_operation
 from scoutsim.sim.team import Communication, TeamSimulation, agent_seed, run_team_operation
@@ -399,11 +399,14 @@ def test_the_frontier_heuristic_takes_the_frontier_away_from_a_teammates_claim()
     assert blocked != alone
 
 
-def test_the_frontier_heuristic_runs_in_teams_and_refuses_to_run_without_a_map():
+def test_the_frontier_heuristic_runs_in_teams_and_alone_as_a_team_of_one():
     from scoutsim.controllers.frontier import FrontierController
 
-    with pytest.raises(ScoutError, match="team operation"):
-        run_operation(Simulation(world(), AGENT, get_goal("map-water"), seed=1), FrontierController("map-water"))
+    alone = run_operation(Simulation(world(), AGENT, get_goal("map-water"), seed=1), FrontierController("map-water"))
+    one = run_team_operation(
+        TeamSimulation(world(), [AGENT], get_goal("map-water"), seed=1), [FrontierController("map-water")]
+    )
+    assert [e.to_dict() for e in alone.events] == [e.to_dict() for e in one.events[0]] and len(alone.events) > 3
     results = []
     for _ in range(2):
         team = TeamSimulation(world("HARD", 3), [AGENT] * 3, get_goal("map-water"), seed=3, communication="full")

@@ -24,8 +24,8 @@ does not. Each decision:
    such move, a random valid action (the controller's own stream).
 
 Without communication an agent hears no claims: each explores its own frontiers
-("independent"). The controller needs its agent's map, so it runs in team
-operations (`scout run --agents N`, a team of one included), which bind it.
+("independent"). The controller reads its agent's map through the `TeamView` that
+an operation binds (`bind_team`); alone, it is the view of a team of one.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ from scoutsim.controllers.base import Controller, ControllerContext, register_co
 from scoutsim.errors import ScoutError
 
 if TYPE_CHECKING:
-    from scoutsim.sim.team import TeamView
+    from scoutsim.sim.view import TeamView
 
 SCAN_BELOW = 0.75
 """Scan a sensor whose disc is known to less than this share."""
@@ -103,7 +103,7 @@ class FrontierController:
     def select_action(self, actions: Sequence[str], state: AgentState) -> str:
         view = self.view
         if view is None:
-            raise ScoutError("the frontier controller needs its agent's map: run it in a team operation (--agents N)")
+            raise ScoutError("the frontier controller reads its agent's map: run it through run_operation or a team")
         scan = self._scan(actions, state)
         if scan is not None:
             return scan
@@ -183,14 +183,15 @@ class FrontierController:
         tried = self._tried.get((state.row, state.col), set())
         water = state.element_types.index("Water Depth") if "Water Depth" in state.element_types else None
         elevation = state.element_types.index("Elevation") if "Elevation" in state.element_types else None
+        neighbours = state.immediate_values
         choice, best = None, None
         for action in actions:
             step = _STEP.get(action)
             if step is None:
                 continue
             q = MOVES.index(action)
-            if water is not None:
-                depth = float(state.immediate_values[water, q])
+            if water is not None and neighbours is not None:
+                depth = float(neighbours[water, q])
                 if depth == depth and depth > config.water_ft:
                     continue
             if elevation is not None:

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 from scoutsim.sim.display import result_html
 from scoutsim.sim.events import Event, LongTermEvent
 from scoutsim.sim.simulation import Simulation
+from scoutsim.sim.view import solo_view
 
 if TYPE_CHECKING:
     from scoutsim.controllers.base import Controller
@@ -80,6 +81,9 @@ def run_operation(sim: Simulation, controller: Controller, metadata: dict[str, A
     """Run `controller` on `sim` from its start until the operation ends."""
     sim.reset()
     controller.setup(sim.world.height, sim.world.width, sim.controller_rng)
+    bind = getattr(controller, "bind_team", None)
+    if bind is not None:  # a team-aware controller: the view of a team of one
+        bind(solo_view(sim))
     select = controller.select_action
     step = sim.step
     while sim.end is None:
