@@ -1,6 +1,12 @@
 """Kernel speed: worlds built per second per template, and random-controller actions
 per second (state computation included), single process.
 
+With --agents 1,8, also team operations (docs/teams.md) of those sizes: µs per
+agent-step (one agent's action in a team step, set-up included) of random teams
+on a world of --team-side cells a side (a random template, seed 1; the thesis's
+worlds hold too few cells for 8 agents), and one team step's cost against one
+agent's (`team_step_ratio`: n × µs per agent-step at n over µs at 1).
+
 With --sizes, also square random-template worlds of those sides (`scout template
 random`), each side in a fresh process: ms per world build, ms of the first
 operations' set-up (the world's tables), µs per random action over whole
@@ -11,6 +17,7 @@ Prints a table and, as its last line, one JSON object with the same figures
 (`us_per_action`, `ms_per_build`, `ms_first_setup`, `peak_mb` keyed by size when
 --sizes is given).
 Usage: python3 benchmarks/kernel.py [--worlds N] [--operations N] [--repeats R] [--sizes 12,256,1024,2048]
+       [--agents 1,8 [--team-side 64] [--communication none]]
 """
 
 from __future__ import annotations
@@ -50,6 +57,9 @@ def main() -> None:
     parser.add_argument("--operations", type=int, default=300, help="random operations per template and repeat")
     parser.add_argument("--repeats", type=int, default=5, help="repeats; the fastest is reported")
     parser.add_argument("--sizes", default="", help="comma-separated world sides to measure (random templates)")
+    parser.add_argument("--agents", default="", help="comma-separated team sizes to measure (e.g. 1,8)")
+    parser.add_argument("--team-side", type=int, default=64, help="side of the team benchmark's world (cells)")
+    parser.add_argument("--communication", default="none", help="the teams' communication: none, full, range:R")
     parser.add_argument("--one-size", type=int, default=0, help=argparse.SUPPRESS)  # one side, in this process
     args = parser.parse_args()
     if args.one_size:
@@ -63,6 +73,12 @@ def main() -> None:
         parser.error(f"--sizes: sides must be 1-{MAX_SIDE} (got {too_big})")
 
     agent = default_agent()
+    if args.agents:
+        teams = [int(x) for x in args.agents.split(",") if x.strip()]
+        if not teams or any(not 1 <= n <= 64 for n in teams):
+            parser.error("--agents: team sizes must be 1-64")
+        team_benchmark(teams, args.team_side, args.communication, args.operations, args.repeats)
+        return
     figures: dict[str, dict[str, float]] = {}
     for name in TEMPLATES:
         template = load_builtin_template(name)
@@ -119,6 +135,62 @@ def main() -> None:
         result["ms_per_build"] = {str(side): f["ms_per_build"] for side, f in by_size.items()}
         result["ms_first_setup"] = {str(side): f["ms_first_setup"] for side, f in by_size.items()}
         result["peak_mb"] = {str(side): f["peak_mb"] for side, f in by_size.items()}
+    print(json.dumps(result))
+
+
+def team_benchmark(teams: list[int], side: int, communication: str, operations: int, repeats: int) -> None:
+    """µs per agent-step of random teams of each size on one world, and each size's
+    team step against one agent's step."""
+    from scoutsim.sim.team import TeamSimulation, run_team_operation
+    from scoutsim.world.random_template import random_template
+
+    agent = default_agent()
+    world = build_world(random_template(f"random-{side}", side, side, seed=1), 1)
+    per_step: dict[int, float] = {}
+    steps: dict[int, int] = {}
+    for n in teams:
+
+        def operate(n: int = n) -> int:
+            total = 0
+            for index in range(max(1, operations // n)):
+                goal = get_goal("find-human" if index % 2 == 0 else "map-water")
+                team = TeamSimulation(world, [agent] * n, goal, seed=index, communication=communication)
+                result = run_team_operation(team, [make_controller("random") for _ in range(n)])
+                total += sum(len(events) for events in result.events)
+            return total
+
+        operate()
+        seconds, agent_steps = best_of(repeats, operate)
+        per_step[n] = seconds / agent_steps * 1e6
+        steps[n] = agent_steps
+
+    def alone() -> int:
+        total = 0
+        for index in range(operations):
+            goal = get_goal("find-human" if index % 2 == 0 else "map-water")
+            total += run_operation(Simulation(world, agent, goal, seed=index), make_controller("random")).end.actions
+        return total
+
+    alone()
+    seconds, actions = best_of(repeats, alone)
+    single = seconds / actions * 1e6
+    print(f"scoutsim team benchmark: random teams on a {side}x{side} world, communication {communication}")
+    print(f"(the single-agent operation, run_operation, on the same world: {single:.2f} us/action)")
+    print(f"{'agents':>7}{'us/agent-step':>15}{'agent-steps':>13}{'step vs 1 agent':>17}")
+    base = per_step.get(1)
+    for n in teams:
+        ratio = "" if base is None else f"{n * per_step[n] / base:.2f}x"
+        print(f"{n:>7}{per_step[n]:>15.2f}{steps[n]:>13}{ratio:>17}")
+    print("(one team step = every agent's action; its cost against one agent's step: n x us/agent-step over us at 1)")
+    result: dict[str, object] = {
+        "benchmark": "kernel-teams",
+        "side": side,
+        "communication": communication,
+        "us_per_agent_step": {str(n): per_step[n] for n in teams},
+        "us_per_action_single": single,
+    }
+    if base is not None:
+        result["team_step_ratio"] = {str(n): n * per_step[n] / base for n in teams}
     print(json.dumps(result))
 
 

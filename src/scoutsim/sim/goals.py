@@ -48,7 +48,7 @@ class Goal:
     def team_completion(self, team: TeamSimulation) -> float:
         """A team's completion (docs/teams.md): by default the best of its agents'
         (Find Human: complete when any agent reaches the human)."""
-        return max(sim.goal_completion() for sim in team.sims)
+        return max(team.completions)
 
 
 class FindHuman(Goal):

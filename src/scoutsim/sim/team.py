@@ -39,6 +39,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from scoutsim.errors import Invalid, ScoutError
+from scoutsim.jit import kernel
 from scoutsim.rules import Rules
 from scoutsim.sim.events import Event, LongTermEvent
 from scoutsim.sim.goals import Goal
@@ -72,6 +73,23 @@ def agent_seed(seed: int, index: int) -> int:
         return int(seed)
     sequence = np.random.SeedSequence(entropy=int(seed), spawn_key=(TEAM_SEED_KEY, int(index)))
     return int(sequence.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
+
+
+@kernel(cache=True)
+def _fold_cells(cells, union, explored):
+    """Mark `cells` in the team's `union` of their element and in `explored` (any
+    element): (cells new to the union, of them new to explored)."""
+    fresh = 0
+    new = 0
+    for i in range(cells.size):
+        cell = cells[i]
+        if not union[cell]:
+            union[cell] = True
+            fresh += 1
+            if not explored[cell]:
+                explored[cell] = True
+                new += 1
+    return fresh, new
 
 
 @dataclass(frozen=True)
@@ -241,9 +259,15 @@ class TeamSimulation:
         self.claims: dict[int, tuple[int, int]] = {}
         count = len(self.sims)
         self._links = [[_Link() for _ in range(count)] for _ in range(count)]
-        self._received: list[set[int]] = [set() for _ in range(count)]  # log entries that were messages
-        self._read = [0] * count  # own log entries folded into the team's union
-        self._shared = [0] * count  # own log entries broadcast (full communication)
+        # each agent's log length after its last action or message: what follows is its own scan
+        self._seen = [len(sim.revealed()) for sim in self.sims]
+        self._journal: list[tuple[int, int, int]] = []  # (agent, first, end) of its own scans, in order
+        self._folded = 0  # journal entries folded into the team's union
+        self._orders = [[(first + i) % count for i in range(count)] for first in range(count)]
+        self._active = count
+        self._logs = [sim.revealed() for sim in self.sims]  # the tallies' own lists: cleared in place on reset
+        self.completions = [sim.goal_completion() for sim in self.sims]
+        """Each agent's own goal completion, as of its last action."""
         self._union: dict[str, np.ndarray] = {}
         self._union_count: dict[str, int] = {}
         self._explored = np.zeros(0, dtype=bool)
@@ -251,8 +275,6 @@ class TeamSimulation:
         self.contributions: list[dict[str, int]] = [{} for _ in range(count)]
         self.explored_by = [0] * count
         self.found_by: int | None = None
-        for k in range(count):
-            self._fold(k)
         self._completion = self.goal.team_completion(self)
         return states
 
@@ -266,9 +288,7 @@ class TeamSimulation:
 
     def order(self) -> list[int]:
         """This step's order of application: agent steps mod N first."""
-        count = len(self.sims)
-        first = self.steps % count
-        return [(first + i) % count for i in range(count)]
+        return self._orders[self.steps % len(self.sims)]
 
     def goal_completion(self) -> float:
         return self._completion
@@ -297,28 +317,44 @@ class TeamSimulation:
             raise ScoutError("the team operation has ended; call reset() to start again")
         if len(actions) != len(self.sims):
             raise ScoutError(f"give one action per agent: {len(actions)} for {len(self.sims)}")
-        events: list[Event | None] = [None] * len(self.sims)
-        full = self.communication.model == "full" and len(self.sims) > 1
-        for k in self.order():
-            sim, action = self.sims[k], actions[k]
+        sims = self.sims
+        events: list[Event | None] = [None] * len(sims)
+        full = self.communication.model == "full" and len(sims) > 1
+        seen, journal, occupied, logs, completions = (
+            self._seen,
+            self._journal,
+            self._occupied,
+            self._logs,
+            self.completions,
+        )
+        order = self._orders[self.steps % len(sims)]
+        for k in order:
+            sim = sims[k]
             if sim.end is not None:
                 continue
+            action = actions[k]
             if action is None:
                 raise ScoutError(f"agent {k} is active and was given no action")
             before = sim.position
             events[k] = sim.step(action)
             if sim.position != before:
-                self._occupied.discard(before)
-                self._occupied.add(sim.position)
-            self._fold(k)
-            if full:
-                self._broadcast(k)
-        if self.communication.model == "range" and len(self.sims) > 1:
+                occupied.discard(before)
+                occupied.add(sim.position)
+            completions[k] = sim._completion
+            if sim.end is not None:
+                self._active -= 1
+            length = len(logs[k])
+            if length != seen[k]:  # a scan that revealed cells
+                journal.append((k, seen[k], length))
+                seen[k] = length
+                if full:
+                    self._broadcast(k, journal[-1])
+        if self.communication.model == "range" and len(sims) > 1:
             self._exchange()
         self.steps += 1
         self._completion = completion = self.goal.team_completion(self)
         if self.found_by is None and completion >= 1.0 and self.goal.goal_type == "anomaly-search":
-            self.found_by = next((k for k in self.order() if self.sims[k].goal_completion() >= 1.0), None)
+            self.found_by = next((k for k in order if sims[k].goal_completion() >= 1.0), None)
         reason = None
         if len(self.sims) == 1:
             if self.sims[0].end is not None:  # a team of one ends as its agent does
@@ -327,7 +363,7 @@ class TeamSimulation:
             reason = "goal"
         elif self.max_actions is not None and self.steps >= self.max_actions:
             reason = "action-cap"
-        elif all(sim.end is not None for sim in self.sims):
+        elif self._active == 0:
             reason = "out"
         if reason is not None:
             self._finish(reason)
@@ -356,48 +392,47 @@ class TeamSimulation:
 
     # ---------- knowledge ----------
 
-    def _fold(self, k: int) -> None:
-        """Add agent k's own new scans to the team's union, crediting it with the
-        cells it was first to know."""
-        sim = self.sims[k]
-        log = sim.revealed()
-        received = self._received[k]
-        elements = sim.element_types
-        for entry in range(self._read[k], len(log)):
-            if entry in received:
-                continue
-            e, cells = log[entry]
-            element = elements[e]
-            union = self._union.get(element)
-            if union is None:
-                union = self._union[element] = np.zeros(self.cells, dtype=bool)
-                self._union_count[element] = 0
-            fresh = cells[~union[cells]]
-            if fresh.size:
-                union[fresh] = True
-                self._union_count[element] += int(fresh.size)
-                counts = self.contributions[k]
-                counts[element] = counts.get(element, 0) + int(fresh.size)
-                if not self._explored.size:
-                    self._explored = np.zeros(self.cells, dtype=bool)
-                new = fresh[~self._explored[fresh]]
-                if new.size:
-                    self._explored[new] = True
-                    self._explored_count += int(new.size)
-                    self.explored_by[k] += int(new.size)
-        self._read[k] = len(log)
+    def _fold(self) -> None:
+        """Fold the agents' own scans since the last fold into the team's union, in the
+        order they were made, crediting each agent with the cells it was first to know."""
+        journal = self._journal
+        if self._folded < len(journal) and not self._explored.size:
+            self._explored = np.zeros(self.cells, dtype=bool)
+        explored = self._explored
+        while self._folded < len(journal):
+            k, first, end = journal[self._folded]
+            self._folded += 1
+            sim = self.sims[k]
+            log = sim.revealed()
+            for entry in range(first, end):
+                e, cells = log[entry]
+                element = sim.element_types[e]
+                union = self._union.get(element)
+                if union is None:
+                    union = self._union[element] = np.zeros(self.cells, dtype=bool)
+                    self._union_count[element] = 0
+                fresh, new = _fold_cells(cells, union, explored)
+                if fresh:
+                    self._union_count[element] += fresh
+                    counts = self.contributions[k]
+                    counts[element] = counts.get(element, 0) + fresh
+                    if new:
+                        self._explored_count += new
+                        self.explored_by[k] += new
 
     def known_count(self, element: str) -> int:
         """Cells of `element` some agent of the team scanned."""
+        self._fold()
         return self._union_count.get(element, 0)
 
     def explored_count(self) -> int:
         """Cells some agent of the team knows in at least one element."""
+        self._fold()
         return self._explored_count
 
     def coverage(self) -> float:
         """The share of the map's cells the team explored."""
-        return self._explored_count / self.cells
+        return self.explored_count() / self.cells
 
     def _send(self, sender: int, receiver: int, budget: int | None) -> None:
         """What `sender` knows that `receiver` has not heard from it yet, from where
@@ -413,39 +448,35 @@ class TeamSimulation:
             part = cells[link.offset :]
             if left is not None and part.size > left:
                 part = part[:left]
-            before = len(target_log)
             target.receive(elements[e], part)
-            if len(target_log) > before:
-                self._received[receiver].add(before)
             if left is not None:
                 left -= int(part.size)
             link.offset += int(part.size)
             if link.offset >= cells.size:
                 link.entry, link.offset = link.entry + 1, 0
+        self._seen[receiver] = len(target_log)
 
-    def _broadcast(self, k: int) -> None:
-        """Full communication: agent k's new scans are every agent's at once (with a
+    def _broadcast(self, k: int, scan: tuple[int, int, int]) -> None:
+        """Full communication: agent k's new scan is every agent's at once (with a
         message budget, each receiver takes at most that many of k's cells a step)."""
         budget = self.communication.budget
+        sims = self.sims
         if budget is not None:
-            for j in range(len(self.sims)):
+            for j in range(len(sims)):
                 if j != k:
                     self._send(k, j, budget)
             return
         # one shared map: what k scanned is new to every agent that could know it
-        log = self.sims[k].revealed()
-        received = self._received[k]
-        elements = self.sims[k].element_types
-        for entry in range(self._shared[k], len(log)):
-            if entry in received:
-                continue
+        _, first, end = scan
+        source = sims[k]
+        log = source.revealed()
+        for entry in range(first, end):
             e, cells = log[entry]
-            for j, target in enumerate(self.sims):
+            element = source.element_types[e]
+            for j, target in enumerate(sims):
                 if j != k:
-                    before = len(target.revealed())
-                    if target.receive(elements[e], cells):
-                        self._received[j].add(before)
-        self._shared[k] = len(log)
+                    target.receive(element, cells)
+                    self._seen[j] = len(target.revealed())
 
     def _exchange(self) -> None:
         """Range communication: every pair within range exchanges, from one snapshot of
@@ -458,6 +489,7 @@ class TeamSimulation:
     # ---------- results ----------
 
     def agent_summaries(self) -> list[dict[str, Any]]:
+        self._fold()
         out = []
         for k, sim in enumerate(self.sims):
             end = sim.end
