@@ -211,18 +211,19 @@ def study(
             bar.log(f"explain: thesis → scout-2018, {worlds} worlds × {per_world} per template and step")
             ablation = explain(runner_backend, worlds=worlds, per_world=per_world, log=bar.log)
     first = plans[0][1]
-    how = {
-        "scale": scale,
-        "rule sets": ", ".join(r.label() for r in chosen),
-        "training iterations": ", ".join(
-            f"{r.label()} {next(s.iterations for s in specs if isinstance(s, TrainSpec))}" for r, specs in plans
-        ),
-        "replicates": next(s.replicates for s in first if isinstance(s, TrainSpec)),
-        "operations per template": next(s.worlds * s.per_world for s in first if isinstance(s, EvaluateSpec)),
-        "GA tuning": "yes" if tune else "no (--tune)",
-        "evaluation split": split,
-        "minutes": round((time.monotonic() - started) / 60, 1),
-    }
+    trainings = [(r, next((s for s in specs if isinstance(s, TrainSpec)), None)) for r, specs in plans]
+    how: dict[str, Any] = {"scale": scale, "rule sets": ", ".join(r.label() for r in chosen)}
+    if any(spec is not None for _, spec in trainings):  # a study that trains (the team study does not)
+        how["training iterations"] = ", ".join(f"{r.label()} {s.iterations}" for r, s in trainings if s is not None)
+        how["replicates"] = next(s.replicates for _, s in trainings if s is not None)
+    how.update(
+        {
+            "operations per template": next(s.worlds * s.per_world for s in first if isinstance(s, EvaluateSpec)),
+            "GA tuning": "yes" if tune else "no (--tune)",
+            "evaluation split": split,
+            "minutes": round((time.monotonic() - started) / 60, 1),
+        }
+    )
     title = study_files(study_name)[2] + ("" if scale == "full" else f" ({scale} scale)")
     names = [s.name for _, specs in plans for s in specs]
     suffixes = {r.label(): suffix(scale, r) for r in chosen}
@@ -243,13 +244,14 @@ def reproduce_command(
         None,
         "--rule-sets",
         help="Comma-separated rule sets to run the study under (scout rules list); "
-        "default: thesis,scout-2018 for the thesis's study, thesis for scout2 and rl.",
+        "default: thesis,scout-2018 for the thesis's study, thesis for scout2, rl and teams.",
     ),
     study_name: str = typer.Option(
         "thesis",
         "--study",
-        help="thesis (the thesis's study), scout2 (SCOUt-2 against every baseline, docs/scout2.md) "
-        "or rl (the compiled PPO against SCOUt and the heuristics, docs/gym.md).",
+        help="thesis (the thesis's study), scout2 (SCOUt-2 against every baseline, docs/scout2.md), "
+        "rl (the compiled PPO against SCOUt and the heuristics, docs/gym.md) "
+        "or teams (teams of 1-8 agents, coordination and communication, docs/teams.md).",
     ),
     backend: str = options.backend(),
     workers: int | None = options.workers(),

@@ -18,7 +18,13 @@ from typing import TYPE_CHECKING, Any
 
 from scoutsim.errors import EntryNotFound, Invalid, NotFound
 from scoutsim.store.workspace import NAME_PATTERN, check_name
-from scoutsim.world.template import BUILTIN_TEMPLATES, load_builtin_template, load_template, parse_template
+from scoutsim.world.template import (
+    BUILTIN_TEMPLATES,
+    SHIPPED_TEMPLATES,
+    load_builtin_template,
+    load_template,
+    parse_template,
+)
 from scoutsim.world.world import World
 
 if TYPE_CHECKING:
@@ -55,7 +61,7 @@ class Resolver:
             return parse_template(ref)
         if not isinstance(ref, str) or not ref.strip():
             raise Invalid("template: give a template name or a template object")
-        if ref.upper() in BUILTIN_TEMPLATES:
+        if ref.upper() in SHIPPED_TEMPLATES:
             cached = self._templates.get(ref.upper())
             if cached is None:
                 cached = self._templates[ref.upper()] = load_builtin_template(ref)
@@ -74,7 +80,7 @@ class Resolver:
         """The JSON of a template that a worker elsewhere cannot resolve by name (a
         file, a saved or inline template); None for a built-in."""
 
-        if isinstance(ref, str) and ref.upper() in BUILTIN_TEMPLATES:
+        if isinstance(ref, str) and ref.upper() in SHIPPED_TEMPLATES:
             return None
         return self.template(ref).to_json_dict()
 

@@ -8,19 +8,21 @@ reward variation, action cap) with each operation's goal, `compose.simulation` a
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, TypeVar
 
 from pydantic import TypeAdapter, ValidationError
 
-from scoutsim.compose import AgentConfig, Resolver, controller_context, simulation
+from scoutsim.compose import AgentConfig, Resolver, TeamConfig, controller_context, simulation
 from scoutsim.compose.config import GoalName, Sensors
 from scoutsim.controllers.base import Controller, ControllerContext, make_controller
 from scoutsim.errors import Invalid, validation_message
 from scoutsim.experiments.records import MEASURES, Measures, ResultRow, Row, value
 from scoutsim.experiments.seeds import derive_seed
 from scoutsim.rules import Rules
+from scoutsim.sim.goals import get_goal
 from scoutsim.sim.operation import run_operation
+from scoutsim.sim.team import TeamSimulation, run_team_operation
 from scoutsim.stats import mean_interval
 from scoutsim.world.builder import build_world
 from scoutsim.world.template import TemplateBase
@@ -29,6 +31,7 @@ from scoutsim.world.world import World
 __all__ = [
     "MEASURES",
     "OperationSpec",
+    "TeamSource",
     "averages",
     "configured",
     "plan_operations",
@@ -103,7 +106,16 @@ def with_sensors(config: Config, sensors: str | None) -> Config:
     return config.model_copy(update={"sensors": _SENSORS.validate_python(sensors)})
 
 
-ControllerSource = str | Callable[[ControllerContext], Controller]
+@dataclass(frozen=True)
+class TeamSource:
+    """A team column of a batch: `agents` agents, each with a controller from
+    `factory`, sharing their maps by `communication` (docs/teams.md)."""
+
+    factory: Callable[[ControllerContext], Controller]
+    team: TeamConfig
+
+
+ControllerSource = str | Callable[[ControllerContext], Controller] | TeamSource
 
 
 def run_batch(
@@ -137,9 +149,12 @@ def run_batch(
         if context is None:
             context = contexts[(spec.goal, world.scale)] = controller_context(operation, world)
         for label, source in zip(labels, controllers):
-            controller = make_controller(source, context) if isinstance(source, str) else source(context)
-            summary = run_operation(simulation(operation, world, spec.seed), controller).summary
-            rows.append(_row(label, spec, summary, operation.rules.label()))
+            if isinstance(source, TeamSource):
+                rows.append(_team_row(label, spec, source, operation, world, context))
+            else:
+                controller = make_controller(source, context) if isinstance(source, str) else source(context)
+                summary = run_operation(simulation(operation, world, spec.seed), controller).summary
+                rows.append(_row(label, spec, summary, operation.rules.label()))
             if on_operation is not None:
                 on_operation()
     return rows
@@ -182,6 +197,28 @@ def _row(label: str, spec: OperationSpec, summary: dict[str, Any], rules: str) -
         end_reason=summary["end_reason"],
         rules=rules,
     )
+
+
+def _team_row(
+    label: str, spec: OperationSpec, source: TeamSource, config: AgentConfig, world: World, context: ControllerContext
+) -> ResultRow:
+    """One team operation: the team's goal completion, total actions, the agents'
+    mean health and energy, its steps and coverage. Agent 0 starts where the
+    single-agent operation of the same seed starts."""
+    agents = source.team.agents
+    team = TeamSimulation(
+        world,
+        [config.agent()] * agents,
+        get_goal(spec.goal),
+        seed=spec.seed,
+        rewards=config.rewards(),
+        max_actions=config.max_actions,
+        rules=config.rules,
+        communication=source.team.model(),
+    )
+    summary = run_team_operation(team, [source.factory(context) for _ in range(agents)]).summary
+    row = _row(label, spec, summary, config.rules.label())
+    return replace(row, agents=agents, steps=int(summary["steps"]), coverage=float(summary["coverage"]))
 
 
 def _replicate(row: ResultRow | Row) -> int:

@@ -28,11 +28,15 @@ from dataclasses import dataclass, field
 from importlib import resources
 from typing import Any, Literal
 
-Measure = Literal["goal_completion", "actions", "remaining_health", "remaining_energy"]
+Measure = Literal["goal_completion", "actions", "remaining_health", "remaining_energy", "steps", "coverage"]
 GC: Measure = "goal_completion"
 ACTIONS: Measure = "actions"
 HEALTH: Measure = "remaining_health"
 ENERGY: Measure = "remaining_energy"
+STEPS: Measure = "steps"
+"""A team operation's steps (its actions to the goal; docs/teams.md)."""
+COVERAGE: Measure = "coverage"
+"""A team operation's coverage: the share of cells some agent explored (%)."""
 TEMPLATES = ("EASY", "MEDIUM", "HARD")
 
 PUBLISHED_EXPERIMENT_1 = {
@@ -56,6 +60,9 @@ class Paired:
     b: str
     experiment_b: str | None = None
     """B's experiment when it is another one on the identical operations."""
+    scale: float = 1.0
+    """The statistic is A − scale × B ("at most half the steps of B": scale 0.5,
+    direction −1; "loses less than 10 % against B": scale 0.9, direction +1)."""
 
 
 @dataclass(frozen=True)
@@ -137,6 +144,7 @@ FIELDS = {
     "construction",
     "project",
     "published_difference",
+    "scale",
 }
 
 
@@ -146,7 +154,12 @@ def _comparison(entry: dict[str, Any]) -> Comparison:
         raise ValueError(f"claim {entry.get('id')!r}: give exactly one of {', '.join(COMPARISONS)}")
     args = entry[kinds[0]]
     if kinds[0] == "paired":
-        return Paired(args[0], args[1], args[2], entry.get("experiment_b"))
+        scale = entry.get("scale", 1.0)
+        if isinstance(scale, bool) or not isinstance(scale, int | float) or not 0 < scale <= 10:
+            raise ValueError(f"claim {entry.get('id')!r}: scale is a number in (0, 10]")
+        return Paired(args[0], args[1], args[2], entry.get("experiment_b"), float(scale))
+    if "scale" in entry:
+        raise ValueError(f"claim {entry.get('id')!r}: scale is for a paired comparison")
     if kinds[0] == "across":
         return Across(args[0], args[1], args[2] or None, args[3], args[4])
     if kinds[0] == "curve":
@@ -161,7 +174,7 @@ def parse_claim(entry: dict[str, Any]) -> Claim:
         raise ValueError(f"claim {entry.get('id')!r}: unknown keys {', '.join(sorted(unknown))}")
     comparison = _comparison(entry)
     measure = entry.get("measure", GC)
-    if measure not in (GC, ACTIONS, HEALTH, ENERGY):
+    if measure not in (GC, ACTIONS, HEALTH, ENERGY, STEPS, COVERAGE):
         raise ValueError(f"claim {entry['id']!r}: unknown measure {measure!r}")
     if entry.get("direction", 1) not in (-1, 0, 1):
         raise ValueError(f"claim {entry['id']!r}: direction is 1, -1 or 0")

@@ -69,7 +69,9 @@ MARGINS = {m: round(Z95 * v, 1) for m, v in RUN_SPREAD.items()}
 """Equivalence margins δ: differences within ±δ count as none, δ the half-range of
 one 1,000-operation run about its truth (1.96 × `RUN_SPREAD`). For actions the margin
 is relative where a baseline is known (`ACTIONS_MARGIN` × the baseline's mean
-actions), this absolute one otherwise."""
+actions), this absolute one otherwise. A team's steps take the actions' margin and
+its coverage (a share, in points) goal completion's: their own run spread is not
+measured (docs/teams.md)."""
 ACTIONS_MARGIN = round(Z95 * ACTIONS_RELATIVE_SPREAD, 4)
 """An actions claim's margin as a fraction of its baseline's (B's, or Random's in the
 iteration tests) mean actions."""
@@ -196,9 +198,9 @@ def margin_of(claim: Claim, baseline: float | None = None) -> float:
     actions relative to `baseline`, the baseline's mean actions, when known)."""
     if claim.margin is not None:
         return claim.margin
-    if claim.measure == "actions" and baseline is not None and baseline > 0:
+    if claim.measure in ("actions", "steps") and baseline is not None and baseline > 0:
         return ACTIONS_MARGIN * baseline
-    return MARGINS[claim.measure]
+    return MARGINS.get(claim.measure, MARGINS["goal_completion"] if claim.measure == "coverage" else MARGINS["actions"])
 
 
 def published_difference(claim: Claim) -> float | None:
@@ -376,9 +378,9 @@ class Pairing:
             [(a[k].replicate, b[k].replicate) for k in keys],
         )
 
-    def values(self, measure: str) -> list[float]:
-        """A − B on `measure`, operation by operation."""
-        return [float(getattr(x, measure)) - float(getattr(y, measure)) for x, y in zip(self.a, self.b)]
+    def values(self, measure: str, scale: float = 1.0) -> list[float]:
+        """A − scale × B on `measure`, operation by operation."""
+        return [float(getattr(x, measure)) - scale * float(getattr(y, measure)) for x, y in zip(self.a, self.b)]
 
     def cost(self, a: str, b: str) -> dict[str, dict[str, float]]:
         """Each side's mean actions and remaining energy on these operations, and
@@ -412,9 +414,10 @@ def _paired(claim: Claim, c: Paired, results: StudyResults) -> tuple[Finding, li
         for i, (label, rows) in enumerate(((c.a, pairing.a), (c.b, pairing.b)))
     }
     replicates = len({r for pair in pairing.replicates for r in pair if r})
-    values = pairing.values(claim.measure)
+    values = pairing.values(claim.measure, c.scale)
     statistic = estimate(values, pairing.worlds, pairing.replicates)
-    finding = Finding(claim, "", "", f"{c.a} − {c.b} (paired)", None, sides, len(values), replicates)
+    scaled = c.b if c.scale == 1.0 else f"{c.scale:g} × {c.b}"
+    finding = Finding(claim, "", "", f"{c.a} − {scaled} (paired)", None, sides, len(values), replicates)
     finding.estimate, finding.over = statistic, _over(statistic)
     finding.cost = pairing.cost(c.a, c.b)
     finding.baseline = sides[c.b].mean

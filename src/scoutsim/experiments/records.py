@@ -10,7 +10,7 @@ export, JSON output). The dicts are exactly those stored before the records exis
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 MEASURES = ("goal_completion", "actions", "remaining_health", "remaining_energy")
@@ -64,11 +64,21 @@ class ResultRow:
     replicate: int = 0
     """Which training replicate of a replicated SCOUt ran it (1, 2, ...); 0 for a
     controller that is not replicated (its dict then leaves the key out)."""
+    agents: int = 0
+    """A team operation's agents (docs/teams.md); 0 for a single-agent operation
+    (its dict then leaves the team keys out). A team row's `actions` is the team's
+    total, its health and energy the agents' means."""
+    steps: int | None = None
+    """A team operation's steps (every agent acts once a step): its actions to the goal."""
+    coverage: float | None = None
+    """A team operation's coverage: the share of cells some agent explored (%)."""
 
     def to_dict(self) -> dict[str, Any]:
         row = {name: getattr(self, name) for name in COLUMNS}
         if self.replicate:
             row["replicate"] = self.replicate
+        if self.agents:
+            row.update(agents=self.agents, steps=self.steps, coverage=self.coverage)
         return row
 
     @classmethod
@@ -76,11 +86,25 @@ class ResultRow:
         """A row from its dict; a row stored before rule sets existed ran under the
         thesis's, one without a replicate is not replicated."""
         fields_ = {name: data[name] for name in COLUMNS if name != "rules"}
-        return cls(**fields_, rules=data.get("rules", "thesis"), replicate=int(data.get("replicate", 0)))
+        row = cls(**fields_, rules=data.get("rules", "thesis"), replicate=int(data.get("replicate", 0)))
+        if not data.get("agents"):
+            return row
+        steps, coverage = data.get("steps"), data.get("coverage")
+        return replace(
+            row,
+            agents=int(data["agents"]),
+            steps=None if steps is None else int(steps),
+            coverage=None if coverage is None else float(coverage),
+        )
 
 
-COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(ResultRow) if f.name != "replicate")
-"""A result row's keys, in stored (and CSV) order; a replicated row adds `replicate`."""
+TEAM_COLUMNS = ("agents", "steps", "coverage")
+"""The keys a team operation's row adds."""
+COLUMNS: tuple[str, ...] = tuple(
+    f.name for f in fields(ResultRow) if f.name != "replicate" and f.name not in TEAM_COLUMNS
+)
+"""A result row's keys, in stored (and CSV) order; a replicated row adds `replicate`,
+a team's `agents`, `steps` and `coverage`."""
 
 
 @dataclass(frozen=True)

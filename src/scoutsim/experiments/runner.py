@@ -106,6 +106,7 @@ def controller_specs(spec: EvaluateSpec, ctx: RunContext) -> tuple[list[Controll
                     replicates=spec.replicates if replicate else 0,
                     behaviour=entry.behaviour,
                     variant=variant,
+                    team=None if entry.team is None else entry.team.describe(),
                 )
             )
     return controllers, inputs
@@ -150,6 +151,8 @@ def run_evaluate(spec: EvaluateSpec, ctx: RunContext) -> list[dict[str, Any]]:
         per_world=spec.per_world,
         seed=split_seed(spec.seed, spec.split),
         rules=spec.rules,
+        energy=spec.energy,
+        health=spec.health,
     )
     plan = plan_operations(config.seed, "evaluate", config.goal, config.templates, config.worlds, config.per_world)
     templates = templates_json(spec.templates)

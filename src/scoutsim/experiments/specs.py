@@ -41,7 +41,7 @@ from pydantic import (
 )
 
 from scoutsim import defaults
-from scoutsim.compose.config import Behaviours, GoalName, RuleSet
+from scoutsim.compose.config import MAX_RESERVE, Behaviours, GoalName, RuleSet, TeamConfig
 from scoutsim.controllers.scout.variant import resolve_variant
 from scoutsim.errors import ScoutError
 from scoutsim.experiments.seeds import derive_seed
@@ -114,9 +114,12 @@ class _Spec(BaseModel):
             exclude.add("features")
         if getattr(self, "split", None) == "dev":  # as it was before splits existed
             exclude.add("split")
+        for reserve in ("energy", "health"):  # as it was before evaluations took reserves
+            if getattr(self, reserve, None) == getattr(defaults, reserve.upper()):
+                exclude.add(reserve)
         data = self.model_dump(exclude=exclude)
-        for entry in data.get("controllers", ()):  # SCOUt-2's and policies' fields, left out while unused
-            for key, unused in (("behaviour", ()), ("features", None), ("policy", None)):
+        for entry in data.get("controllers", ()):  # SCOUt-2's, policies' and teams' fields, left out while unused
+            for key, unused in (("behaviour", ()), ("features", None), ("policy", None), ("team", None)):
                 if entry.get(key) == unused:
                     entry.pop(key)
         return json.dumps(data, sort_keys=True)
@@ -190,6 +193,9 @@ class ControllerEntry(BaseModel):
         None,
         description="For sb3, jaxppo and jaxdqn: the name of a policy a baseline spec trained (replicated like a memory)",
     )
+    team: TeamConfig | None = Field(
+        None, description="Run as a team: agents (1-64), communication (none, full, range:R), budget (docs/teams.md)"
+    )
 
     @model_validator(mode="after")
     def _policy(self) -> ControllerEntry:
@@ -219,6 +225,10 @@ class EvaluateSpec(_Spec):
         le=MAX_REPLICATES,
         description="Training replicates of each SCOUt memory (memory, memory-r2, ...); each runs its share of the worlds",
     )
+    energy: float = Field(
+        defaults.ENERGY, gt=0, le=MAX_RESERVE, description="Each agent's starting energy (100, appendix E-1)"
+    )
+    health: float = Field(defaults.HEALTH, gt=0, le=MAX_RESERVE, description="Each agent's starting health (100)")
     split: Literal["dev", "test"] = Field(
         "dev",
         description="The evaluation worlds' seed namespace: dev (the seeds designs are made on) or test (held out "

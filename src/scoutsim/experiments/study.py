@@ -86,6 +86,7 @@ STUDIES: dict[str, tuple[str, str, str]] = {
     "thesis": ("study.toml", "claims.toml", "SCOUt: the thesis's study"),
     "scout2": ("scout2-study.toml", "scout2-claims.toml", "SCOUt-2: the thesis's future work, measured"),
     "rl": ("rl-study.toml", "rl-claims.toml", "Deep RL: compiled PPO on the JAX env against SCOUt and the heuristics"),
+    "teams": ("teams-study.toml", "teams-claims.toml", "Teams: speed-up, coordination and communication"),
 }
 """The shipped studies: (stages file, claims file, report title)."""
 

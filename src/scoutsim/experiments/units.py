@@ -23,7 +23,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from scoutsim.compose import AgentConfig
+from scoutsim.compose import AgentConfig, TeamConfig
 from scoutsim.controllers.base import Controller, ControllerContext, make_controller
 from scoutsim.controllers.scout.ann import RewardNetwork
 from scoutsim.controllers.scout.kernel import PreparedMemory
@@ -32,7 +32,7 @@ from scoutsim.controllers.scout.memory_file import MemoryFile
 from scoutsim.controllers.scout.variant import THESIS_VARIANT, ScoutVariant
 from scoutsim.controllers.scout.views import clustered_view, element_types_of, scout_for
 from scoutsim.controllers.scout.weights import ScoutWeights
-from scoutsim.experiments.batch import OperationSpec, WorldCache, run_batch, with_sensors
+from scoutsim.experiments.batch import OperationSpec, TeamSource, WorldCache, run_batch, with_sensors
 from scoutsim.experiments.records import ResultRow
 from scoutsim.world.template import parse_template
 
@@ -92,6 +92,9 @@ class ControllerSpec:
     replicates: int = 0
     """With `replicate`: the number of replicates sharing the batch's worlds; this one
     runs the operations of worlds whose index is `replicate - 1` modulo it."""
+    team: dict[str, Any] | None = None
+    """A team column (`TeamConfig` fields: agents, communication, budget): every agent
+    runs this controller (docs/teams.md)."""
 
     def runs(self, operation: OperationSpec) -> bool:
         """Whether this controller runs `operation` (a replicate runs its share)."""
@@ -148,7 +151,15 @@ def load_memory(ref: MemoryRef) -> Memory:
 ControllerFactory = Callable[[ControllerContext], Controller]
 
 
-def controller_factory(spec: ControllerSpec) -> ControllerFactory:
+def controller_factory(spec: ControllerSpec) -> ControllerFactory | TeamSource:
+    """What runs the controller of `spec` in a batch: a factory, or for a team column
+    a `TeamSource` around one."""
+    if spec.team:
+        return TeamSource(_single_factory(spec), TeamConfig.of(**spec.team))
+    return _single_factory(spec)
+
+
+def _single_factory(spec: ControllerSpec) -> ControllerFactory:
     if spec.spec == "scout":
         memory = spec.memory
         if memory is None:

@@ -31,6 +31,7 @@ from scoutsim.files import atomic_write_text
 from scoutsim.reports.features import features_section
 from scoutsim.reports.replicates import RL_TABLES, SCOUT2_TABLES, replicates_section
 from scoutsim.reports.report import build_report
+from scoutsim.reports.teams import teams_section
 from scoutsim.store.workspace import Workspace
 
 
@@ -241,9 +242,12 @@ def build_study_report(
     heading = {
         "thesis": "Findings: which of the thesis's claims hold",
         "scout2": "Findings: SCOUt-2's targets",
+        "teams": "Findings: what teams gain, and what coordination and communication add",
     }.get(study, "Findings: the compiled deep-RL baselines against the platform's controllers")
     preamble = [findings_section(findings, list(suffixes), how_text, heading)]
-    if study != "thesis":
+    if study == "teams":
+        preamble += [teams_section(workspace, suffix + SPLIT_ENDS[split], out) for suffix in suffixes.values()]
+    elif study != "thesis":
         tables = SCOUT2_TABLES if study == "scout2" else RL_TABLES
         preamble += [replicates_section(workspace, suffix, tables) for suffix in suffixes.values()]
     if study == "scout2":

@@ -15,9 +15,12 @@ rotating order (step t starts with agent t mod N), so no agent always goes first
 
 Knowledge travels by the team's `Communication`: `none` (each agent knows what its
 own sensors gave it), `full` (one shared map: every scan is every agent's at once)
-or `range` (agents within R cells, Euclidean, exchange what the other knows at the
-end of each step, directly — no relaying within a step), optionally at most
-`budget` cells per sender and receiver each step, oldest first. An agent learns a
+or `range` (agents within R cells, Euclidean, exchange what they know at the end of
+each step: every pair in range, found from the step's final positions, passes in
+the order sender 0, 1, ... and, per sender, receiver 0, 1, ...; what an agent
+received earlier in that exchange is passed on, so knowledge relays along a chain
+of agents in range, towards higher-numbered agents within the step), optionally at
+most `budget` cells per sender and receiver each step, oldest first. An agent learns a
 cell of an element only if it carries a sensor for that element.
 
 The operation ends when the team's goal is met (`Goal.team_completion`: Find Human
@@ -479,8 +482,9 @@ class TeamSimulation:
                     self._seen[j] = len(target.revealed())
 
     def _exchange(self) -> None:
-        """Range communication: every pair within range exchanges, from one snapshot of
-        the positions (the pairs are found before any message is passed)."""
+        """Range communication: every pair within range exchanges (the pairs found
+        before any message is passed), in sender-then-receiver index order; a sender
+        passes what it received earlier in the same exchange too (module docstring)."""
         pairs = [(i, j) for i in range(len(self.sims)) for j in self.heard_by(i)]
         budget = self.communication.budget
         for sender, receiver in pairs:

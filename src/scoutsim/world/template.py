@@ -36,6 +36,11 @@ MAX_CELLS = 2048 * 2048
 """Largest height × width a template may ask for (cells)."""
 DEFAULT_SCALE_FT = 10.0
 BUILTIN_TEMPLATES = ("EASY", "MEDIUM", "HARD")
+STUDY_TEMPLATES = ("WIDE-256",)
+"""Templates shipped for the platform's own studies, loadable by name but not listed
+with the thesis's: WIDE-256, a 256 x 256 random template (`scout template random`,
+seed 1) for the team study (docs/teams.md)."""
+SHIPPED_TEMPLATES = BUILTIN_TEMPLATES + STUDY_TEMPLATES
 
 
 class TemplateBase(BaseModel):
@@ -251,7 +256,7 @@ def load_template(path: str | Path, notes: list[str] | None = None) -> TemplateB
 
 def load_builtin_template(name: str) -> TemplateBase:
     key = name.upper()
-    if key not in BUILTIN_TEMPLATES:
+    if key not in SHIPPED_TEMPLATES:
         raise TemplateError(f"unknown built-in template {name!r}; built-in: {', '.join(BUILTIN_TEMPLATES)}")
     text = resources.files("scoutsim.data.templates").joinpath(f"{key}.json").read_text(encoding="utf-8")
     return parse_template(text)
@@ -259,7 +264,7 @@ def load_builtin_template(name: str) -> TemplateBase:
 
 def resolve_template(name_or_path: str) -> TemplateBase:
     """A built-in template by name (EASY, MEDIUM, HARD) or a template file by path."""
-    if name_or_path.upper() in BUILTIN_TEMPLATES:
+    if name_or_path.upper() in SHIPPED_TEMPLATES:
         return load_builtin_template(name_or_path)
     if Path(name_or_path).is_file():
         return load_template(name_or_path)
