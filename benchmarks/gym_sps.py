@@ -10,10 +10,17 @@ training run (rollouts and updates) of PPO (`scoutsim.jax.ppo`, its default
 settings) on FindHuman-EASY, after the first iteration's compile, and the compile
 time; and of DQN (`scoutsim.jax.dqn`) where it is there.
 
+The JAX team env (`scoutsim.jax.team`) is measured at 4 agents x 1,024 team
+operations by default, random actions for every agent, per communication model:
+agent-steps per second (team env steps x 4), `jax_team_agent_steps_per_s` being
+the figure without communication.
+
 Prints a table; the last line is a JSON object with the same figures
-(`jax_steps_per_s` keyed by batch size, `training` keyed by algorithm).
+(`jax_steps_per_s` keyed by batch size, `training` keyed by algorithm,
+`jax_team_agent_steps_per_s` and `jax_team_by_communication`).
 Usage: python3 benchmarks/gym_sps.py [--steps 20000] [--envs 8] [--repeats 3]
        [--jax-batches 1,64,1024,4096] [--train-steps 1000000]
+       [--team-agents 4] [--team-envs 1024]
 """
 
 from __future__ import annotations
@@ -96,6 +103,57 @@ def jax_batched(template: str, goal: str, batch: int, steps: int, repeats: int) 
     return best
 
 
+def jax_team(template: str, goal: str, agents: int, batch: int, steps: int, repeats: int, communication: str) -> float:
+    """Random-policy agent-steps per second (team env steps x `agents`) of the JAX team
+    env (`scoutsim.jax.team`) at `batch` team operations in parallel: one jitted
+    `lax.scan` of `step_auto_reset` over a `vmap`ped batch, random actions of all eight
+    (invalid ones included), about `steps` agent-steps per timed call (best of `repeats`)."""
+    import jax
+
+    from scoutsim.jax import make_params_for
+    from scoutsim.jax.team import make_team, reset, step_auto_reset
+
+    tp = make_team(make_params_for(template, goal, worlds=256), agents, communication)
+    length = max(1, steps // (batch * agents))
+    batch_step = jax.vmap(step_auto_reset, in_axes=(0, 0, 0, None))
+
+    def one(carry, _):
+        key, state = carry
+        key, action_key, reset_key = jax.random.split(key, 3)
+        actions = jax.random.randint(action_key, (batch, agents), 0, 8)
+        state, timestep = batch_step(jax.random.split(reset_key, batch), state, actions, tp)
+        return (key, state), timestep.reward.sum()
+
+    @jax.jit
+    def run(key, state):
+        (key, state), rewards = jax.lax.scan(one, (key, state), length=length)
+        return key, state, rewards.sum()
+
+    key = jax.random.key(0)
+    state, _ = jax.jit(jax.vmap(reset, in_axes=(0, None)))(jax.random.split(key, batch), tp)
+    key, state, total = run(key, state)
+    total.block_until_ready()
+    best = 0.0
+    for _ in range(repeats):
+        start = time.perf_counter()
+        key, state, total = run(key, state)
+        total.block_until_ready()
+        best = max(best, length * batch * agents / (time.perf_counter() - start))
+    return best
+
+
+def jax_team_figures(agents: int, batch: int, steps: int, repeats: int) -> dict[str, float]:
+    """`jax_team` of FindHuman-EASY per communication model, keyed by the model."""
+    try:
+        import jax  # noqa: F401
+    except ImportError:
+        return {}
+    return {
+        model: jax_team("EASY", "find-human", agents, batch, max(steps, 50 * batch * agents), repeats, model)
+        for model in ("none", "full", "range:3")
+    }
+
+
 def jax_figures(batches: list[int], steps: int, repeats: int) -> dict[str, float]:
     """`jax_batched` of FindHuman-EASY per batch size, keyed by the size (as text, for JSON)."""
     try:
@@ -139,6 +197,10 @@ def main() -> None:
     parser.add_argument(
         "--train-steps", type=int, default=1_000_000, help="env steps of each compiled baseline's training (0: skip)"
     )
+    parser.add_argument("--team-agents", type=int, default=4, help="agents per team of the JAX team env")
+    parser.add_argument(
+        "--team-envs", type=int, default=1024, help="team operations in parallel (0: skip the team env)"
+    )
     args = parser.parse_args()
     figures = {}
     for env_id in ("SCOUt/FindHuman-EASY-v0", "SCOUt/FindHuman-HARD-v0", "SCOUt/MapWater-HARD-v0"):
@@ -171,12 +233,20 @@ def main() -> None:
         for batch, sps in jax_sps.items():
             print(f"{batch:<28}{sps:>12.0f}{sps / single_easy:>14.1f}")
         figures["jax_to_single_easy"] = max(jax_sps.values()) / single_easy
+    team = jax_team_figures(args.team_agents, args.team_envs, args.steps, args.repeats) if args.team_envs else {}
+    if team:
+        print(f"{'JAX team, EASY FH':<28}{'agent-steps/s':>14}  ({args.team_agents} agents x {args.team_envs} envs)")
+        for model, sps in team.items():
+            print(f"{model:<28}{sps:>14.0f}")
     training = training_figures(args.train_steps)
     if training:
         print(f"{'compiled training, EASY FH':<28}{'steps/s':>12}{'compile s':>14}")
         for algo, row in training.items():
             print(f"{algo:<28}{row['steps_per_s']:>12.0f}{row['compile_seconds']:>14.1f}")
-    print(json.dumps({"benchmark": "gym_sps", **figures, "training": training, "jax_steps_per_s": jax_sps}))
+    team_figure = {"jax_team_agent_steps_per_s": team["none"], "jax_team_by_communication": team} if team else {}
+    print(
+        json.dumps({"benchmark": "gym_sps", **figures, "training": training, "jax_steps_per_s": jax_sps, **team_figure})
+    )
 
 
 if __name__ == "__main__":

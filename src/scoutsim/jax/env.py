@@ -78,11 +78,15 @@ def reset(key: Array, params: Params) -> tuple[State, TimeStep]:
     return reset_at(params, world, params.bank.starts[world, index])
 
 
-def _move(params: Params, state: State, side: Array) -> tuple[Array, Array, Array, Array]:
-    """(new position, energy cost, fall damage, action share) of a move."""
+def _move(
+    params: Params, state: State, side: Array, blocked: Array | bool = False
+) -> tuple[Array, Array, Array, Array]:
+    """(new position, energy cost, fall damage, action share) of a move; `blocked`: the
+    destination is a teammate's cell (`scoutsim.jax.team`), so the move fails as a too
+    steep one does."""
     w, p = state.world, state.position
     dest = params.bank.dest[w, p, side]
-    failed = params.bank.fail[w, p, side]
+    failed = params.bank.fail[w, p, side] | blocked
     position = jnp.where(failed, p, dest)
     damage = jnp.where(failed, 0.0, params.bank.fall[w, p, side])
     share = jnp.where(failed | state.visited[dest], 0.0, 1.0)
@@ -138,10 +142,11 @@ def _end_reason(params: Params, state: State) -> Array:
     ).astype(jnp.int32)
 
 
-def _apply(params: Params, state: State, action: Array) -> tuple[State, Array]:
-    """`Simulation.step` of a valid `action`: the next state and the short-term reward."""
+def _apply(params: Params, state: State, action: Array, blocked: Array | bool = False) -> tuple[State, Array]:
+    """`Simulation.step` of a valid `action`: the next state and the short-term reward
+    (`blocked`: a move's destination is taken by a teammate, `_move`)."""
     is_move = action < 4
-    moved, move_cost, fall, move_share = _move(params, state, jnp.clip(action, 0, 3))
+    moved, move_cost, fall, move_share = _move(params, state, jnp.clip(action, 0, 3), blocked)
     slot = jnp.clip(action - 4, 0, 3)
     scanned, scan_share = _scan(params, state, slot)
     position = jnp.where(is_move, moved, state.position)

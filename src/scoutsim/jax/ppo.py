@@ -185,17 +185,26 @@ def loss(settings: PPOSettings, policy: Policy, batch: Batch) -> tuple[Array, di
     return total, {"policy_loss": policy_loss, "value_loss": value_loss, "entropy": entropy}
 
 
-def _epochs(settings: PPOSettings, optimizer: optax.GradientTransformation, train: TrainState, batch: Batch, key):
-    """`settings.epochs` passes over the batch in shuffled minibatches."""
+def _epochs(
+    settings: PPOSettings,
+    optimizer: optax.GradientTransformation,
+    train: TrainState,
+    batch: Any,
+    key: Array,
+    objective: Callable[[Any, Policy, Any], tuple[Array, dict[str, Array]]] = loss,
+):
+    """`settings.epochs` passes over the batch (any pytree of arrays with one leading
+    sample axis) in shuffled minibatches of `objective` (`loss`, or the team PPO's)."""
+    size = jax.tree.leaves(batch)[0].shape[0]
 
-    def minibatch(carry: tuple[Policy, Any], part: Batch):
+    def minibatch(carry: tuple[Policy, Any], part: Any):
         policy, opt_state = carry
-        grads, info = jax.grad(lambda p: loss(settings, p, part), has_aux=True)(policy)
+        grads, info = jax.grad(lambda p: objective(settings, p, part), has_aux=True)(policy)
         updates, opt_state = optimizer.update(grads, opt_state, policy)
         return (optax.apply_updates(policy, updates), opt_state), info
 
     def epoch(carry: tuple[Policy, Any], key: Array):
-        order = jax.random.permutation(key, settings.batch)
+        order = jax.random.permutation(key, size)
         parts = jax.tree.map(lambda x: x[order].reshape(settings.minibatches, -1, *x.shape[1:]), batch)
         return jax.lax.scan(minibatch, carry, parts)
 
