@@ -200,12 +200,24 @@ def test_killing_the_worker_node_mid_study_finishes_on_the_head_with_every_row_o
     ray, local = tmp_path / "ray.sqlite", tmp_path / "local.sqlite"
     units = 300 // 25
 
-    watch = Watch(cluster, "--workspace", str(ray), *evaluate, "--out", str(tmp_path / "ray.csv"), "--backend", "ray")
-    deadline = time.monotonic() + 120
-    while not (watch.running_on(cluster.worker) and stored_units(ray, "cluster-fault") >= 1):
-        assert watch.process.poll() is None and time.monotonic() < deadline, "no unit seen on the worker node"
-        watch.sample()
-        time.sleep(0.1)
+    for attempt in range(3):  # on a loaded machine the head may finish the study before the worker runs a unit
+        if attempt:  # a fresh workspace, so the run starts from nothing again
+            for leftover in (ray, Path(f"{ray}-wal"), Path(f"{ray}-shm"), tmp_path / "ray.csv"):
+                leftover.unlink(missing_ok=True)
+        watch = Watch(
+            cluster, "--workspace", str(ray), *evaluate, "--out", str(tmp_path / "ray.csv"), "--backend", "ray"
+        )
+        deadline = time.monotonic() + 120
+        while not (watch.running_on(cluster.worker) and stored_units(ray, "cluster-fault") >= 1):
+            if watch.process.poll() is not None:
+                break
+            assert time.monotonic() < deadline, "no unit seen on the worker node in 120 s"
+            watch.sample()
+            time.sleep(0.1)
+        if watch.process.poll() is None:
+            break
+    else:
+        raise AssertionError("in 3 runs the study finished before a unit ran on the worker node")
     stored_at_kill = stored_units(ray, "cluster-fault")
     worker = next(node for node in cluster.nodes if node.host is cluster.worker and node.alive())
     worker.end()  # the node dies with a unit in flight: each of its process groups, at once
