@@ -18,7 +18,11 @@ schema-valid request is a finding, not something to excuse:
   Water Depth layer for map-water), its sensors measure elements the world has, and
   in a saved world it runs under that world's rules (read from the server);
 - a random world, a template: no more cells than the server's `max_world_cells` (a
-  saved template over it is replaced by a built-in one when built or run).
+  saved template over it is replaced by a built-in one when built or run);
+- a team: no more agents than its world has free start cells (found with the same
+  library) or than `max_world_cells` allows for its world (agents × cells),
+  `max_actions` within `max_team_actions` for its agents, and its controllers one
+  for all or one per agent (a scout among them kept).
 
 A body the document does not allow (a negative one) is left exactly as generated:
 the server must refuse it. The document and the limits are read from
@@ -26,6 +30,7 @@ the server must refuse it. The document and the limits are read from
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import os
 from typing import Any
@@ -34,10 +39,12 @@ import httpx
 import schemathesis
 from jsonschema import Draft202012Validator
 
+from scoutsim.compose import OperationConfig
 from scoutsim.errors import ScoutError
 from scoutsim.rules import Rules
-from scoutsim.world import build_world
-from scoutsim.world.template import parse_template
+from scoutsim.server.routes.operations import free_starts
+from scoutsim.world import World, build_world
+from scoutsim.world.template import BUILTIN_TEMPLATES, load_builtin_template, parse_template
 
 URL = os.environ["SCOUT_FUZZ_URL"]
 MAX_WORLD_SIDE = 12
@@ -46,6 +53,7 @@ MAX_TEMPLATE_SIDE = 24
 DOCUMENT = httpx.get(URL + "/openapi.json", timeout=30).json()
 COMPONENTS = httpx.get(URL + "/api/components", timeout=30).json()
 MAX_CELLS = COMPONENTS["limits"]["max_world_cells"]
+MAX_TEAM_ACTIONS = COMPONENTS["limits"]["max_team_actions"]
 LAYERS = DOCUMENT["components"]["schemas"]["WorldFile"]["properties"]["layers"]["properties"]
 RANGES = {
     name: (s["anyOf"][0]["items"]["items"]["minimum"], s["anyOf"][0]["items"]["items"]["maximum"])
@@ -131,6 +139,63 @@ def _buildable(template: dict[str, Any], seed: Any, rules: Any, needs: str | Non
 
 
 def _operation(body: dict[str, Any]) -> None:
+    _place(body)
+    if isinstance(body.get("team"), dict):
+        _team(body, body["team"])
+
+
+def _run_world(body: dict[str, Any]) -> Any:
+    """The world the (repaired) operation runs in, or None where the server refuses its place."""
+    rules = body.get("rules", "thesis")
+    seed = int(body.get("seed", 0))
+    if isinstance(body.get("world"), str):
+        saved = httpx.get(f"{URL}/api/worlds/{body['world']}", timeout=30)
+        return World.from_dict(saved.json()) if saved.status_code == 200 else None
+    template = body.get("template")
+    if isinstance(template, str):
+        if template.upper() in BUILTIN_TEMPLATES:
+            return _built(load_builtin_template(template), seed, rules)
+        saved = httpx.get(f"{URL}/api/templates/{template}", timeout=30)
+        if saved.status_code != 200:
+            return None
+        template = saved.json()
+    try:
+        return _built(parse_template(template), seed, rules)
+    except ScoutError:
+        return None
+
+
+def _built(template: Any, seed: int, rules: Any) -> Any:
+    try:
+        return build_world(template, seed, Rules.coerce(rules))
+    except ScoutError:
+        return None
+
+
+def _team(body: dict[str, Any], team: dict[str, Any]) -> None:
+    world = _run_world(body)  # None: the server refuses the place (404, or the template), as for one agent
+    config = None
+    with contextlib.suppress(ScoutError, ValueError):
+        config = OperationConfig.of(
+            goal=body.get("goal", "find-human"), seed=int(body.get("seed", 0)), rules=body.get("rules", "thesis")
+        )
+    agents = int(team.get("agents", 1))
+    if world is not None and config is not None:
+        cells = world.height * world.width
+        agents = max(1, min(agents, free_starts(config, world) or 1, MAX_CELLS // cells))
+        team["agents"] = agents
+    if body.get("max_actions") is not None:
+        body["max_actions"] = max(1, min(int(body["max_actions"]), MAX_TEAM_ACTIONS // agents))
+    # the controllers are checked before the world is read: paired even when it is not there
+    controllers = team.get("controllers")
+    if isinstance(controllers, list) and len(controllers) not in (1, agents):
+        kept = controllers[:agents] if len(controllers) > agents else controllers[:1]
+        if "scout" in controllers and "scout" not in kept:
+            kept[0] = "scout"
+        team["controllers"] = kept
+
+
+def _place(body: dict[str, Any]) -> None:
     goal = body.get("goal", "find-human")
     if isinstance(body.get("world"), str):
         saved = httpx.get(f"{URL}/api/worlds/{body['world']}", timeout=30)

@@ -26,6 +26,8 @@ with warnings.catch_warnings():  # starlette's notice about httpx2; the test cli
     from fastapi.testclient import TestClient
 
 from scoutsim.server.app import DEFAULT_MAX_OPERATION_ACTIONS, ServerSettings, create_app
+from scoutsim.server.settings import TEAM_WORK_FACTOR
+from scoutsim.sim.team import MAX_AGENTS
 from scoutsim.world import build_world, load_builtin_template
 from scoutsim.world.components import ANOMALIES, MODIFICATIONS, SEEDS
 from scoutsim.world.modifications import TerrainModification
@@ -175,6 +177,8 @@ def test_components_list_every_registered_component_with_its_schema(client):
         "max_cells": MAX_CELLS,
         "max_world_cells": MAX_CELLS,
         "max_operation_actions": DEFAULT_MAX_OPERATION_ACTIONS,
+        "max_agents": MAX_AGENTS,
+        "max_team_actions": TEAM_WORK_FACTOR * DEFAULT_MAX_OPERATION_ACTIONS,
     }
     assert body["builtin_templates"] == list(BUILTIN_TEMPLATES)
 

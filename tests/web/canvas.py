@@ -199,3 +199,19 @@ def close(a: Sequence[int], b: Sequence[int], tolerance: int = 2) -> bool:
 def is_path(rgb: Sequence[int]) -> bool:
     """Orange, allowing for the line's anti-aliasing."""
     return rgb[0] > 200 and 90 < rgb[1] < 190 and rgb[2] < 80
+
+
+AGENT_LIGHTNESS = (0.5, 0.38, 0.62)
+
+
+def agent_colour(k: int) -> Rgb:
+    """Agent k's colour in a team's replay (static/grid.js agentColour): hue k golden
+    angles round the wheel, saturation 0.85, lightness by k mod 3, as HSL."""
+    hue, s, lightness = (k * 137.508) % 360, 0.85, AGENT_LIGHTNESS[k % 3]
+    a = s * min(lightness, 1 - lightness)
+
+    def channel(n: int) -> int:
+        t = (n + hue / 30) % 12
+        return int(np.floor((lightness - a * max(-1.0, min(t - 3, 9 - t, 1.0))) * 255 + 0.5))
+
+    return channel(0), channel(8), channel(4)

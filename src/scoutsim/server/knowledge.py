@@ -9,6 +9,10 @@ each element holds only its known cells:
     {"encoding": "sparse", "shape": [height, width], "elements": [...], "events": n,
      "first_known": {element: {"index": [row * width + col, ...], "event": [k, ...]}}}
 
+A team's knowledge (`compose.replay.team_knowledge`) holds the team's merged grids
+and one set per agent in `agents`; `compact_team` sends all of them sparse once the
+team's grids together pass `DENSE_KNOWLEDGE_CELLS` cells.
+
 Replaying a big operation takes as long as running it, so the knowledge of a saved
 operation is kept (a few, in memory) under a digest of its stored text: viewing an
 operation just run, or viewing it again, does not replay it again.
@@ -37,6 +41,21 @@ def compact(knowledge: dict[str, Any], height: int, width: int) -> dict[str, Any
     """`knowledge` as the API sends it: unchanged for a small world, sparse for a big one."""
     if height * width <= DENSE_KNOWLEDGE_CELLS:
         return knowledge
+    return _sparse(knowledge, height, width)
+
+
+def compact_team(knowledge: dict[str, Any], height: int, width: int) -> dict[str, Any]:
+    """A team's `knowledge` as the API sends it: every part as grids while the merged
+    map and the agents' maps together have at most `DENSE_KNOWLEDGE_CELLS` cells, else
+    every part sparse."""
+    agents = knowledge.get("agents") or []
+    if height * width * (len(agents) + 1) <= DENSE_KNOWLEDGE_CELLS:
+        return knowledge
+    return {**_sparse(knowledge, height, width), "agents": [_sparse(agent, height, width) for agent in agents]}
+
+
+def _sparse(knowledge: dict[str, Any], height: int, width: int) -> dict[str, Any]:
+    """Each element's known cells only: {"index": [row * width + col, ...], "event": [k, ...]}."""
     first_known = {}
     for element, grid in knowledge["first_known"].items():
         first = np.asarray(grid, dtype=np.int64).reshape(-1)

@@ -21,8 +21,17 @@ from pydantic_core import PydanticCustomError
 from scoutsim import defaults
 from scoutsim.compose.config import MAX_SEED
 from scoutsim.server.errors import INVALID_NAME
-from scoutsim.server.schemas import NAME_MAX, NAME_PATTERN, NAME_SCHEMA, TEMPLATE_MARK, TemplateDocument, World
-from scoutsim.world.template import MAX_SIDE
+from scoutsim.server.schemas import (
+    COMMUNICATION_PATTERN,
+    NAME_MAX,
+    NAME_PATTERN,
+    NAME_SCHEMA,
+    TEMPLATE_MARK,
+    TemplateDocument,
+    World,
+)
+from scoutsim.sim.team import MAX_AGENTS
+from scoutsim.world.template import MAX_CELLS, MAX_SIDE
 
 
 def _name(value: str) -> str:
@@ -107,6 +116,49 @@ class SaveWorldRequest(_Request):
     force: StrictBool = Field(False, description="Replace a saved world of the same name")
 
 
+COMMUNICATION = re.compile(r"none|full|range:([1-9][0-9]{0,5}(?:\.[0-9]{1,6})?)")
+"""The communication models a team request takes (`COMMUNICATION_PATTERN`, exactly:
+lower case, no spaces): none, full, or range:R with R a number of cells, at least 1."""
+
+
+def _communication(value: str) -> str:
+    if COMMUNICATION.fullmatch(value) is None:
+        shown = ascii(value if len(value) <= 40 else value[:40] + "...")
+        reach = re.fullmatch(r"range:([0-9]*\.?[0-9]*)", value)
+        if reach is not None and reach.group(1) not in ("", ".") and float(reach.group(1)) < 1:
+            reason = f"the range of {shown} is below 1 cell: give range:R with R at least 1 (range:5)"
+        elif reach is not None and reach.group(1) not in ("", "."):
+            reason = f"{shown}: write R without leading zeros, at most 6 digits and 6 decimals (range:5, range:2.5)"
+        else:
+            reason = f"unknown communication {shown}; known: none, full, range:R (R cells, at least 1; range:5)"
+        raise PydanticCustomError("communication", reason)
+    return value
+
+
+Communication = Annotated[
+    StrictStr, AfterValidator(_communication), WithJsonSchema({"type": "string", "pattern": COMMUNICATION_PATTERN})
+]
+"""A team's communication model, as `COMMUNICATION` spells it."""
+
+
+class TeamRequest(_Request):
+    """A team of agents for one operation (docs/server.md "Teams")."""
+
+    agents: Integer = Field(1, ge=1, le=MAX_AGENTS, description=f"Agents in the world (1-{MAX_AGENTS})")
+    communication: Communication = Field(
+        "none", description="none (each its own map), full (one shared map) or range:R (R cells, at least 1)"
+    )
+    budget: Integer | None = Field(
+        None, ge=1, le=MAX_CELLS, description="Cells each agent may pass each teammate a step (null: no limit)"
+    )
+    controllers: list[StrictStr] | None = Field(
+        None,
+        min_length=1,
+        max_length=MAX_AGENTS,
+        description="One served controller for every agent, or one per agent (default: the body's controller)",
+    )
+
+
 class RunOperationRequest(_Request):
     template: TemplateRef | None = Field(None, description="Build the world from this template (with seed)")
     world: Name | None = Field(None, description="Or run in this saved world")
@@ -128,3 +180,4 @@ class RunOperationRequest(_Request):
     rules: RulesRef = Field("thesis", description=RULES_DESCRIPTION)
     save: Name | None = Field(None, description="Save the operation log in the workspace under this name")
     force: StrictBool = Field(False, description="Replace a saved operation of the same name")
+    team: TeamRequest | None = Field(None, description='Run a team of agents instead of one (docs/server.md "Teams")')

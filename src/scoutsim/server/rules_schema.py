@@ -8,7 +8,8 @@ request the document allows is one the server accepts:
 * a rule set: a profile name, or a table of a profile and switch codes → on/off;
 * an operation: a template or a world, never both (`if`/`then`, `dependentSchemas`); a registered goal,
   served controller and sensors; a memory (and weights) for `scout` only, and a
-  memory always for it; `max_actions` no higher than this server's cap.
+  memory always for it (the body's controller, or one of a team's `controllers`);
+  `max_actions` no higher than this server's cap; a team's served controllers.
 
 Read by `openapi.document`; the registries are read when the document is made."""
 
@@ -22,6 +23,7 @@ from scoutsim.rules.rules import _OFF, _ON, FLAG_PADDING, SWITCHES, profiles
 from scoutsim.server.schemas import NAME_SCHEMA
 from scoutsim.sim.goals import GOALS
 from scoutsim.world.components import ANOMALIES, MODIFICATIONS, SEEDS
+from scoutsim.world.template import MAX_CELLS
 
 if TYPE_CHECKING:
     from scoutsim.server.settings import ServerSettings
@@ -164,8 +166,34 @@ def _operation(schemas: dict[str, Any], settings: ServerSettings) -> None:
         {"type": "integer", "minimum": 1, "maximum": settings.max_operation_actions},
         {"type": "null"},
     ]
+    team = schemas["TeamRequest"]["properties"]
+    team["controllers"]["anyOf"][0]["items"]["enum"] = controllers
+    team["budget"]["anyOf"] = [{"type": "integer", "minimum": 1, "maximum": MAX_CELLS}, {"type": "null"}]
     nothing: dict[str, Any] = {"type": "null"}
-    scout: dict[str, Any] = {"properties": {"controller": {"const": "scout"}}, "required": ["controller"]}
+    # scout runs when it is the body's controller and the team (if any) names none of its
+    # own, or when it is one of the team's controllers
+    no_team_controllers: dict[str, Any] = {
+        "anyOf": [
+            {"type": "null"},
+            {"not": {"required": ["controllers"]}},
+            {"properties": {"controllers": {"type": "null"}}},
+        ]
+    }
+    scout: dict[str, Any] = {
+        "anyOf": [
+            {"properties": {"controller": {"const": "scout"}, "team": no_team_controllers}, "required": ["controller"]},
+            {
+                "properties": {
+                    "team": {
+                        "type": "object",
+                        "required": ["controllers"],
+                        "properties": {"controllers": {"type": "array", "contains": {"const": "scout"}}},
+                    }
+                },
+                "required": ["team"],
+            },
+        ]
+    }
     # (no top-level oneOf: a generated client would then type the body as Any)
     request["dependentSchemas"] = {"template": {"not": {"required": ["world"]}}}
     either: dict[str, Any] = {"if": {"not": {"required": ["template"]}}, "then": {"required": ["world"]}}

@@ -17,6 +17,10 @@ at most."""
 NAME_MAX = 64
 NAME_SCHEMA: dict[str, Any] = {"type": "string", "pattern": NAME_PATTERN, "minLength": 1, "maxLength": NAME_MAX}
 """The schema of a name, in a path or a body."""
+COMMUNICATION_PATTERN = r"^(?:none|full|range:[1-9][0-9]{0,5}(?:\.[0-9]{1,6})?)(?![\s\S])"
+"""A team's communication in a request: none, full or range:R (R at least 1 cell, up
+to six digits and six decimals), ending with a look-ahead for nothing, not `$`, so
+that no final newline matches."""
 TEMPLATE_REF = "#/components/schemas/Template"
 """Where the template format's schema is in the document."""
 TEMPLATE_MARK = "x-scout-template"
@@ -62,6 +66,10 @@ class Limits(BaseModel):
     max_cells: int
     max_world_cells: int
     max_operation_actions: int
+    max_agents: int = Field(description="Most agents of a team operation")
+    max_team_actions: int = Field(
+        description='Most agent actions a team operation may take: agents × max_actions (docs/server.md "Teams")'
+    )
 
 
 class RuleSets(BaseModel):
@@ -174,18 +182,80 @@ class OperationLog(_Open):
     world: World
 
 
-class Knowledge(_Open):
-    """Per element, the event that first revealed each cell (grids, or sparse)."""
+class TeamAgentSummary(BaseModel):
+    """One agent of a team, as the team's summary lists it."""
 
+    agent: int
+    actions: int
+    remaining_health: float
+    remaining_energy: float
+    end_reason: str | None
+    explored_cells: int = Field(description="Cells this agent was the first of the team to know")
+
+
+class TeamSummary(OperationSummary):
+    """A team operation's measures: the team's goal completion, the actions of all its
+    agents, their mean remaining health and energy and long-term reward, and per agent."""
+
+    steps: int = Field(description="Steps the team took (each active agent acts once a step)")
+    coverage: float = Field(description="Share of the map's cells some agent knew (%)")
+    found_by: int | None = Field(description="Find Human: the agent that reached the human")
+    agents: list[TeamAgentSummary]
+
+
+class TeamAgentLog(_Open):
+    """One agent of a team log: its start, its events (the single-agent format) and its end."""
+
+    agent: int
+    start: list[int]
+    position: list[int]
+    actions: int
+    events: list[LogEvent]
+    end: OperationEnd
+
+
+class TeamEnd(BaseModel):
+    reason: str
+    steps: int
+    goalCompletion: float
+    agents: list[OperationEnd]
+
+
+class TeamLog(_Open):
+    """A team operation log (format scoutsim.operation with `team`, docs/server.md "Teams"), with its world."""
+
+    format: Literal["scoutsim.operation"]
+    team: dict[str, Any] = Field(description="agents, communication, budget")
+    starts: list[list[int]]
+    summary: TeamSummary
+    agents: list[TeamAgentLog]
+    end: TeamEnd
+    world: World
+
+
+class AgentKnowledge(_Open):
+    """One agent's knowledge: per element, the step that first made each cell known to it."""
+
+    agent: int
     elements: list[str]
     events: int
     first_known: dict[str, Any]
 
 
+class Knowledge(_Open):
+    """Per element, the event that first revealed each cell (grids, or sparse); for a
+    team, the team's merged knowledge by step, and each agent's in `agents`."""
+
+    elements: list[str]
+    events: int
+    first_known: dict[str, Any]
+    agents: list[AgentKnowledge] | None = Field(None, description="A team's: each agent's own knowledge")
+
+
 class OperationRun(BaseModel):
     name: str | None
-    summary: OperationSummary
-    log: OperationLog
+    summary: OperationSummary | TeamSummary
+    log: OperationLog | TeamLog
     knowledge: Knowledge
 
 

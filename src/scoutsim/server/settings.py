@@ -9,6 +9,10 @@ from scoutsim.world.template import MAX_CELLS
 
 DEFAULT_MAX_OPERATION_ACTIONS = 5000
 """Most actions one API operation may take; the thesis's operations end long before."""
+TEAM_WORK_FACTOR = 8
+"""A team operation may take this many times the actions of one operation in all:
+each agent is held to `max_operation_actions` steps, and agents × steps to
+`TEAM_WORK_FACTOR × max_operation_actions` (docs/server.md "Teams")."""
 DEFAULT_MAX_BODY_BYTES = 32 * 1024 * 1024
 """Largest request body, but for saving a world; a 256 × 256 world with six layers is
 about 9 MB of JSON, and a template or an operation request far less."""
@@ -38,6 +42,12 @@ class ServerSettings:
     """When set, every request must carry `Authorization: Bearer TOKEN` (`auth`)."""
     read_only: bool = False
     """Refuse (403) every request that would write to the workspace."""
+
+    @property
+    def max_team_actions(self) -> int:
+        """Most agent actions (agents × steps) one team operation may take."""
+        return TEAM_WORK_FACTOR * self.max_operation_actions
+
     warm: bool = False
     """Compile the simulation kernels in a background thread at start (`warming`);
     `scout serve` turns it on, so its first operation is served at full speed."""

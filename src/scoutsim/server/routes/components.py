@@ -19,6 +19,7 @@ from scoutsim.server.openapi import answers
 from scoutsim.server.responses import json_response
 from scoutsim.server.schemas import Component, Components
 from scoutsim.sim.goals import GOALS
+from scoutsim.sim.team import MAX_AGENTS
 from scoutsim.world.components import ANOMALIES, MODIFICATIONS, SEEDS
 from scoutsim.world.elements import ELEMENTS
 from scoutsim.world.template import BUILTIN_TEMPLATES, MAX_CELLS, MAX_SIDE
@@ -95,6 +96,8 @@ def list_components(settings: SettingsDep) -> Response:
                 "max_cells": MAX_CELLS,
                 "max_world_cells": settings.max_world_cells,
                 "max_operation_actions": settings.max_operation_actions,
+                "max_agents": MAX_AGENTS,
+                "max_team_actions": settings.max_team_actions,
             },
             "builtin_templates": list(BUILTIN_TEMPLATES),
             "rule_sets": rule_sets(),

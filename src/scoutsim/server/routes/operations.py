@@ -1,28 +1,39 @@
-"""Operations: run one (through the composition layer), the saved logs, what the
-agent knew at each event, and the memories a `scout` controller may use."""
+"""Operations: run one (through the composition layer), alone or as a team, the saved
+logs, what the agent (or each agent of a team) knew at each event, and the memories a
+`scout` controller may use."""
 
 from __future__ import annotations
 
 import json
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from fastapi import APIRouter
 from fastapi.responses import Response
 
 from scoutsim import defaults
 from scoutsim.agent.sensors import SENSORS
-from scoutsim.compose import MEMORY_SUFFIX, WEIGHTS_SUFFIX, OperationConfig, Resolver, build_operation
-from scoutsim.compose.replay import knowledge
+from scoutsim.compose import (
+    MEMORY_SUFFIX,
+    WEIGHTS_SUFFIX,
+    OperationConfig,
+    Resolver,
+    TeamConfig,
+    build_operation,
+    build_team_operation,
+    simulation,
+)
+from scoutsim.compose.replay import is_team_log, knowledge, team_knowledge
 from scoutsim.controllers.base import served_controllers
 from scoutsim.errors import EntryExists, InvalidName, ScoutError
 from scoutsim.server.deps import NamePath, ResolverDep, SettingsDep, WorkspaceDep
 from scoutsim.server.errors import ApiError
-from scoutsim.server.knowledge import compact, keep, kept
+from scoutsim.server.knowledge import compact, compact_team, keep, kept
 from scoutsim.server.middleware import StrictJsonRoute
-from scoutsim.server.models import RunOperationRequest
+from scoutsim.server.models import RunOperationRequest, TeamRequest
 from scoutsim.server.openapi import answers
 from scoutsim.server.responses import json_response
-from scoutsim.server.schemas import Entry, Knowledge, MemoryFile, OperationLog, OperationRun
+from scoutsim.server.schemas import Entry, Knowledge, MemoryFile, OperationLog, OperationRun, TeamLog
+from scoutsim.server.settings import ServerSettings
 from scoutsim.server.validation import built_world, check_world_size, resolve_template, template_field
 from scoutsim.store.workspace import Workspace, check_name
 from scoutsim.world import World
@@ -84,14 +95,20 @@ def _controller(request: RunOperationRequest, resolver: Resolver) -> tuple[str, 
             f"controller {request.controller!r} is not served; served: {', '.join(served)}",
             [{"field": "body.controller", "message": "unknown controller"}],
         )
-    if controller != "scout":
+    return _spec(request, resolver, [controller], "scout controller")[0]
+
+
+def _spec(request: RunOperationRequest, resolver: Resolver, controllers: list[str], who: str) -> list[tuple[str, str]]:
+    """Each of `controllers` (served names) as (spec, label): a scout's with the body's
+    memory and weights, which only a scout may be given and a scout must have."""
+    if "scout" not in controllers:
         if request.memory is not None or request.weights is not None:
             raise ApiError(422, "memory and weights are for the scout controller only")
-        return controller, controller
+        return [(name, name) for name in controllers]
     if request.memory is None:
         raise ApiError(
             422,
-            "the scout controller needs a memory (the name of a memory file)",
+            f"the {who} needs a memory (the name of a memory file)",
             [{"field": "body.memory", "message": "required for scout"}],
         )
     resolver.memory(request.memory)  # refused now, before the world is built
@@ -99,7 +116,7 @@ def _controller(request: RunOperationRequest, resolver: Resolver) -> tuple[str, 
     if request.weights is not None:
         resolver.weights(request.weights)
         spec += f"@{request.weights}"
-    return spec, label
+    return [(spec, label) if name == "scout" else (name, name) for name in controllers]
 
 
 def _world(request: RunOperationRequest, workspace: Workspace, limit: int) -> World:
@@ -149,6 +166,131 @@ def _config(request: RunOperationRequest, world: World, controller: str, label: 
     )
 
 
+# ----- teams -----
+
+
+def _team_controllers(request: RunOperationRequest, team: TeamRequest, resolver: Resolver) -> list[tuple[str, str]]:
+    """The team's controllers as (spec, label): one for every agent, or one per agent."""
+    if team.controllers is None:
+        return [_controller(request, resolver)]
+    served = served_controllers()
+    for k, name in enumerate(team.controllers):
+        if name not in served:
+            raise ApiError(
+                422,
+                f"body.team.controllers.{k}: controller {name!r} is not served; served: {', '.join(served)}",
+                [{"field": f"body.team.controllers.{k}", "message": "unknown controller"}],
+            )
+    count = len(team.controllers)
+    if count not in (1, team.agents):
+        message = f"{count} controllers for {team.agents} agents: give one controller for every agent or one per agent"
+        raise ApiError(
+            422, f"body.team.controllers: {message}", [{"field": "body.team.controllers", "message": message}]
+        )
+    return _spec(request, resolver, list(team.controllers), "scout controller of the team")
+
+
+def _team_steps(request: RunOperationRequest, team: TeamRequest, settings: ServerSettings) -> int:
+    """The team's step cap: the body's max_actions (each agent's actions), held to
+    agents × steps ≤ max_team_actions; not given, the server's cap or the most steps
+    the team's work allows, whichever is less."""
+    cap, work = settings.max_operation_actions, settings.max_team_actions
+    if request.max_actions is None:
+        return max(1, min(cap, work // team.agents))
+    if request.max_actions > cap:
+        raise ApiError(
+            422,
+            f"max_actions {request.max_actions} is over this server's cap of {cap}",
+            [{"field": "body.max_actions", "message": f"at most {cap}"}],
+        )
+    if request.max_actions * team.agents > work:
+        message = (
+            f"{team.agents} agents × {request.max_actions} max_actions is {team.agents * request.max_actions} "
+            f"agent actions, over this server's team limit of {work} (at most {max(1, work // team.agents)} "
+            f"max_actions for {team.agents} agents)"
+        )
+        raise ApiError(422, f"body.max_actions: {message}", [{"field": "body.max_actions", "message": message}])
+    return request.max_actions
+
+
+def _team_fits(team: TeamRequest, config: OperationConfig, world: World, settings: ServerSettings) -> None:
+    """A team no bigger than the server serves: agents × world cells within
+    `max_world_cells` (each agent's knowledge is a map of its own), and a free start
+    cell for every agent."""
+    cells = world.height * world.width
+    if team.agents * cells > settings.max_world_cells:
+        most = max(1, settings.max_world_cells // cells)
+        message = (
+            f"{team.agents} agents in a {world.height} × {world.width} world are {team.agents * cells} agent cells, "
+            f"over this server's limit of {settings.max_world_cells} (at most {most} agents in this world)"
+        )
+        raise ApiError(422, f"body.team.agents: {message}", [{"field": "body.team.agents", "message": message}])
+    free = free_starts(config, world)
+    if team.agents > free:
+        message = (
+            f"{team.agents} agents but world {world.name!r} has {free} free start "
+            f"cell{'' if free == 1 else 's'}: use at most {free} agents"
+        )
+        raise ApiError(422, f"body.team.agents: {message}", [{"field": "body.team.agents", "message": message}])
+
+
+def free_starts(config: OperationConfig, world: World) -> int:
+    """How many agents of `config`'s body the world has start cells for (the cells a
+    team draws its starts from, `TeamSimulation`)."""
+    try:
+        sim = simulation(config, world, config.seed)
+    except ScoutError:
+        return 0  # no cell an agent can start on: the operation itself says so
+    preferred = sim.start_candidates()[1]
+    return int(preferred[0].size) if preferred else 0
+
+
+def _run_team(
+    request: RunOperationRequest,
+    team: TeamRequest,
+    workspace: Workspace,
+    resolver: Resolver,
+    settings: ServerSettings,
+) -> Response:
+    """A team operation: the team's summary, its log and each agent's knowledge and the team's."""
+    pairs = _team_controllers(request, team, resolver)
+    world = _world(request, workspace, settings.max_world_cells)
+    steps = _team_steps(request, team, settings)
+    specs = [spec for spec, _ in pairs]
+    label = ",".join(dict.fromkeys(label for _, label in pairs))
+    config = OperationConfig.of(
+        goal=request.goal,
+        sensors=",".join(_sensors(request, world)),
+        seed=request.seed,
+        variation=request.variation,
+        max_actions=steps,
+        controller=specs[0],
+        label=label,
+        rules=request.rules,
+        team=TeamConfig(agents=team.agents, communication=team.communication, budget=team.budget, controllers=specs),
+    )
+    _team_fits(team, config, world, settings)
+    try:
+        result = build_team_operation(config, resolver, world=world).run()
+    except ValueError as exc:
+        raise ApiError(422, str(exc)) from None
+    body = result.to_log(world)
+    known = compact_team(team_knowledge(body, world), world.height, world.width)
+    reply = json_response({"name": request.save, "summary": result.summary, "log": body, "knowledge": known})
+    if request.save is not None:
+        workspace.save(
+            "operation", request.save, body, team_entry(result.metadata, result.summary), overwrite=request.force
+        )
+        keep(workspace.load_text("operation", request.save), known)
+    return reply
+
+
+def team_entry(metadata: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
+    """What the workspace lists of a team operation (as `scout run --agents --save` saves it)."""
+    entry = {k: metadata[k] for k in ("template", "seed", "goal", "controller")}
+    return {**entry, **{k: v for k, v in summary.items() if k != "agents"}, "agents": len(summary["agents"])}
+
+
 @router.post(
     "/api/operations/run",
     summary="Run one operation; returns its log and what the agent knew",
@@ -166,6 +308,8 @@ def run_operation_route(
         )
     if request.save is not None:
         _check_free(workspace, request.save, request.force)
+    if request.team is not None:
+        return _run_team(request, request.team, workspace, resolver, settings)
     controller, label = _controller(request, resolver)
     world = _world(request, workspace, settings.max_world_cells)
     config = _config(request, world, controller, label, settings.max_operation_actions)
@@ -193,8 +337,8 @@ def list_operations(workspace: WorkspaceDep) -> Response:
 
 @router.get(
     "/api/operations/{name}",
-    summary="A saved operation's log (with its world)",
-    response_model=OperationLog,
+    summary="A saved operation's log (with its world): one agent's, or a team's",
+    response_model=OperationLog | TeamLog,
     responses=answers(400, 404, 409),
 )
 def get_operation(name: NamePath, workspace: WorkspaceDep) -> Response:
@@ -203,7 +347,8 @@ def get_operation(name: NamePath, workspace: WorkspaceDep) -> Response:
 
 @router.get(
     "/api/operations/{name}/knowledge",
-    summary="What the agent knew at each event: per element, the event that first revealed each cell",
+    summary="What the agent knew at each event: per element, the event that first revealed each cell "
+    "(a team's: by step, merged and per agent)",
     response_model=Knowledge,
     responses=answers(400, 404, 409, 422),
 )
@@ -213,10 +358,12 @@ def get_knowledge(name: NamePath, workspace: WorkspaceDep) -> Response:
     known = kept(text)
     if known is None:
         log = json.loads(text)
+        team = is_team_log(log)
         try:
-            replayed = knowledge(log)
+            replayed = team_knowledge(log) if team else knowledge(log)
         except ScoutError as exc:
             raise ApiError.of(exc, f"operation {name!r}: ") from None
-        known = compact(replayed, int(log["world"]["height"]), int(log["world"]["width"]))  # a world: it replayed
+        height, width = int(log["world"]["height"]), int(log["world"]["width"])  # a world: it replayed
+        known = compact_team(replayed, height, width) if team else compact(replayed, height, width)
         keep(text, known)
     return json_response(known)

@@ -140,6 +140,14 @@ async function runPage() {
   const maxActions = h("input", { type: "number", id: "run-max-actions", min: 1, max: reg.limits.max_operation_actions, placeholder: "no cap" });
   const rules = h("select", { id: "run-rules" },
     reg.rule_sets.profiles.map((p) => h("option", { value: p.name, title: p.description }, p.name)));
+  const agents = h("input", { type: "number", id: "run-agents", value: 1, min: 1, max: reg.limits.max_agents });
+  const communication = h("select", { id: "run-communication" },
+    [["none", "none: each agent its own map"], ["full", "full: one shared map"], ["range", "range: within R cells"]]
+      .map(([value, text]) => h("option", { value }, text)));
+  const reach = h("input", { type: "number", id: "run-range", value: 3, min: 1, step: "any" });
+  const reachRow = labelled("run-range", "range R (cells)", reach);
+  reachRow.hidden = true;
+  communication.addEventListener("change", () => { reachRow.hidden = communication.value !== "range"; });
   const saveName = h("input", { type: "text", id: "run-save", placeholder: "optional name to save it" });
   const errors = h("div", { class: "field-error", id: "run-error", role: "alert" });
   const run = () => guarded(async () => {
@@ -152,6 +160,10 @@ async function runPage() {
     if (controller.value === "scout") body.memory = memory.value || null;
     if (maxActions.value) body.max_actions = Number(maxActions.value);
     if (saveName.value) body.save = saveName.value;
+    if (Number(agents.value) !== 1 || communication.value !== "none") { // a team (docs/server.md "Teams")
+      body.team = { agents: Number(agents.value),
+        communication: communication.value === "range" ? `range:${reach.value}` : communication.value };
+    }
     const button = document.getElementById("run-button");
     button.disabled = true;
     try {
@@ -169,6 +181,8 @@ async function runPage() {
     h("div", { class: "row" }, labelled("run-goal", "goal", goal), labelled("run-controller", "controller", controller)),
     memoryRow, h("fieldset", { class: "checks", id: "run-sensors" }, h("legend", {}, "sensors"), sensors),
     h("div", { class: "row" }, labelled("run-max-actions", "max actions", maxActions), labelled("run-rules", "rules", rules)),
+    h("div", { class: "row", id: "run-team" }, labelled("run-agents", "agents", agents),
+      labelled("run-communication", "communication", communication), reachRow),
     h("div", { class: "row" }, labelled("run-save", "save as", saveName)),
     h("div", { class: "row" }, h("button", { type: "button", class: "primary", id: "run-button", onclick: run }, "Run")), errors));
 }

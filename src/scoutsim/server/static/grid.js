@@ -24,6 +24,16 @@ export function pathSize(scale) {
   const width = Math.max(2, 0.16 * scale);
   return { width, edge: Math.max(1.5, 0.25 * width), dot: scale >= 8 ? Math.max(2.5, 0.6 * width) : 0 };
 }
+// A team's agents (sim/team.py): agent k's colour, its hue k golden angles (137.508°)
+// round the wheel, saturation 85 %, lightness in three bands by k mod 3, so that no
+// two of up to 64 agents share one (tests/web/canvas.py mirrors it)
+export const AGENT_LIGHTNESS = [0.5, 0.38, 0.62];
+export function agentColour(k) {
+  const hue = (k * 137.508) % 360, s = 0.85, l = AGENT_LIGHTNESS[k % 3];
+  const a = s * Math.min(l, 1 - l);
+  const channel = (n) => { const t = (n + hue / 30) % 12; return l - a * Math.max(-1, Math.min(t - 3, 9 - t, 1)); };
+  return "#" + [channel(0), channel(8), channel(4)].map((v) => Math.round(v * 255).toString(16).padStart(2, "0")).join("");
+}
 // the agent's disc, its white ring and dark edge
 export function agentSize(scale) {
   return { radius: Math.max(5, 0.28 * scale), ring: Math.max(2, 0.05 * scale), edge: Math.max(1, 0.03 * scale) };
@@ -253,12 +263,15 @@ export class GridView {
   // a dark outline, so that it reads over any layer's colour: the human a magenta diamond
   // in a white and a dark ring, the path an orange line (a dot on each cell from 8 px per
   // cell), the agent a blue disc in a white and a dark ring, drawn last.
+  // A team (`agents`: [{path, position, colour}]) draws each agent's path, then every
+  // agent's disc, in its own colour.
   drawOverlay(ctx) {
-    const { path, position, cell, humans } = this.overlay;
+    const { path, position, cell, humans, agents } = this.overlay;
     const scale = this.camera.scale;
     const centre = ([r, c]) => this.toScreen(c + 0.5, r + 0.5);
     for (const human of humans || []) this.drawHuman(ctx, centre(human), scale);
     if (path && path.length) this.drawPath(ctx, path.map(centre), scale);
+    for (const agent of agents || []) if (agent.path && agent.path.length) this.drawPath(ctx, agent.path.map(centre), scale, agent.colour);
     if (cell) {
       const [x, y] = this.toScreen(cell[1], cell[0]);
       const size = Math.max(scale, 10), pad = (size - scale) / 2;
@@ -266,22 +279,24 @@ export class GridView {
       ctx.lineWidth = 3;
       ctx.strokeRect(x - pad, y - pad, size, size);
     }
-    if (position) {
-      const [x, y] = centre(position);
-      const { radius, ring, edge } = agentSize(scale);
-      for (const [colour, r] of [[MARKS.outline, radius + ring + edge], [MARKS.ring, radius + ring], [MARKS.agent, radius]]) {
-        ctx.beginPath();
-        ctx.arc(x, y, r, 0, 2 * Math.PI);
-        ctx.fillStyle = colour;
-        ctx.fill();
-      }
+    if (position) this.drawAgent(ctx, centre(position), scale, MARKS.agent);
+    for (const agent of agents || []) if (agent.position) this.drawAgent(ctx, centre(agent.position), scale, agent.colour);
+  }
+
+  drawAgent(ctx, [x, y], scale, fill) {
+    const { radius, ring, edge } = agentSize(scale);
+    for (const [colour, r] of [[MARKS.outline, radius + ring + edge], [MARKS.ring, radius + ring], [fill, radius]]) {
+      ctx.beginPath();
+      ctx.arc(x, y, r, 0, 2 * Math.PI);
+      ctx.fillStyle = colour;
+      ctx.fill();
     }
   }
 
-  drawPath(ctx, points, scale) {
+  drawPath(ctx, points, scale, colour = MARKS.path) {
     const { width, edge, dot } = pathSize(scale);
-    const stroke = (colour, lineWidth) => {
-      ctx.strokeStyle = colour;
+    const stroke = (ink, lineWidth) => {
+      ctx.strokeStyle = ink;
       ctx.lineWidth = lineWidth;
       ctx.lineJoin = "round";
       ctx.lineCap = "round";
@@ -289,15 +304,15 @@ export class GridView {
       points.forEach(([x, y], i) => { if (i) ctx.lineTo(x, y); else ctx.moveTo(x, y); });
       ctx.stroke();
     };
-    const dots = (colour, r) => {
+    const dots = (ink, r) => {
       if (!dot) return;
-      ctx.fillStyle = colour;
+      ctx.fillStyle = ink;
       for (const [x, y] of points) { ctx.beginPath(); ctx.arc(x, y, r, 0, 2 * Math.PI); ctx.fill(); }
     };
     stroke(MARKS.outline, width + 2 * edge); // every outline first, so none crosses the line
     dots(MARKS.outline, dot + edge);
-    stroke(MARKS.path, width);
-    dots(MARKS.path, dot);
+    stroke(colour, width);
+    dots(colour, dot);
   }
 
   drawHuman(ctx, [x, y], scale) {

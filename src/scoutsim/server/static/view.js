@@ -4,10 +4,14 @@
 // one anomaly type in red, the selected cell outlined; with an operation, the agent's
 // path so far and the agent (the human marked on the true world), and beside the true world the agent's internal map at
 // the current event. Both views share one camera.
+// A team's log (sim/team.py, docs/server.md "Teams") is replayed step by step: every
+// agent in its own colour (grid.js agentColour), its path so far and its disc at its
+// cell, its health, energy and actions in the legend, and the internal map drawn from
+// the team's merged knowledge (the earliest step any agent knew each cell).
 
 import { api, components, fmt, h, session, showStatus, ApiError } from "./api.js";
 import { formFromTemplate } from "./forms.js";
-import { Camera, GridView } from "./grid.js";
+import { agentColour, Camera, GridView } from "./grid.js";
 import { knowledgeIndex, knownBy, knownColour, put, scaleGradient, UNKNOWN, WATER_LAYER, worldImage, worldLayers } from "./layers.js";
 
 // display options survive moving between worlds and pages
@@ -75,15 +79,99 @@ function internalMap(world, layers, knowledge) {
 }
 
 // what the marks over the grid mean, drawn as the canvas draws them (style.css .mark)
-function marksPart(world, operation) {
+function marksPart(world, operation, team) {
   const item = (kind, text) => h("li", {}, h("span", { class: `mark ${kind}`, "aria-hidden": "true" }), text);
+  const marks = team ? item("agent team-agent", "each agent at this step and its path so far, in its colour (Agents below)")
+    : operation ? [item("path", "the agent's path so far"), item("agent", "the agent at this event")] : null;
   return h("section", { id: "legend-marks" }, h("h3", {}, "Marks"), h("ul", { class: "marks" },
     world.anomalies.some((a) => a.anomaly === "Human") ? item("human", "the human (on the true world)") : null,
-    operation ? [item("path", "the agent's path so far"), item("agent", "the agent at this event")] : null,
-    item("cell", "the selected cell")));
+    marks, item("cell", "the selected cell")));
 }
 
-function legendPanel(world, layers, reg, operation) {
+// ---------- teams ----------
+
+// a team log's agents, each with its colour; null for a single agent's log
+export function teamOf(operation) {
+  if (!operation || !operation.team || !Array.isArray(operation.agents)) return null;
+  return operation.agents.map((a, k) => ({ index: k, start: a.start, events: a.events, end: a.end, colour: agentColour(k) }));
+}
+
+// the replay's last index: the last event, or a team's last step
+function lastIndex(operation, team) {
+  if (!operation) return 0;
+  return team ? Math.max(0, ...team.map((a) => a.events.length)) - 1 : operation.events.length - 1;
+}
+
+const OUT = ["health", "energy"]; // an agent's own end: it stays on its cell and acts no more
+
+// agent `a` at step `step`: its path so far, its cell, its vitals, whether it is out
+function agentAt(a, step) {
+  const shown = Math.min(step, a.events.length - 1);
+  const path = [a.start];
+  for (let i = 0; i <= shown; i++) path.push([a.events[i].row, a.events[i].col]);
+  const e = shown >= 0 ? a.events[shown] : null;
+  return { path, position: path[path.length - 1], colour: a.colour, actions: shown + 1,
+    health: e ? e.state.health + e.healthChange : null, energy: e ? e.state.energyLevel + e.energyChange : null,
+    out: a.end && OUT.includes(a.end.reason) && step >= a.events.length - 1 ? a.end.reason : null, event: e };
+}
+
+// the team's agents at the current step, as the legend lists them
+function agentsPart(team) {
+  const rows = team.map((a) => {
+    const at = agentAt(a, view.event);
+    const [r, c] = at.position;
+    return h("tr", { "data-agent": String(a.index), "data-colour": a.colour },
+      h("td", {}, h("span", { class: "mark agent", style: `background: ${a.colour}`, "aria-hidden": "true" })),
+      h("td", {}, `agent ${a.index}`), h("td", { "data-field": "cell" }, `(${r}, ${c})`),
+      h("td", { "data-field": "health" }, fmt(at.health)), h("td", { "data-field": "energy" }, fmt(at.energy)),
+      h("td", { "data-field": "actions" }, String(at.actions)),
+      h("td", { "data-field": "status", class: "muted" }, at.out ? `out (${at.out})` : at.event ? at.event.action : ""));
+  });
+  return h("section", { id: "legend-agents" }, h("h3", {}, `Agents at step ${view.event}`),
+    h("table", { class: "agents", id: "team-agents" },
+      h("thead", {}, h("tr", {}, ["", "agent", "cell", "health", "energy", "actions", "last action"].map((t) => h("th", {}, t)))),
+      h("tbody", {}, rows)));
+}
+
+// how a team operation ended, in words
+export function teamEndInWords(operation) {
+  const summary = operation.summary;
+  const steps = `${summary.steps} step${summary.steps === 1 ? "" : "s"}`;
+  const work = ` (${summary.actions} actions by ${operation.agents.length} agents)`;
+  switch (summary.end_reason) {
+    case "goal": return operation.goal === "find-human"
+      ? `The team found the human after ${steps}${summary.found_by !== null && summary.found_by !== undefined ? `: agent ${summary.found_by} reached it` : ""}${work}.`
+      : `The team mapped all the water after ${steps}${work}.`;
+    case "out": return `Every agent was out (health or energy) after ${steps}${work}.`;
+    case "action-cap": return `The operation stopped at its cap of ${steps}${work}.`;
+    default: return `The operation ended (${summary.end_reason}) after ${steps}${work}.`;
+  }
+}
+
+function teamPanel(current, update, team) {
+  const operation = current.operation;
+  const last = lastIndex(operation, team);
+  const step = (delta) => { view.event = Math.max(0, Math.min(last, view.event + delta)); update(); };
+  const button = (id, label, delta, title) => h("button", { type: "button", id, title, onclick: () => step(delta) }, label);
+  const follow = h("input", { type: "checkbox", id: "follow-agent" });
+  follow.checked = view.follow;
+  follow.addEventListener("change", () => { view.follow = follow.checked; update(); });
+  const info = operation.team;
+  const talk = info.communication + (info.budget ? `, ${info.budget} cells a step` : "");
+  return h("section", { class: "operation-log", id: "operation-log" },
+    h("h3", {}, "Team operation log"),
+    h("p", { class: "muted" }, `${operation.goal} by ${team.length} agents (${operation.controller}), communication ${talk}, `
+      + `seed ${operation.seed}, sensors ${operation.sensors.join(", ")} · team goal completion ${fmt(operation.summary.goal_completion, 1)}\u00a0%`),
+    h("p", { id: "operation-end" }, teamEndInWords(operation)),
+    h("div", { class: "buttons" }, button("event-back-10", "<<<", -10, "back 10 steps"), button("event-back-1", "<", -1, "back 1 step"),
+      button("event-forward-1", ">", 1, "forward 1 step"), button("event-forward-10", ">>>", 10, "forward 10 steps"),
+      h("label", { class: "choice" }, follow, " keep agent 0 in view")),
+    h("dl", { id: "event-panel" }, h("dt", {}, "step"), h("dd", { id: "event-index" }, `${view.event} of ${last}`),
+      h("dt", {}, "agents"), h("dd", { id: "team-size" }, String(team.length)),
+      h("dt", {}, "coverage"), h("dd", { id: "team-coverage" }, `${fmt(operation.summary.coverage, 1)}\u00a0% at the end`)));
+}
+
+function legendPanel(world, layers, reg, operation, team) {
   const unit = units(reg);
   const elevation = layers.Elevation;
   const value = (name, [r, c]) => layers[name].values[r * world.width + c];
@@ -121,7 +209,8 @@ function legendPanel(world, layers, reg, operation) {
   } else {
     cellPart = h("section", { id: "legend-cell" }, h("h3", {}, "Cell"), h("p", { class: "muted" }, "click a cell to select it"));
   }
-  return h("aside", { class: "legend", id: "legend" }, worldPart, marksPart(world, operation), layerPart, cellPart);
+  return h("aside", { class: "legend", id: "legend" }, worldPart, marksPart(world, operation, team),
+    team ? agentsPart(team) : null, layerPart, cellPart);
 }
 
 function toolbar(world, redraw) {
@@ -275,18 +364,21 @@ export async function viewPage(root) {
   if (view.anomaly && !anomalyKinds(world).includes(view.anomaly)) view.anomaly = null;
   if (view.cell && (view.cell[0] >= world.height || view.cell[1] >= world.width)) view.cell = null;
   const operation = current.operation;
-  if (operation) view.event = Math.min(view.event, Math.max(operation.events.length - 1, 0));
+  const team = teamOf(operation);
+  if (operation) view.event = Math.min(view.event, Math.max(lastIndex(operation, team), 0));
   if (!camera || camera.world !== world) { camera = new Camera(world.height, world.width); camera.world = world; }
   camera.views.clear();
 
   const humans = world.anomalies.filter((a) => a.anomaly === "Human").flatMap((a) => a.cells); // marked on the true world
   const select = (cell) => { view.cell = cell; redraw(); };
-  const centreOnAgent = () => { const { position } = agentPath(operation); if (position) camera.centreOn(...position, Math.max(camera.scale, 8)); };
+  const marks = () => (team ? { agents: team.map((a) => agentAt(a, view.event)) } : agentPath(operation));
+  const lead = () => (team ? agentAt(team[0], view.event).position : agentPath(operation).position);
+  const centreOnAgent = () => { const position = lead(); if (position) camera.centreOn(...position, Math.max(camera.scale, 8)); };
   const replay = operation && current.knowledge ? replayMap(world, layers, current.knowledge) : null;
   const display = new GridView({ id: "display", camera, title: operation ? "True world" : world.name,
     describe: describer(world, layers, reg, null), onSelect: select,
-    buttons: operation ? [{ id: "agent", label: "agent", title: "centre on the agent", action: centreOnAgent }] : [] });
-  const internal = replay ? new GridView({ id: "internal-map", camera, title: "Internal map", background: "rgb(200,200,200)",
+    buttons: operation ? [{ id: "agent", label: "agent", title: team ? "centre on agent 0" : "centre on the agent", action: centreOnAgent }] : [] });
+  const internal = replay ? new GridView({ id: "internal-map", camera, title: team ? "Team's map" : "Internal map", background: "rgb(200,200,200)",
     describe: describer(world, layers, reg, replay), onSelect: select }) : null;
   display.element.dataset.decodeMs = decodeMs.toFixed(1);
   const legendSlot = h("div", { id: "legend-slot" });
@@ -294,12 +386,16 @@ export async function viewPage(root) {
   const toolbarSlot = h("div", {});
 
   const redraw = () => {
-    const { path, position } = agentPath(operation);
+    const overlay = marks();
     display.setImage(displayImage(world, layers, display.element));
-    display.setOverlay({ path, position, cell: view.cell, humans });
-    if (internal) replay.draw(internal, path, position);
-    legendSlot.replaceChildren(legendPanel(world, layers, reg, operation));
-    if (operation) logSlot.replaceChildren(operationPanel(current, () => {
+    display.setOverlay({ ...overlay, cell: view.cell, humans });
+    if (internal) replay.draw(internal, overlay);
+    legendSlot.replaceChildren(legendPanel(world, layers, reg, operation, team));
+    if (team) logSlot.replaceChildren(teamPanel(current, () => {
+      if (view.follow) keepInView(display, lead());
+      redraw();
+    }, team));
+    else if (operation) logSlot.replaceChildren(operationPanel(current, () => {
       const e = operation.events[view.event];
       if (e) view.cell = [e.row, e.col];
       if (e && view.follow) keepInView(display, [e.row, e.col]);
@@ -312,7 +408,7 @@ export async function viewPage(root) {
   root.replaceChildren(h("section", { class: "page visualization", id: "visualization" },
     mainMenu(current, () => viewPage(root)),
     h("div", { class: "vis-grid" }, toolbarSlot, h("div", { class: "center" }, plots, logSlot), legendSlot)));
-  if (operation && operation.events.length && !view.cell) {
+  if (operation && !team && operation.events.length && !view.cell) {
     const e = operation.events[view.event];
     view.cell = [e.row, e.col];
   }
@@ -336,17 +432,17 @@ function replayMap(world, layers, knowledge) {
       }
       return firstKnown[name][i] >= 0 && firstKnown[name][i] <= view.event;
     },
-    draw(grid, path, position) {
+    draw(grid, overlay) {
       const element = chosen();
       let known = 0;
       if (element) known = map.show(element, element === "Elevation" && view.layer !== "Elevation", view.event);
       const share = 100 * known / (world.height * world.width);
-      grid.setTitle(`Internal map: ${element || "nothing sensed"}, ${known} cells known `
+      grid.setTitle(`${knowledge.agents ? "Team's map" : "Internal map"}: ${element || "nothing sensed"}, ${known} cells known `
         + `(${share.toFixed(share > 0 && share < 0.1 ? 3 : 1)} %)`);
       grid.element.dataset.knownCells = String(known);
       grid.element.dataset.element = element || "";
       grid.setImage(element ? map.canvas : null);
-      grid.setOverlay({ path, position, cell: view.cell });
+      grid.setOverlay({ ...overlay, cell: view.cell });
     },
   };
 }
