@@ -4,7 +4,9 @@ claims' `scale`, and `scout reproduce --study teams --quick` end to end."""
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import replace
+from importlib import resources
 
 import pytest
 
@@ -16,6 +18,8 @@ from scoutsim.experiments.claims import Paired, parse_claim
 from scoutsim.experiments.findings import Pairing, decide_claim
 from scoutsim.experiments.records import ResultRow
 from scoutsim.experiments.specs import resolve_spec
+from scoutsim.reports.study import build_study_report
+from scoutsim.store.workspace import Workspace
 
 
 def test_a_team_column_of_one_gives_the_single_agent_rows_and_a_team_of_four_its_own():
@@ -92,20 +96,56 @@ def test_team_specs_read_and_leave_existing_identities_alone():
     assert '"team"' not in thesis and '"energy"' not in thesis and '"health"' not in thesis
 
 
+def small_spec(name: str, worlds: int, per_world: int, folder) -> str:
+    """The shipped team spec `name` at a small budget, named as the quick study names
+    it, without its learned column (its policy is trained by the study)."""
+    text = (resources.files("scoutsim.data") / "specs" / f"{name}.toml").read_text(encoding="utf-8")
+    head, *columns = text.split("[[controllers]]")
+    head = re.sub(r"worlds = \d+", f"worlds = {worlds}", head)
+    head = re.sub(r"per_world = \d+", f"per_world = {per_world}", head)
+    head = head.replace(f'name = "{name}"', f'name = "{name}-quick"').replace("replicates = 3\n", "")
+    kept = "".join("[[controllers]]" + c for c in columns if "jaxppo" not in c)
+    path = folder / f"{name}.toml"
+    path.write_text(head + kept, encoding="utf-8")
+    return str(path)
+
+
 @pytest.mark.slow
-def test_reproduce_the_team_study_quick_decides_its_claims_and_plots_the_speed_up(tmp_path, capsys):
-    out = tmp_path / "teams"
+def test_the_team_study_report_decides_its_claims_and_plots_the_speed_up(tmp_path):
+    workspace = tmp_path / "ws.sqlite"
+    specs = [
+        small_spec("teams-find-human", 7, 2, tmp_path),
+        small_spec("teams-map-water", 7, 2, tmp_path),
+        small_spec("teams-coverage-wide", 2, 1, tmp_path),
+    ]
     with pytest.raises(SystemExit) as done:
-        cli.main(
-            ["--workspace", str(tmp_path / "ws.sqlite"), "reproduce", "--study", "teams", "--quick", "--out", str(out),
-             "--workers", "2"]
-        )  # fmt: skip
+        cli.main(["--workspace", str(workspace), "experiment", "run", *specs, "--workers", "2"])
     assert done.value.code == 0
-    found = json.loads((out / "report" / "findings.json").read_text())
-    ids = {f["id"] for f in found["findings"]}
-    assert {"fh-4-full-half-steps", "fh-range-within-10", "wide-8-fourfold-coverage"} <= ids
-    for finding in found["findings"]:
-        assert finding["verdict"] and "verdict_adjusted" in finding and "p_value" in finding
-    page = (out / "report" / "index.html").read_text()
-    assert "Teams: every column on identical operations" in page and "teams-speedup-quick.png" in page
-    assert (out / "report" / "teams-speedup-quick.png").stat().st_size > 1000
+    names = ["teams-find-human-quick", "teams-map-water-quick", "teams-coverage-wide-quick"]
+    page = build_study_report(
+        Workspace(workspace), names, {"thesis": "-quick"}, tmp_path / "report", "teams", {"scale": "test"},
+        study="teams",
+    )  # fmt: skip
+    found = {f["id"]: f for f in json.loads((tmp_path / "report" / "findings.json").read_text())["findings"]}
+    assert found["fh-4-full-half-steps"]["statistic"] == "Frontier x4 full − 0.5 × Frontier x1 (paired)"
+    assert found["fh-4-full-half-steps"]["operations"] == 42 and found["fh-4-full-half-steps"]["verdict"] != "too few"
+    assert found["wide-8-fourfold-coverage"]["verdict"] == "too few"  # 2 operations
+    assert found["fh-ppo-beats-heuristics-4"]["verdict"] == "inconclusive"  # no PPO column here
+    for finding in found.values():
+        assert "verdict_adjusted" in finding and "p_value" in finding
+    text = page.read_text()
+    assert "Teams: every column on identical operations" in text and "teams-speedup-quick.png" in text
+    assert "Frontier x8 range:3" in text and (tmp_path / "report" / "teams-speedup-quick.png").stat().st_size > 1000
+
+
+def test_a_team_baseline_is_the_jax_ppo_and_leaves_other_baselines_identities_alone():
+    from scoutsim.experiments.specs import BaselineSpec
+
+    team = resolve_spec("baseline-jaxppo-team-fh")
+    assert isinstance(team, BaselineSpec) and team.agents == 4 and team.communication == "full"
+    assert '"agents": 4' in team.identity()
+    assert '"agents"' not in resolve_spec("baseline-jaxppo-fh").identity()
+    with pytest.raises(ValueError, match="a team baseline is the jax backend's ppo"):
+        BaselineSpec(name="x", goal="find-human", policy="p", agents=2, backend="sb3")
+    with pytest.raises(ValueError, match="unknown communication model"):
+        BaselineSpec(name="x", goal="find-human", policy="p", agents=2, backend="jax", communication="radio")

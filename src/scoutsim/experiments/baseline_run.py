@@ -119,6 +119,7 @@ def jax_settings(spec: BaselineSpec, seed: int) -> dict[str, Any]:
         "envs": spec.envs,
         "step_reward_offset": spec.step_reward_offset,
         "long_term_weight": spec.long_term_weight,
+        **({"agents": spec.agents, "communication": spec.communication} if spec.agents > 1 else {}),
     }
 
 
@@ -128,10 +129,12 @@ def train_jax_policy(values: dict[str, Any], path: Path) -> float:
 
     values = dict(values)
     algo = values.pop("algo")
+    team = "agents" in values  # a team: the parameter-shared PPO on the JAX team env
     try:
-        module = importlib.import_module(f"scoutsim.jax.{algo}")
+        module = importlib.import_module("scoutsim.jax.team_ppo" if team else f"scoutsim.jax.{algo}")
     except ImportError as exc:
         raise ScoutError(f"the jax backend needs JAX and optax (pip install 'scoutsim[jax]'): {exc}") from None
     start = time.perf_counter()
-    module.train_to_file(getattr(module, f"{algo.upper()}Settings")(**values), path)
+    settings_class = module.TeamPPOSettings if team else getattr(module, f"{algo.upper()}Settings")
+    module.train_to_file(settings_class(**values), path)
     return time.perf_counter() - start

@@ -294,9 +294,20 @@ class BaselineSpec(_Spec):
     max_steps: int = Field(300, ge=1, description="Steps before an episode is truncated")
     step_reward_offset: float = Field(0.0, description="Subtracted from every step's short-term reward")
     long_term_weight: float = Field(1.0, ge=0, description="Weight of the long-term reward at the end")
+    agents: int = Field(
+        1, ge=1, le=64, description="Agents per operation: above 1, a parameter-shared PPO on the JAX team env"
+    )
+    communication: str = Field("none", description="The team's communication (none, full, range:R; docs/teams.md)")
+
+    @field_validator("communication")
+    @classmethod
+    def _communication(cls, value: str) -> str:
+        return TeamConfig(agents=2, communication=value).communication
 
     @model_validator(mode="after")
     def _backend(self) -> BaselineSpec:
+        if self.agents > 1 and (self.backend != "jax" or self.algo != "ppo"):
+            raise ValueError("agents: a team baseline is the jax backend's ppo (a parameter-shared PPO)")
         if self.backend == "sb3" and self.envs > MAX_SB3_ENVS:
             raise ValueError(f"envs: at most {MAX_SB3_ENVS} with the sb3 backend")
         if self.backend == "jax" and len(self.templates) != 1:
@@ -314,6 +325,9 @@ class BaselineSpec(_Spec):
         data = json.loads(super().identity())
         if self.backend == "sb3":  # as it was before the jax backend
             data.pop("backend")
+        if self.agents == 1 and self.communication == "none":  # as it was before team baselines
+            data.pop("agents")
+            data.pop("communication")
         return json.dumps(data, sort_keys=True)
 
     def replicate_policies(self) -> list[tuple[int, str, int]]:

@@ -17,6 +17,7 @@ import dataclasses
 import functools
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, NamedTuple
 
 import jax
@@ -24,12 +25,12 @@ import jax.numpy as jnp
 import optax
 
 from scoutsim.jax.network import Policy, init_policy, masked, masked_logits, value
-from scoutsim.jax.ppo import PPOSettings, _epochs, gae, optimizer_for
+from scoutsim.jax.ppo import PPOSettings, _epochs, gae, optimizer_for, save
 from scoutsim.jax.team import TeamParams, TeamState, TeamTimeStep, make_team, reset, step, step_auto_reset
 from scoutsim.jax.training import ACTIONS, OBSERVATION, Progress, env_params_for, run_chunks
 from scoutsim.jax.types import Array
 
-__all__ = ["TeamPPOSettings", "random_returns", "team_params_for", "team_returns", "train"]
+__all__ = ["TeamPPOSettings", "random_returns", "team_params_for", "team_returns", "train", "train_to_file"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -238,3 +239,10 @@ def random_returns(tp: TeamParams, count: int, seed: int, max_steps: int | None 
     """(count,) mean agent return of uniformly random valid actions on the same operations."""
     length = int(tp.env.max_steps) if max_steps is None else max_steps
     return _returns(_uniform, None, tp, count, seed, length)
+
+
+def train_to_file(settings: TeamPPOSettings, output: str | Path, on_progress: Progress | None = None) -> Path:
+    """Train the shared policy (`train`) and save it as the single-agent PPO's policy
+    file (`scoutsim.jax.ppo.save`): every agent of a team runs it with `jaxppo:PATH`."""
+    policy, summary = train(settings, on_progress=on_progress)
+    return save(output, policy, settings, summary)
