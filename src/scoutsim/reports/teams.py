@@ -15,7 +15,7 @@ from typing import Any
 
 from scoutsim.files import atomic_write_bytes
 from scoutsim.reports.plots import LINE_STYLES, MARKERS, _plt, png
-from scoutsim.stats import mean_interval
+from scoutsim.stats import estimate
 from scoutsim.store.workspace import Workspace
 
 TEAM_EXPERIMENTS = ("teams-find-human", "teams-map-water", "teams-coverage-wide")
@@ -46,7 +46,9 @@ def _cell(rows: Sequence[Row], measure: str) -> str:
     values = [float(r[measure]) for r in rows if r.get(measure) is not None]
     if not values:
         return "–"
-    interval = mean_interval(values, [(str(r["template"]), int(r["world_index"])) for r in rows], [0] * len(values))
+    kept = [r for r in rows if r.get(measure) is not None]
+    worlds = [(str(r["template"]), int(r["world_index"])) for r in kept]
+    interval = estimate(values, worlds, [int(r.get("replicate", 0)) for r in kept]).interval()
     return f"{interval.mean:.1f} [{interval.low:.1f}, {interval.high:.1f}]"
 
 
@@ -139,7 +141,8 @@ def teams_section(workspace: Workspace, suffix: str, out: Path) -> tuple[str, st
         markdown += ["| " + " | ".join(line[c] for c in columns) + " |" for line in table]
         markdown.append("")
     note = (
-        "each cell: mean [95 % interval, bootstrap over worlds]; steps: every agent acts once a step (a team's "
+        "each cell: mean [95 % interval: bootstrap over worlds; for a learned column, t over its training "
+        "replicates]; steps: every agent acts once a step (a team's "
         "actions to the goal, or to its end); energy per agent: the agents' mean remaining energy"
     )
     html_parts.append(f"<p class='how'>{html.escape(note)}</p>")
