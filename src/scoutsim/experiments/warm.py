@@ -28,6 +28,7 @@ from scoutsim.experiments.training import TrainingSettings, train
 from scoutsim.sim.goals import get_goal
 from scoutsim.sim.operation import run_operation
 from scoutsim.sim.simulation import Simulation
+from scoutsim.sim.team import TeamSimulation, run_team_operation
 from scoutsim.world.builder import build_world
 from scoutsim.world.template import BUILTIN_TEMPLATES, load_builtin_template
 
@@ -86,4 +87,6 @@ def warm_operations() -> None:
     world = build_world(load_builtin_template(WARM_TEMPLATE), 0)
     for goal in ("find-human", "map-water"):
         run_operation(Simulation(world, default_agent(), get_goal(goal), seed=0), make_controller("random"))
+    team = TeamSimulation(world, [default_agent()] * 2, get_goal("map-water"), seed=0)  # the team's union kernel
+    run_team_operation(team, [make_controller("random"), make_controller("random")])
     warm_up()
