@@ -2,7 +2,8 @@
 per second (state computation included), single process.
 
 With --agents 1,8, also team operations (docs/teams.md) of those sizes: µs per
-agent-step (one agent's action in a team step, set-up included) of random teams
+agent-step (one agent's action in a team step; each operation's reset and
+controllers included, its simulations built beforehand, as for the single agent) of random teams
 on a world of --team-side cells a side (a random template, seed 1; the thesis's
 worlds hold too few cells for 8 agents), and one team step's cost against one
 agent's (`team_step_ratio`: n × µs per agent-step at n over µs at 1).
@@ -149,12 +150,17 @@ def team_benchmark(teams: list[int], side: int, communication: str, operations: 
     per_step: dict[int, float] = {}
     steps: dict[int, int] = {}
     for n in teams:
+        pool = [
+            TeamSimulation(
+                world, [agent] * n, get_goal("find-human" if i % 2 == 0 else "map-water"), seed=i,
+                communication=communication,
+            )
+            for i in range(max(1, operations // n))
+        ]  # fmt: skip
 
-        def operate(n: int = n) -> int:
+        def operate(pool: list = pool, n: int = n) -> int:
             total = 0
-            for index in range(max(1, operations // n)):
-                goal = get_goal("find-human" if index % 2 == 0 else "map-water")
-                team = TeamSimulation(world, [agent] * n, goal, seed=index, communication=communication)
+            for team in pool:  # each run resets its team: the operation's own set-up is timed, the tables' is not
                 result = run_team_operation(team, [make_controller("random") for _ in range(n)])
                 total += sum(len(events) for events in result.events)
             return total
@@ -164,12 +170,13 @@ def team_benchmark(teams: list[int], side: int, communication: str, operations: 
         per_step[n] = seconds / agent_steps * 1e6
         steps[n] = agent_steps
 
+    sims = [
+        Simulation(world, agent, get_goal("find-human" if i % 2 == 0 else "map-water"), seed=i)
+        for i in range(operations)
+    ]
+
     def alone() -> int:
-        total = 0
-        for index in range(operations):
-            goal = get_goal("find-human" if index % 2 == 0 else "map-water")
-            total += run_operation(Simulation(world, agent, goal, seed=index), make_controller("random")).end.actions
-        return total
+        return sum(run_operation(sim, make_controller("random")).end.actions for sim in sims)
 
     alone()
     seconds, actions = best_of(repeats, alone)
