@@ -104,6 +104,9 @@ def easy() -> dict:
     return load_builtin_template("EASY").to_json_dict()
 
 
+SQLITE_SIDECARS = ("-wal", "-shm", "-journal")
+
+
 def files_under(folder: Path) -> set[Path]:
     return {p for p in folder.rglob("*")}
 
@@ -938,6 +941,8 @@ def snapshot(client, tmp_path) -> dict:
         )
     }
     outside = files_under(tmp_path.parent) - files_under(tmp_path) - {tmp_path}
+    # an earlier test's SQLite sidecars come and go as its closed connections are collected: not this test's writes
+    outside = {p for p in outside if not p.name.endswith(SQLITE_SIDECARS)}
     return {"served": served, "outside": outside}
 
 
