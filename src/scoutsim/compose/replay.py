@@ -25,10 +25,8 @@ from pydantic import ValidationError
 
 from scoutsim import defaults
 from scoutsim.compose import OperationConfig, TeamConfig, simulation
-from scoutsim.compose.team import member_agent, member_rewards
+from scoutsim.compose.team import team_simulation
 from scoutsim.errors import Invalid, ScoutError, validation_message
-from scoutsim.sim.goals import get_goal
-from scoutsim.sim.team import TeamSimulation
 from scoutsim.world.world import World
 
 
@@ -152,17 +150,7 @@ def team_knowledge(log: dict[str, Any], world: World | None = None) -> dict[str,
     team = config.team
     assert team is not None
     starts, logged = _team_parts(log, team.agents)
-    agents = [member_agent(config, team, k) for k in range(team.agents)]
-    sim = TeamSimulation(
-        world,
-        agents,
-        get_goal(config.goal),
-        seed=config.seed,
-        rewards=[member_rewards(config, agent) for agent in agents],
-        starts=starts,
-        rules=config.rules,
-        communication=team.model(),
-    )
+    sim = team_simulation(config.model_copy(update={"max_actions": None}), world, starts)
     cells = world.height * world.width
     firsts = []
     for member in sim.sims:

@@ -4,6 +4,7 @@ with a team into a `TeamSimulation` and one controller per agent."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
@@ -85,6 +86,26 @@ class TeamOperation:
         return run_team_operation(self.team, self.controllers, self.metadata)
 
 
+def team_simulation(
+    config: OperationConfig, world: World, starts: Sequence[tuple[int, int] | None] | None = None
+) -> TeamSimulation:
+    """The TeamSimulation of `config`'s team (a team of one without one) in `world`:
+    each member's body and reward set-up, the operation's goal, seed, cap and rules."""
+    team = config.team or TeamConfig()
+    agents = [member_agent(config, team, k) for k in range(team.agents)]
+    return TeamSimulation(
+        world,
+        agents,
+        get_goal(config.goal),
+        seed=config.seed,
+        rewards=[member_rewards(config, agent) for agent in agents],
+        max_actions=config.max_actions,
+        starts=starts,
+        rules=config.rules,
+        communication=team.model(),
+    )
+
+
 def build_team_operation(
     config: OperationConfig, resolver: Resolver | None = None, world: World | None = None
 ) -> TeamOperation:
@@ -93,23 +114,13 @@ def build_team_operation(
     team = config.team or TeamConfig()
     world = world if world is not None else build_world(config, resolver)
     check_world_rules(world, config.rules)
-    agents = [member_agent(config, team, k) for k in range(team.agents)]
     starts: list[tuple[int, int] | None] = [
         (team.members[k].start if team.members else None) for k in range(team.agents)
     ]
     if config.start is not None and starts[0] is None:
         starts[0] = config.start
-    sim = TeamSimulation(
-        world,
-        agents,
-        get_goal(config.goal),
-        seed=config.seed,
-        rewards=[member_rewards(config, agent) for agent in agents],
-        max_actions=config.max_actions,
-        starts=starts if any(s is not None for s in starts) else None,
-        rules=config.rules,
-        communication=team.model(),
-    )
+    sim = team_simulation(config, world, starts if any(s is not None for s in starts) else None)
+    agents = [s.agent for s in sim.sims]
     specs = [team.controller_for(k, config.controller) for k in range(team.agents)]
     controllers = []
     base = controller_context(config, world)
